@@ -1,0 +1,71 @@
+#!/usr/bin/env python3
+"""Create the environment (once) and run the main job or the tests.
+
+    python3 dev.py demo     # .venv, then the main job on the default scenario
+    python3 dev.py test     # .venv, then the whole test suite (pytest)
+
+The environment is ``.venv`` beside this file, with ``pip install -e .[ros,test]``; it is
+rebuilt only when setup.py, setup.cfg or package.xml change (a hash is kept in .venv).
+Only Python >= 3.11 and pip (with access to PyPI) are needed.
+"""
+
+import hashlib
+import os
+from pathlib import Path
+import subprocess
+import sys
+import venv
+
+ROOT = Path(__file__).resolve().parent
+VENV = Path(os.environ.get('FLEXARM_VENV', ROOT / '.venv'))
+PY = VENV / 'bin' / 'python'
+STAMP = VENV / '.flexarm-env'
+
+
+def _hash() -> str:
+    h = hashlib.sha256()
+    for name in ('setup.py', 'setup.cfg', 'package.xml'):
+        h.update((ROOT / name).read_bytes())
+    return h.hexdigest()
+
+
+def ensure_env() -> None:
+    """Create .venv and install the package unless it is already up to date."""
+    if sys.version_info < (3, 11):
+        sys.exit('flexarm needs Python >= 3.11')
+    want = _hash()
+    if PY.exists() and STAMP.exists() and STAMP.read_text().strip() == want:
+        return
+    if not PY.exists():
+        print(f'creating {VENV}', flush=True)
+        venv.EnvBuilder(with_pip=True).create(VENV)
+    print('installing flexarm and its dependencies (pip install -e .[ros,test])', flush=True)
+    subprocess.run([str(PY), '-m', 'pip', 'install', '-q', '--disable-pip-version-check',
+                    '-e', f'{ROOT}[ros,test]'], check=True, cwd=ROOT)
+    STAMP.write_text(want + '\n')
+
+
+def main(argv: list) -> int:
+    """Run ``demo`` or ``test`` (extra arguments go to the tool)."""
+    if not argv or argv[0] not in ('demo', 'test', 'env'):
+        print(__doc__)
+        return 2
+    ensure_env()
+    cmd, rest = argv[0], argv[1:]
+    env = dict(os.environ)
+    env.setdefault('MPLBACKEND', 'Agg')
+    if cmd == 'env':
+        return 0
+    if cmd == 'test':
+        rc = subprocess.run([str(PY), '-m', 'pytest', '-q', *rest], cwd=ROOT, env=env).returncode
+        if rc == 5:
+            print('pytest collected no tests: failing', file=sys.stderr)
+            return 1
+        return rc
+    flexarm = VENV / 'bin' / 'flexarm'
+    args = rest or ['simulate', '--plot', 'demo-output/default.png']
+    return subprocess.run([str(flexarm), *args], cwd=ROOT, env=env).returncode
+
+
+if __name__ == '__main__':
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,10 @@
+"""Controllers: one interface (:class:`Controller`), a name -> class registry."""
+
+from flexarm_core.control.base import (build_controller, Controller, CONTROLLERS, Measurement,
+                                       register)
+from flexarm_core.control.motor import (gains_from_a, gains_from_budget, MotorGains, MotorPD,
+                                        MotorPDController)
+
+__all__ = ['CONTROLLERS', 'Controller', 'Measurement', 'MotorGains', 'MotorPD',
+           'MotorPDController', 'build_controller', 'gains_from_a', 'gains_from_budget',
+           'register']

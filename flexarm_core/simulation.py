@@ -1,0 +1,318 @@
+"""Fixed-step closed-loop simulation, batched over runs.
+
+At each sample k (t_k = k dt) the plant outputs are measured (encoder, strain gauge with
+seeded noise), the controller computes the command, the plant-side safety layer saturates it
+to +-v_max and replaces a non-finite value by 0 V, and the plant advances one sample with the
+command held (zero-order hold): exact matrix exponential for linear models, RK4 substeps for
+the nonlinear one.  This is also the lockstep contract of the ROS graph.
+
+Batch: ``plants`` may be one model or a list of models of the same type and size (e.g. a
+payload sweep); a single model is broadcast over ``batch`` runs (e.g. noise seeds).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any, Callable, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from flexarm_core.control.base import Controller, Measurement
+from flexarm_core.control.motor import MotorPDConfig
+from flexarm_core.errors import ConfigError
+from flexarm_core.models.base import LinearModel, PlantModel
+from flexarm_core.models.nonlinear import NonlinearModel
+from flexarm_core.reference import Reference
+from flexarm_core.sensors import Encoder, StrainCalibration, StrainGauge
+
+Array = NDArray[np.float64]
+
+
+@dataclass
+class SimulationResult:
+    """Time histories of a batch of runs (the ``TimeResponseData`` of flexarm).
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        Sample times (s).
+    outputs : dict of str to ndarray, shape (B, N)
+        Plant outputs (``theta_m``, ``theta_t``, ``g_coup``, ``omega_m``, ``omega_t`` and
+        ``rho_t`` for the nonlinear model), true values.
+    command : ndarray, shape (B, N)
+        Motor command applied (V), after saturation.
+    requested : ndarray, shape (B, N)
+        Command asked by the controller (V), before saturation.
+    reference : ndarray, shape (N, 5)
+        Tip reference position..snap.
+    motor_reference : ndarray, shape (B, N)
+        theta_rm from the outer loop (rad).
+    measured_theta_m, measured_g_coup : ndarray, shape (B, N)
+        What the controller saw.
+    info : dict
+        Platform, model, controller names, sample time, and anything the controller logs.
+    """
+
+    t: Array
+    outputs: dict[str, Array]
+    command: Array
+    requested: Array
+    reference: Array
+    motor_reference: Array
+    measured_theta_m: Array
+    measured_g_coup: Array
+    info: dict[str, Any] = field(default_factory=dict)
+    logs: dict[str, Array] = field(default_factory=dict)
+
+    @property
+    def batch(self) -> int:
+        """Number of runs B."""
+        return self.command.shape[0]
+
+    @property
+    def theta_t(self) -> Array:
+        """Tip angle (rad), shape (B, N)."""
+        return self.outputs['theta_t']
+
+    @property
+    def theta_m(self) -> Array:
+        """Motor angle (rad), shape (B, N)."""
+        return self.outputs['theta_m']
+
+
+class _BatchPlant:
+    """Stacks same-shape models so one matrix product advances every run."""
+
+    def __init__(self, plants: Sequence[PlantModel], batch: int, dt: float) -> None:
+        self.plants = list(plants)
+        first = self.plants[0]
+        self.output_names = first.output_names
+        self.per_run = len(self.plants) > 1
+        if self.per_run and len(self.plants) != batch:
+            raise ConfigError(f'{len(self.plants)} plants for a batch of {batch}', key='batch')
+        if all(isinstance(p, LinearModel) for p in self.plants):
+            shapes = {p.a.shape for p in self.plants}
+            if len(shapes) != 1:
+                raise ConfigError('models of a batch must have the same number of states',
+                                  key='model')
+            mats = [p.discretize(dt) for p in self.plants]
+            self.ad_t = np.stack([m[0].T for m in mats])
+            self.bd_t = np.stack([m[1].T for m in mats])
+            self.c_t = np.stack([p.c.T for p in self.plants])
+            self.d_t = np.stack([p.d.T for p in self.plants])
+            self.kind = 'linear'
+            if not self.per_run:
+                self.ad_t, self.bd_t = self.ad_t[0], self.bd_t[0]
+                self.c_t, self.d_t = self.c_t[0], self.d_t[0]
+        elif all(isinstance(p, NonlinearModel) for p in self.plants):
+            self.kind = 'nonlinear'
+            if self.per_run:
+                fields = ('alpha', 'beta', 'xi', 'gamma', 'payload', 'j_hub', 'nu_hub',
+                          'torque_gain')
+                vec = {k: np.array([getattr(p, k) for p in self.plants]) for k in fields}
+                model = replace(first, **vec)
+            else:
+                model = first
+            self.model = model
+            self._step = model.stepper(dt)
+        else:
+            raise ConfigError('a batch cannot mix linear and nonlinear models', key='model')
+
+    def step(self, x: Array, u: Array) -> Array:
+        if self.kind == 'nonlinear':
+            return self._step(x, u)
+        if self.per_run:
+            return (np.einsum('bi,bij->bj', x, self.ad_t)
+                    + np.einsum('bi,bij->bj', u, self.bd_t))
+        return x @ self.ad_t + u @ self.bd_t
+
+    def output(self, x: Array, u: Array) -> Array:
+        if self.kind == 'nonlinear':
+            return self.model.output(x, u)
+        if self.per_run:
+            return np.einsum('bi,bij->bj', x, self.c_t) + np.einsum('bi,bij->bj', u, self.d_t)
+        return x @ self.c_t + u @ self.d_t
+
+
+def analog_servo(plant: PlantModel, pd: MotorPDConfig) -> PlantModel:
+    """Close the motor PD (and coupling compensation) continuously around ``plant``.
+
+    The returned model's first input is theta_rm (rad) instead of V; its outputs gain a last
+    column ``voltage`` (the continuous command V, volts).  For a linear plant the result is
+    linear, A' = A + b_V F, so the ZOH discretisation stays exact: this realises the thesis'
+    continuous inner loop M(s) of (3.2)-(3.3).
+    """
+    if isinstance(plant, LinearModel):
+        c = plant.c
+        fb = pd.nr * (-pd.kpm * c[0] - pd.kvm * c[3])
+        if pd.compensate_coupling:
+            fb = fb + c[2] / (pd.km * pd.nr)
+        gr = pd.nr * pd.kpm
+        bv = plant.b[:, 0]
+        a = plant.a + np.outer(bv, fb)
+        b = plant.b.copy()
+        b[:, 0] = bv * gr
+        cc = np.vstack([c, fb])
+        d = np.vstack([plant.d, [gr, 0.0]])
+        return replace(plant, a=a, b=b, c=cc, d=d,
+                       output_names=tuple(plant.output_names) + ('voltage',),
+                       info={**plant.info, 'inner_loop': 'analog'})
+    if isinstance(plant, NonlinearModel):
+        return _AnalogNonlinear(plant, pd)
+    raise ConfigError(f'analog inner loop not available for {type(plant).__name__}',
+                      key='controller.inner_loop')
+
+
+class _AnalogNonlinear:
+    """Nonlinear plant with the PD servo inside its right-hand side."""
+
+    def __init__(self, plant: NonlinearModel, pd: MotorPDConfig) -> None:
+        self.plant = plant
+        self.pd = pd
+        self.name = plant.name
+        self.n_states = plant.n_states
+        self.output_names = tuple(plant.output_names) + ('voltage',)
+        self.info = plant.info
+
+    def _voltage(self, x: Array, u: Array) -> Array:
+        pd = self.pd
+        v = pd.nr * (pd.kpm * (u[..., 0] - x[..., 0]) - pd.kvm * x[..., 2])
+        if pd.compensate_coupling:
+            g = self.plant.output(x, u)[..., 2]
+            v = v + g / (pd.km * pd.nr)
+        return v
+
+    def f(self, t: float, x: Array, u: Array) -> Array:
+        uu = np.stack([self._voltage(x, u), u[..., 1]], axis=-1)
+        return self.plant.f(t, x, uu)
+
+    def output(self, x: Array, u: Array) -> Array:
+        y = self.plant.output(x, u)
+        return np.concatenate([y, self._voltage(x, u)[..., None]], axis=-1)
+
+    def initial_state(self, theta_m: float = 0.0, theta_t: float | None = None) -> Array:
+        return self.plant.initial_state(theta_m, theta_t)
+
+    def stepper(self, dt: float) -> Callable[[Array, Array], Array]:
+        from flexarm_core.models.base import rk4_stepper
+        return rk4_stepper(self.f, dt, self.plant.substeps)
+
+
+@dataclass(frozen=True)
+class SensorSetup:
+    """Sensors of a run: encoder, strain gauge, the controller's calibration, noise seed."""
+
+    encoder: Encoder
+    gauge: StrainGauge
+    calibration: StrainCalibration
+    seed: int | None = 0
+
+
+def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
+             reference: Reference, duration: float, dt: float, sensors: SensorSetup,
+             v_max: float, batch: int = 1, inner_loop: str = 'digital',
+             coulomb_torque: float = 0.0, x0: Array | None = None,
+             log: Callable[[Controller], dict[str, Array]] | None = None) -> SimulationResult:
+    """Run ``batch`` closed loops for ``duration`` seconds at sample time ``dt``.
+
+    Parameters
+    ----------
+    plants : model or sequence of B models
+    controller : Controller
+    reference : Reference
+        Tip reference.
+    duration, dt : float
+        Run length and sample time (s); N = round(duration / dt) + 1 samples.
+    sensors : SensorSetup
+        The noise generator is ``numpy.random.default_rng(seed)``; run b of a batch gets
+        row b of each draw, so the same seed and batch size reproduce a run exactly.
+    v_max : float
+        Command saturation (V).
+    inner_loop : {'digital', 'analog'}
+        Where the motor PD runs (see :func:`analog_servo`).
+    coulomb_torque : float
+        Coulomb friction of the plant, link side (N m), applied as a disturbance held over
+        each sample with the sign of the motor velocity at its start.
+    x0 : ndarray, shape (n_x,) or (B, n_x), optional
+        Initial state; default at rest at the reference's start angle.
+    log : callable, optional
+        ``log(controller) -> {name: (B,) array}`` called every sample; stored in ``logs``.
+    """
+    plist = [plants] if not isinstance(plants, (list, tuple)) else list(plants)
+    if len(plist) > 1:
+        batch = len(plist)
+    if inner_loop not in ('digital', 'analog'):
+        raise ConfigError(f"must be 'digital' or 'analog', got {inner_loop!r}",
+                          key='controller.inner_loop')
+    if inner_loop == 'analog':
+        plist = [analog_servo(p, controller.inner.config) for p in plist]
+    n = int(round(duration / dt)) + 1
+    t = np.arange(n) * dt
+    bp = _BatchPlant(plist, batch, dt)
+    names = bp.output_names
+    if x0 is None:
+        start = float(reference.start)
+        x = np.stack([p.initial_state(start) for p in plist])
+        if x.shape[0] != batch:
+            x = np.repeat(x, batch, axis=0)
+    else:
+        x = np.broadcast_to(np.asarray(x0, dtype=float), (batch, plist[0].n_states)).copy()
+    rng = np.random.default_rng(sensors.seed)
+    refs = reference.derivatives(t)
+    out = {k: np.empty((batch, n)) for k in names}
+    cmd = np.empty((batch, n))
+    req = np.empty((batch, n))
+    mref = np.empty((batch, n))
+    mth = np.empty((batch, n))
+    mg = np.empty((batch, n))
+    logs: dict[str, list[Array]] = {}
+    controller.reset(batch)
+    u = np.zeros((batch, 2))
+    i_g, i_w = names.index('g_coup'), names.index('omega_m')
+    noise_std = sensors.gauge.noise_std
+    for k in range(n):
+        u[:, 0] = 0.0
+        if coulomb_torque:
+            u[:, 1] = -coulomb_torque * np.sign(x_omega(bp, x, u, i_w))
+        y = bp.output(x, u)
+        noise = rng.standard_normal(batch) * noise_std if noise_std > 0 else None
+        raw = sensors.gauge.raw(y[:, i_g], noise)
+        meas = Measurement(t=float(t[k]), theta_m=sensors.encoder.measure(y[:, 0]),
+                           g_coup=sensors.calibration.torque(raw))
+        ref_k = refs[k]
+        if inner_loop == 'analog':
+            theta_rm = controller.motor_reference(meas, ref_k)
+            u[:, 0] = np.where(np.isfinite(theta_rm), theta_rm, meas.theta_m)
+            yv = bp.output(x, u)
+            v_req = yv[:, -1]
+            v = v_req
+        else:
+            v_req = controller.command(meas, ref_k)
+            theta_rm = getattr(controller, 'last_theta_rm', None)
+            v = np.clip(np.where(np.isfinite(v_req), v_req, 0.0), -v_max, v_max)
+            u[:, 0] = v
+            yv = y
+        for j, name in enumerate(names):
+            out[name][:, k] = yv[:, j]
+        cmd[:, k] = v
+        req[:, k] = v_req
+        mref[:, k] = theta_rm if theta_rm is not None else np.nan
+        mth[:, k] = meas.theta_m
+        mg[:, k] = meas.g_coup
+        if log is not None:
+            for key, val in log(controller).items():
+                logs.setdefault(key, []).append(np.broadcast_to(val, (batch,)).copy())
+        x = bp.step(x, u)
+    info = {'dt': dt, 'duration': duration, 'batch': batch, 'inner_loop': inner_loop,
+            'model': plist[0].name, 'controller': controller.name, 'v_max': v_max,
+            'reference_end': reference.end_time, 'target': reference.target,
+            'start': reference.start}
+    return SimulationResult(t=t, outputs=out, command=cmd, requested=req, reference=refs,
+                            motor_reference=mref, measured_theta_m=mth, measured_g_coup=mg,
+                            info=info, logs={k: np.stack(v, axis=1) for k, v in logs.items()})
+
+
+def x_omega(bp: _BatchPlant, x: Array, u: Array, i_w: int) -> Array:
+    """Motor velocity of every run (rad/s)."""
+    return bp.output(x, u)[:, i_w]

@@ -1,0 +1,1 @@
+"""flexarm_ros: rclpy nodes over flexarm_core and the ``flexarm`` command line."""

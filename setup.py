@@ -1,0 +1,63 @@
+"""Packaging for pip (``pip install -e .[ros,test]``) and colcon (ament_python)."""
+
+from glob import glob
+import os
+
+from setuptools import find_packages, setup
+
+package_name = 'flexarm_ros'
+
+NODES = [
+    # filled as nodes appear: ('plant_sim', 'flexarm_ros.nodes.plant_sim:main'), ...
+]
+
+
+def data_tree(src: str) -> list[tuple[str, list[str]]]:
+    """data_files entries installing ``src/**`` under share/flexarm_ros/src."""
+    out = []
+    for root, _dirs, files in os.walk(src):
+        paths = [os.path.join(root, f) for f in files]
+        if paths:
+            out.append((os.path.join('share', package_name, root), paths))
+    return out
+
+
+# colcon (ament_python) wants executables in lib/<package> so that `ros2 run` finds them;
+# pip wants them on PATH.  colcon-ros sets COLCON or AMENT_PREFIX_PATH in the build env.
+options = {}
+if os.environ.get('COLCON') or os.environ.get('AMENT_PREFIX_PATH'):
+    options = {'develop': {'script_dir': '$base/lib/' + package_name},
+               'install': {'install_scripts': '$base/lib/' + package_name}}
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*', 'benchmarks']),
+    package_data={'flexarm_core': ['py.typed'], 'flexarm_ros': ['py.typed']},
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/launch', glob('launch/*.py')),
+    ] + data_tree('config'),
+    install_requires=['setuptools', 'numpy>=1.26', 'scipy>=1.11', 'PyYAML>=6',
+                      'matplotlib>=3.7'],
+    extras_require={
+        'ros': ['ros-jazzy-rclpy', 'ros-jazzy-common-interfaces',
+                'ros-jazzy-rmw-fastrtps-cpp', 'rosbags>=0.10'],
+        'test': ['pytest>=7', 'flake8>=6', 'flake8-quotes', 'flake8-import-order',
+                 'pydocstyle'],
+        'dev': ['pytest>=7', 'flake8>=6', 'flake8-quotes', 'flake8-import-order',
+                'pydocstyle', 'mypy'],
+    },
+    zip_safe=True,
+    maintainer='flexarm developers',
+    maintainer_email='flexarm@example.org',
+    description='Flexible single-link arm: thesis models, control and ROS 2 Jazzy nodes',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    options=options,
+    entry_points={
+        'console_scripts': ['flexarm = flexarm_ros.cli:main']
+        + [f'{name} = {target}' for name, target in NODES],
+    },
+)
