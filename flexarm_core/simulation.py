@@ -260,12 +260,13 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
         x = np.broadcast_to(np.asarray(x0, dtype=float), (batch, plist[0].n_states)).copy()
     rng = np.random.default_rng(sensors.seed)
     refs = reference.derivatives(t)
-    out = {k: np.empty((batch, n)) for k in names}
-    cmd = np.empty((batch, n))
-    req = np.empty((batch, n))
-    mref = np.empty((batch, n))
-    mth = np.empty((batch, n))
-    mg = np.empty((batch, n))
+    # time-major buffers: one contiguous row per sample
+    yall = np.empty((n, batch, len(names)))
+    cmd = np.empty((n, batch))
+    req = np.empty((n, batch))
+    mref = np.empty((n, batch))
+    mth = np.empty((n, batch))
+    mg = np.empty((n, batch))
     logs: dict[str, list[Array]] = {}
     controller.reset(batch)
     u = np.zeros((batch, 2))
@@ -293,13 +294,12 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
             v = np.clip(np.where(np.isfinite(v_req), v_req, 0.0), -v_max, v_max)
             u[:, 0] = v
             yv = y
-        for j, name in enumerate(names):
-            out[name][:, k] = yv[:, j]
-        cmd[:, k] = v
-        req[:, k] = v_req
-        mref[:, k] = theta_rm if theta_rm is not None else np.nan
-        mth[:, k] = meas.theta_m
-        mg[:, k] = meas.g_coup
+        yall[k] = yv
+        cmd[k] = v
+        req[k] = v_req
+        mref[k] = theta_rm if theta_rm is not None else np.nan
+        mth[k] = meas.theta_m
+        mg[k] = meas.g_coup
         if log is not None:
             for key, val in log(controller).items():
                 logs.setdefault(key, []).append(np.broadcast_to(val, (batch,)).copy())
@@ -308,8 +308,11 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
             'model': plist[0].name, 'controller': controller.name, 'v_max': v_max,
             'reference_end': reference.end_time, 'target': reference.target,
             'start': reference.start}
-    return SimulationResult(t=t, outputs=out, command=cmd, requested=req, reference=refs,
-                            motor_reference=mref, measured_theta_m=mth, measured_g_coup=mg,
+    # (B, N) views of the time-major buffers (no copy)
+    out = {name: yall[:, :, j].T for j, name in enumerate(names)}
+    return SimulationResult(t=t, outputs=out, command=cmd.T, requested=req.T,
+                            reference=refs, motor_reference=mref.T,
+                            measured_theta_m=mth.T, measured_g_coup=mg.T,
                             info=info, logs={k: np.stack(v, axis=1) for k, v in logs.items()})
 
 

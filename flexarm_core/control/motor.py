@@ -162,7 +162,7 @@ class MotorPD:
         cfg = self.config
         th = meas.theta_m
         omega = np.zeros_like(th) if self._prev is None else (th - self._prev) / cfg.dt
-        self._prev = th.copy()
+        self._prev = th
         v = cfg.nr * (cfg.kpm * (theta_rm - th) - cfg.kvm * omega)
         return v + self.feedforward(meas, omega)
 
