@@ -50,6 +50,11 @@ class Step:
         """Time of the step (s)."""
         return self.t0
 
+    @property
+    def breakpoints(self) -> list[float]:
+        """Times where the reference is not smooth (s)."""
+        return [self.t0]
+
     def derivatives(self, t: ArrayLike) -> NDArray[np.float64]:
         """Position (and zero derivatives) at ``t``."""
         tt = np.asarray(t, dtype=float)
@@ -76,6 +81,11 @@ class Ramp:
     def end_time(self) -> float:
         """End of the ramp (s)."""
         return self.t0 + abs(self.target - self.start) / self.slope
+
+    @property
+    def breakpoints(self) -> list[float]:
+        """Times where the reference is not smooth (s)."""
+        return [self.t0, self.end_time]
 
     def derivatives(self, t: ArrayLike) -> NDArray[np.float64]:
         """Position and velocity at ``t``."""

@@ -3,6 +3,7 @@
 Keys (all SI)::
 
     platform: carbon_fibre          # name in config/platforms or a path
+    km: platform                    # plant motor constant: platform | thesis | N m/V
     payload: 0.06082                # kg, default the platform's nominal
     model: {type: single_mass}      # see flexarm_core.models.MODEL_TYPES
     sample_time: 0.002              # s
@@ -13,6 +14,7 @@ Keys (all SI)::
     sensors: {encoder: true, gauge_offset: 0.0}
     initial: {deflection: 0.0}      # initial tip deflection theta_t - theta_m (rad)
     batch: 1                        # runs with independent noise
+    hold: zoh                       # zoh | exact (analog inner loop, open-loop controller)
 
 ``--set KEY=VALUE`` (dotted keys) overrides any field; values are parsed as YAML.
 """
@@ -40,8 +42,9 @@ from flexarm_core.sensors import Encoder, StrainCalibration, StrainGauge
 from flexarm_core.simulation import SensorSetup, simulate, SimulationResult
 from flexarm_core.validate import as_float, check_keys, non_negative, positive
 
-TOP_KEYS = {'name', 'description', 'platform', 'payload', 'model', 'sample_time', 'duration',
-            'reference', 'controller', 'noise', 'sensors', 'initial', 'batch'}
+TOP_KEYS = {'name', 'description', 'platform', 'km', 'payload', 'model', 'sample_time',
+            'duration', 'reference', 'controller', 'noise', 'sensors', 'initial', 'batch',
+            'hold'}
 REQUIRED = {'platform', 'duration', 'reference', 'controller'}
 
 
@@ -123,7 +126,8 @@ class Scenario:
         res = simulate(plant, ctrl, ref, self.duration, self.sample_time, self.sensors(),
                        act.v_max, batch=self.batch, inner_loop=self.inner_loop,
                        coulomb_torque=act.coulomb * act.nr, x0=x0,
-                       log=getattr(ctrl, 'log_values', None))
+                       log=getattr(ctrl, 'log_values', None),
+                       hold=str(self.data.get('hold', 'zoh')))
         res.info.update({'platform': self.platform.name, 'payload': self.payload,
                          'scenario': self.name})
         metrics = compute_metrics(res.t, res.theta_t, res.reference[:, 0], res.command,
@@ -180,6 +184,7 @@ def scenario_from_dict(data: dict[str, Any], source: str | None = None,
                        overrides: list[str] | None = None) -> Scenario:
     """Validate a scenario mapping (after applying ``KEY=VALUE`` overrides)."""
     import copy
+    _register_references()
     if not isinstance(data, dict):
         raise ConfigError('expected a mapping at the top level', source)
     data = copy.deepcopy(data)
@@ -191,6 +196,14 @@ def scenario_from_dict(data: dict[str, Any], source: str | None = None,
         platform = load_platform(data['platform'])
     except ConfigError as exc:
         raise ConfigError(str(exc), source if exc.source is None else None) from None
+    km_sel = data.get('km', 'platform')
+    if km_sel == 'thesis':
+        platform = platform.with_km(platform.actuator.km_thesis)
+    elif km_sel != 'platform':
+        platform = platform.with_km(positive(km_sel, 'km', source))
+    hold = data.get('hold', 'zoh')
+    if hold not in ('zoh', 'exact'):
+        raise ConfigError(f"must be 'zoh' or 'exact', got {hold!r}", source, 'hold')
     payload = positive(data.get('payload', platform.payload.nominal), 'payload', source)
     dt = positive(data.get('sample_time', 0.002), 'sample_time', source)
     duration = positive(data.get('duration'), 'duration', source)
@@ -237,6 +250,10 @@ def scenario_from_dict(data: dict[str, Any], source: str | None = None,
 def default_scenario_path() -> Path:
     """``config/scenarios/default.yaml``."""
     return config_dir() / 'scenarios' / 'default.yaml'
+
+
+def _register_references() -> None:
+    import flexarm_core.trajectory_scenario  # noqa: F401  (registers 'polynomial')
 
 
 def load_scenario(path: str | Path | None = None, overrides: list[str] | None = None

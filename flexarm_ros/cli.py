@@ -1,8 +1,9 @@
 """The ``flexarm`` command: the same uses as ros2cli on machines without it.
 
 ``flexarm simulate SCENARIO [--set KEY=VALUE ...] [--json] [--plot FILE.png]`` runs a
-scenario offline (no ROS).  Exit status 0 on success, 2 on a refused input (the message
-names the file, the key and the bound), nothing partial printed.
+scenario offline (no ROS); ``flexarm trajectory feasibility|design`` designs the chapter 3
+trajectories.  Exit status 0 on success, 2 on a refused input or an infeasible request (the
+message names the file, the key or the constraint and the bound), nothing partial printed.
 """
 
 from __future__ import annotations
@@ -62,12 +63,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--json', action='store_true', help='print one JSON object')
     p.add_argument('--plot', metavar='FILE.png', help='write a PNG plot')
     p.set_defaults(func=_simulate)
-    for register in EXTRA_PARSERS:
+    for register in _extra_parsers():
         register(sub)
     return parser
 
 
-EXTRA_PARSERS: list[Callable[[Any], None]] = []
+def _extra_parsers() -> list[Callable[[Any], None]]:
+    from flexarm_ros import cli_trajectory
+    return [cli_trajectory.register]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -4,7 +4,8 @@ from flexarm_core.control.base import (build_controller, Controller, CONTROLLERS
                                        register)
 from flexarm_core.control.motor import (gains_from_a, gains_from_budget, MotorGains, MotorPD,
                                         MotorPDController)
+from flexarm_core.control.open_loop import OpenLoopController
 
 __all__ = ['CONTROLLERS', 'Controller', 'Measurement', 'MotorGains', 'MotorPD',
-           'MotorPDController', 'build_controller', 'gains_from_a', 'gains_from_budget',
-           'register']
+           'MotorPDController', 'OpenLoopController', 'build_controller', 'gains_from_a',
+           'gains_from_budget', 'register']
