@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from scipy.linalg import expm
 
 from flexarm_core.control.base import Controller, Measurement
+from flexarm_core.control.linear import LinearOuterLoop, passthrough
 from flexarm_core.control.motor import MotorPDConfig
 from flexarm_core.errors import ConfigError
 from flexarm_core.models.base import LinearModel, PlantModel
@@ -176,30 +177,61 @@ def _taylor_shift(d: Array, h: float) -> Array:
     return out
 
 
-def analog_servo(plant: PlantModel, pd: MotorPDConfig) -> PlantModel:
-    """Close the motor PD (and coupling compensation) continuously around ``plant``.
+def analog_servo(plant: PlantModel, pd: MotorPDConfig,
+                 outer: LinearOuterLoop | None = None) -> PlantModel:
+    """Close the motor PD (with its compensation) and the outer loop continuously.
 
-    The returned model's first input is theta_rm (rad) instead of V; its outputs gain a last
-    column ``voltage`` (the continuous command V, volts).  For a linear plant the result is
-    linear, A' = A + b_V F, so the ZOH discretisation stays exact: this realises the thesis'
-    continuous inner loop M(s) of (3.2)-(3.3).
+    The returned model's first input is the outer loop's reference signal r (rad) instead
+    of V; its outputs gain the columns ``voltage`` (the continuous command V, volts) and
+    ``theta_rm`` (rad).  For a linear plant the result is linear (states: plant, then outer
+    loop), so the ZOH discretisation stays exact: this realises the thesis' continuous
+    inner loop M(s) of (3.2)-(3.3) and its continuous outer loops.
     """
+    outer = passthrough() if outer is None else outer
     if isinstance(plant, LinearModel):
         c = plant.c
+        n, no = plant.n_states, outer.n
+        # theta_rm = Co xo + Dr r + (Dg Cg + Dm Cm) x
+        th_x = outer.d[0, 1] * c[2] + outer.d[0, 2] * c[0]
+        th_o = outer.c[0]
+        th_r = outer.d[0, 0]
         fb = pd.nr * (-pd.kpm * c[0] - pd.kvm * c[3])
         if pd.compensate_coupling:
             fb = fb + c[2] / (pd.km * pd.nr)
-        gr = pd.nr * pd.kpm
+        gk = pd.nr * pd.kpm
+        v_x = fb + gk * th_x
+        v_o = gk * th_o
+        v_r = gk * th_r
         bv = plant.b[:, 0]
-        a = plant.a + np.outer(bv, fb)
-        b = plant.b.copy()
-        b[:, 0] = bv * gr
-        cc = np.vstack([c, fb])
-        d = np.vstack([plant.d, [gr, 0.0]])
-        return replace(plant, a=a, b=b, c=cc, d=d,
-                       output_names=tuple(plant.output_names) + ('voltage',),
-                       info={**plant.info, 'inner_loop': 'analog'})
+        a = np.zeros((n + no, n + no))
+        a[:n, :n] = plant.a + np.outer(bv, v_x)
+        a[:n, n:] = np.outer(bv, v_o)
+        a[n:, n:] = outer.a
+        a[n:, :n] = np.outer(outer.b[:, 1], c[2]) + np.outer(outer.b[:, 2], c[0])
+        b = np.zeros((n + no, 2))
+        b[:n, 0] = bv * v_r
+        b[:n, 1] = plant.b[:, 1]
+        b[n:, 0] = outer.b[:, 0]
+        cc = np.zeros((c.shape[0] + 2, n + no))
+        cc[:c.shape[0], :n] = c
+        cc[-2, :n], cc[-2, n:] = v_x, v_o
+        cc[-1, :n], cc[-1, n:] = th_x, th_o
+        d = np.zeros((c.shape[0] + 2, 2))
+        d[:c.shape[0]] = plant.d
+        d[-2, 0] = v_r
+        d[-1, 0] = th_r
+        init_map = np.zeros((n + no, 2))
+        init_map[:n] = plant.init_map
+        return replace(plant, a=a, b=b, c=cc, d=d, init_map=init_map,
+                       state_names=tuple(plant.state_names) + tuple(
+                           f'outer{i}' for i in range(no)),
+                       output_names=tuple(plant.output_names) + ('voltage', 'theta_rm'),
+                       info={**plant.info, 'inner_loop': 'analog', 'outer_states': no})
     if isinstance(plant, NonlinearModel):
+        if outer.n or outer.d[0, 1] or outer.d[0, 2] or outer.d[0, 0] != 1.0:
+            raise ConfigError('the analog loop on the nonlinear model takes feed-forward '
+                              'controllers only; use inner_loop: digital',
+                              key='controller.inner_loop')
         return _AnalogNonlinear(plant, pd)
     raise ConfigError(f'analog inner loop not available for {type(plant).__name__}',
                       key='controller.inner_loop')
@@ -213,7 +245,7 @@ class _AnalogNonlinear:
         self.pd = pd
         self.name = plant.name
         self.n_states = plant.n_states
-        self.output_names = tuple(plant.output_names) + ('voltage',)
+        self.output_names = tuple(plant.output_names) + ('voltage', 'theta_rm')
         self.info = plant.info
 
     def _voltage(self, x: Array, u: Array) -> Array:
@@ -230,7 +262,7 @@ class _AnalogNonlinear:
 
     def output(self, x: Array, u: Array) -> Array:
         y = self.plant.output(x, u)
-        return np.concatenate([y, self._voltage(x, u)[..., None]], axis=-1)
+        return np.concatenate([y, self._voltage(x, u)[..., None], u[..., :1]], axis=-1)
 
     def initial_state(self, theta_m: float = 0.0, theta_t: float | None = None) -> Array:
         return self.plant.initial_state(theta_m, theta_t)
@@ -295,11 +327,15 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
         raise ConfigError(f"must be 'digital' or 'analog', got {inner_loop!r}",
                           key='controller.inner_loop')
     if inner_loop == 'analog':
-        plist = [analog_servo(p, controller.inner.config) for p in plist]
+        if not hasattr(controller, 'reference_signal'):
+            raise ConfigError(f'controller {controller.name!r} has no continuous form; use '
+                              'inner_loop: digital', key='controller.inner_loop')
+        plist = [analog_servo(p, controller.inner.config, getattr(controller, 'outer', None))
+                 for p in plist]
     if hold not in ('zoh', 'exact'):
         raise ConfigError(f"must be 'zoh' or 'exact', got {hold!r}", key='hold')
     exact = hold == 'exact'
-    if exact and (inner_loop != 'analog' or not hasattr(controller, 'motor_reference_taylor')
+    if exact and (inner_loop != 'analog' or not hasattr(controller, 'reference_taylor')
                   or coulomb_torque):
         raise ConfigError('the exact hold needs the analog inner loop, a feed-forward '
                           '(open-loop) controller and no Coulomb friction', key='hold')
@@ -317,6 +353,15 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
             x = np.repeat(x, batch, axis=0)
     else:
         x = np.broadcast_to(np.asarray(x0, dtype=float), (batch, plist[0].n_states)).copy()
+    n_outer = getattr(plist[0], 'info', {}).get('outer_states', 0)
+    if x0 is not None and x.shape[1] < plist[0].n_states:
+        x = np.concatenate([x, np.zeros((batch, plist[0].n_states - x.shape[1]))], axis=1)
+    if n_outer:
+        # outer-loop states at rest for the initial inputs (as the digital loop primes them)
+        y0 = bp.output(x, np.zeros((batch, 2)))
+        r0 = np.broadcast_to(controller.reference_signal(reference.derivatives(0.0)), (batch,))
+        u0 = np.stack([r0, y0[:, names.index('g_coup')], y0[:, 0]], axis=-1)
+        x[:, -n_outer:] = controller.steady_state(u0)
     rng = np.random.default_rng(sensors.seed)
     refs = reference.derivatives(t)
     # time-major buffers: one contiguous row per sample
@@ -342,10 +387,10 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
                            g_coup=sensors.calibration.torque(raw))
         ref_k = refs[k]
         if inner_loop == 'analog':
-            theta_rm = controller.motor_reference(meas, ref_k)
-            u[:, 0] = np.where(np.isfinite(theta_rm), theta_rm, meas.theta_m)
+            u[:, 0] = controller.reference_signal(ref_k)
             yv = bp.output(x, u)
-            v_req = yv[:, -1]
+            v_req = yv[:, -2]
+            theta_rm = yv[:, -1]
             v = v_req
         else:
             v_req = controller.command(meas, ref_k)
@@ -372,7 +417,7 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
                 h = float(b0 - a0)
                 dmid = reference.derivatives(0.5 * (a0 + b0))
                 d0 = _taylor_shift(dmid, -0.5 * h)
-                coeffs = controller.motor_reference_taylor(d0)
+                coeffs = controller.reference_taylor(d0)
                 coeffs = np.broadcast_to(coeffs, (batch, coeffs.shape[-1]))
                 x = bp.step_polynomial(x, h, coeffs)
         else:

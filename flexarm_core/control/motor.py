@@ -18,7 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from flexarm_core.control.base import Array, Controller, Measurement, register
+from flexarm_core.control.base import Array, Measurement, register
+from flexarm_core.control.linear import LinearController, passthrough
 from flexarm_core.errors import ConfigError, InfeasibleError
 from flexarm_core.platforms import Actuator
 from flexarm_core.validate import as_float, check_keys, non_negative, positive
@@ -208,13 +209,13 @@ MOTOR_KEYS = {'a', 'kpm', 'kvm', 'vp', 'dtheta', 'km', 'compensate_coupling', 'c
 
 
 @register('motor_pd')
-class MotorPDController(Controller):
+class MotorPDController(LinearController):
     """The motor inner loop alone: theta_rm = tip reference (no outer loop)."""
 
-    def motor_reference(self, meas: Measurement, ref: Array) -> Array:
-        """theta_rm = reference position."""
-        r = np.asarray(ref, dtype=float)
-        return np.broadcast_to(r[..., 0], meas.theta_m.shape).astype(float)
+    feedforward_only = True
+
+    def __init__(self, inner: MotorPD) -> None:
+        super().__init__(inner, passthrough(), inner.config.dt)
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any], context: Any) -> 'MotorPDController':

@@ -13,10 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from flexarm_core.control.base import Array, Controller, Measurement, register
+from flexarm_core.control.base import Array, register
+from flexarm_core.control.linear import LinearController, passthrough
 from flexarm_core.control.motor import MOTOR_KEYS, motor_pd_from_config, MotorPD
 from flexarm_core.errors import ConfigError
-from flexarm_core.inversion import INVERSIONS, invert
+from flexarm_core.inversion import INVERSIONS
 from flexarm_core.validate import check_keys, positive
 
 
@@ -47,33 +48,25 @@ class OpenLoopConfig:
 
 
 @register('open_loop')
-class OpenLoopController(Controller):
-    """theta_rm = inversion(reference derivatives); V from the motor PD."""
+class OpenLoopController(LinearController):
+    """theta_rm = inversion of the reference derivatives; V from the motor PD."""
 
     feedforward_only = True
 
     def __init__(self, inner: MotorPD, config: OpenLoopConfig) -> None:
-        super().__init__(inner)
         self.config = config
+        super().__init__(inner, passthrough(), inner.config.dt)
 
-    def motor_reference(self, meas: Measurement, ref: Array) -> Array:
-        """Inverted reference, broadcast to the batch."""
+    def reference_weights(self) -> Array:
+        """(3.6) or (3.8) as weights on the reference and its four derivatives."""
         c = self.config
-        th = invert(ref, c.inversion, c.omega0, c.a)
-        return np.broadcast_to(th, meas.theta_m.shape).astype(float)
-
-    def motor_reference_taylor(self, ref: Array) -> Array:
-        """Taylor coefficients theta_rm^(k), k = 0..4, from the reference derivatives.
-
-        theta_rm is a fixed linear combination of theta..theta'''' (3.6)/(3.8), so its k-th
-        derivative is the same combination shifted by k (derivatives above the snap are 0
-        for the trajectories of section 3.3).
-        """
-        d = np.asarray(ref, dtype=float)
-        padded = np.concatenate([d, np.zeros(d.shape[:-1] + (4,))], axis=-1)
-        return np.stack([invert(padded[..., k:k + 5], self.config.inversion,
-                                self.config.omega0, self.config.a) for k in range(5)],
-                        axis=-1)
+        w2 = c.omega0 ** 2
+        if c.inversion == 'none':
+            return np.array([1.0, 0.0, 0.0, 0.0, 0.0])
+        if c.inversion == 'beam':
+            return np.array([1.0, 0.0, 1.0 / w2, 0.0, 0.0])
+        a = c.a
+        return np.array([1.0, 2 * a, a ** 2 + 1.0 / w2, 2 * a / w2, a ** 2 / w2])
 
     def status(self) -> dict[str, Any]:
         """Inversion in use."""
