@@ -208,18 +208,24 @@ def analog_servo(plant: PlantModel, pd: MotorPDConfig,
         a[:n, n:] = np.outer(bv, v_o)
         a[n:, n:] = outer.a
         a[n:, :n] = np.outer(outer.b[:, 1], c[2]) + np.outer(outer.b[:, 2], c[0])
-        b = np.zeros((n + no, 2))
+        # inputs: r, tau_d, gauge noise n_g (N m, enters wherever G_coup is measured)
+        v_g = outer.d[0, 1] * gk + (1.0 / (pd.km * pd.nr) if pd.compensate_coupling else 0.0)
+        b = np.zeros((n + no, 3))
         b[:n, 0] = bv * v_r
         b[:n, 1] = plant.b[:, 1]
+        b[:n, 2] = bv * v_g
         b[n:, 0] = outer.b[:, 0]
+        b[n:, 2] = outer.b[:, 1]
         cc = np.zeros((c.shape[0] + 2, n + no))
         cc[:c.shape[0], :n] = c
         cc[-2, :n], cc[-2, n:] = v_x, v_o
         cc[-1, :n], cc[-1, n:] = th_x, th_o
-        d = np.zeros((c.shape[0] + 2, 2))
-        d[:c.shape[0]] = plant.d
+        d = np.zeros((c.shape[0] + 2, 3))
+        d[:c.shape[0], :2] = plant.d
         d[-2, 0] = v_r
+        d[-2, 2] = v_g
         d[-1, 0] = th_r
+        d[-1, 2] = outer.d[0, 1]
         init_map = np.zeros((n + no, 2))
         init_map[:n] = plant.init_map
         return replace(plant, a=a, b=b, c=cc, d=d, init_map=init_map,
@@ -252,7 +258,9 @@ class _AnalogNonlinear:
         pd = self.pd
         v = pd.nr * (pd.kpm * (u[..., 0] - x[..., 0]) - pd.kvm * x[..., 2])
         if pd.compensate_coupling:
-            g = self.plant.output(x, u)[..., 2]
+            g = self.plant.output(x, u[..., :2])[..., 2]
+            if u.shape[-1] > 2:
+                g = g + u[..., 2]
             v = v + g / (pd.km * pd.nr)
         return v
 
@@ -261,7 +269,7 @@ class _AnalogNonlinear:
         return self.plant.f(t, x, uu)
 
     def output(self, x: Array, u: Array) -> Array:
-        y = self.plant.output(x, u)
+        y = self.plant.output(x, u[..., :2])
         return np.concatenate([y, self._voltage(x, u)[..., None], u[..., :1]], axis=-1)
 
     def initial_state(self, theta_m: float = 0.0, theta_t: float | None = None) -> Array:
@@ -336,9 +344,9 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
         raise ConfigError(f"must be 'zoh' or 'exact', got {hold!r}", key='hold')
     exact = hold == 'exact'
     if exact and (inner_loop != 'analog' or not hasattr(controller, 'reference_taylor')
-                  or coulomb_torque):
-        raise ConfigError('the exact hold needs the analog inner loop, a feed-forward '
-                          '(open-loop) controller and no Coulomb friction', key='hold')
+                  or coulomb_torque or sensors.gauge.noise_std > 0):
+        raise ConfigError('the exact hold needs the analog inner loop, a linear controller, '
+                          'no Coulomb friction and no gauge noise', key='hold')
     n = int(round(duration / dt)) + 1
     t = np.arange(n) * dt
     bp = _BatchPlant(plist, batch, dt)
@@ -352,13 +360,15 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
         if x.shape[0] != batch:
             x = np.repeat(x, batch, axis=0)
     else:
-        x = np.broadcast_to(np.asarray(x0, dtype=float), (batch, plist[0].n_states)).copy()
+        x0a = np.asarray(x0, dtype=float)
+        x = np.broadcast_to(x0a, (batch, x0a.shape[-1])).copy()
     n_outer = getattr(plist[0], 'info', {}).get('outer_states', 0)
+    u = np.zeros((batch, 3 if inner_loop == 'analog' else 2))
     if x0 is not None and x.shape[1] < plist[0].n_states:
         x = np.concatenate([x, np.zeros((batch, plist[0].n_states - x.shape[1]))], axis=1)
     if n_outer:
         # outer-loop states at rest for the initial inputs (as the digital loop primes them)
-        y0 = bp.output(x, np.zeros((batch, 2)))
+        y0 = bp.output(x, np.zeros_like(u))
         r0 = np.broadcast_to(controller.reference_signal(reference.derivatives(0.0)), (batch,))
         u0 = np.stack([r0, y0[:, names.index('g_coup')], y0[:, 0]], axis=-1)
         x[:, -n_outer:] = controller.steady_state(u0)
@@ -373,7 +383,7 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
     mg = np.empty((n, batch))
     logs: dict[str, list[Array]] = {}
     controller.reset(batch)
-    u = np.zeros((batch, 2))
+    u = np.zeros((batch, 3 if inner_loop == 'analog' else 2))
     i_g, i_w = names.index('g_coup'), names.index('omega_m')
     noise_std = sensors.gauge.noise_std
     for k in range(n):
@@ -388,6 +398,8 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
         ref_k = refs[k]
         if inner_loop == 'analog':
             u[:, 0] = controller.reference_signal(ref_k)
+            if noise is not None:
+                u[:, 2] = noise
             yv = bp.output(x, u)
             v_req = yv[:, -2]
             theta_rm = yv[:, -1]
@@ -438,3 +450,41 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
 def x_omega(bp: _BatchPlant, x: Array, u: Array, i_w: int) -> Array:
     """Motor velocity of every run (rad/s)."""
     return bp.output(x, u)[:, i_w]
+
+
+def digital_loop_matrix(plant: LinearModel, controller: Any) -> Array:
+    """Transition matrix of the sampled closed loop: ZOH plant, digital PD, outer loop.
+
+    State: plant state, previous motor angle (the PD's backward difference), outer-loop
+    state.  Ideal sensors, reference zero.  Its spectral radius < 1 means the digital
+    implementation (what runs on the ROS graph and the rig) is stable.
+    """
+    pd = controller.inner.config
+    ad, bd = plant.discretize(pd.dt)
+    c = plant.c
+    ao, bo, co, do = controller.outer.discretize(pd.dt)
+    n, no = plant.n_states, controller.outer.n
+    size = n + 1 + no
+    g_row = np.zeros(size)
+    g_row[:n] = c[2]
+    m_row = np.zeros(size)
+    m_row[:n] = c[0]
+    th_rm = do[0, 1] * g_row + do[0, 2] * m_row
+    th_rm[n + 1:] += co[0]
+    prev = np.zeros(size)
+    prev[n] = 1.0
+    v = pd.nr * (pd.kpm * (th_rm - m_row) - pd.kvm * (m_row - prev) / pd.dt)
+    if pd.compensate_coupling:
+        v = v + g_row / (pd.km * pd.nr)
+    mat = np.zeros((size, size))
+    mat[:n, :n] = ad
+    mat[:n] += np.outer(bd[:, 0], v)
+    mat[n] = m_row
+    mat[n + 1:, n + 1:] = ao
+    mat[n + 1:] += np.outer(bo[:, 1], g_row) + np.outer(bo[:, 2], m_row)
+    return mat
+
+
+def digital_spectral_radius(plant: LinearModel, controller: Any) -> float:
+    """Largest |eigenvalue| of :func:`digital_loop_matrix`."""
+    return float(np.max(np.abs(np.linalg.eigvals(digital_loop_matrix(plant, controller)))))

@@ -5,7 +5,9 @@ from flexarm_core.control.base import (build_controller, Controller, CONTROLLERS
 from flexarm_core.control.motor import (gains_from_a, gains_from_budget, MotorGains, MotorPD,
                                         MotorPDController)
 from flexarm_core.control.open_loop import OpenLoopController
+from flexarm_core.control.pid import PidController
+from flexarm_core.control.robust import RobustController
 
 __all__ = ['CONTROLLERS', 'Controller', 'Measurement', 'MotorGains', 'MotorPD',
-           'MotorPDController', 'OpenLoopController', 'build_controller', 'gains_from_a',
-           'gains_from_budget', 'register']
+           'MotorPDController', 'OpenLoopController', 'PidController', 'RobustController',
+           'build_controller', 'gains_from_a', 'gains_from_budget', 'register']
