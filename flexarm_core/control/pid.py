@@ -4,12 +4,15 @@
 tip-position loop (at rest theta_m = Kpe theta_rt, so the DC gain is Kpe = 0.85, not 1) and
 probably lost terms in the text dump.  flexarm reconstructs it as a PD on the tip error
 e = theta_rt - theta_te with theta_te = theta_m - G_coup/c_e (2.68) and the reference fed
-forward (unit DC gain through M(s)):
+forward (unit DC gain through M(s)) and the derivative on the tip estimate only, as the
+printed law takes it on the measured torque:
 
-    PD  (4.36):  theta_rm = theta_rt + Kpe e + Kve e'
-    PID (4.37):  theta_rm = theta_rt + Kp e + Kv e' + Ki integral(e)
+    PD  (4.36):  theta_rm = theta_rt + Kpe e - Kve theta_te'
+    PID (4.37):  theta_rm = theta_rt + Kp e - Kv theta_te' + Ki integral(e)
 
 with the derivative realised as Kve s / (1 + tau s) (tau small, default the sample time).
+This is also the PD of chapter 5: with the gains of Table 5.6 it gives Mp = 0 and the same
+settling time for every payload of the carbon rig (tested), which the other readings do not.
 Closed on the single-mass model with exact parameters,
 
     PD:  (s^2 + w0^2)(1 + a s)^2 + w0^2 (Kpe + Kve s) = 0
@@ -66,7 +69,9 @@ class PidConfig:
         e = np.array([1.0, 1.0 / self.c_e, -1.0])
         blocks = [(tf_block([1.0], [1.0]), np.array([1.0, 0.0, 0.0]) + self.kp * e)]
         if self.kv:
-            blocks.append((tf_block([self.kv, 0.0], [self.tau, 1.0]), e))
+            # -Kv d/dt theta_te = Kv s (G_coup / c_e - theta_m)
+            te = np.array([0.0, 1.0 / self.c_e, -1.0])
+            blocks.append((tf_block([self.kv, 0.0], [self.tau, 1.0]), te))
         if self.ki:
             blocks.append((tf_block([self.ki], [1.0, 0.0]), e))
         return combine(blocks)
