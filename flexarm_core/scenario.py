@@ -4,6 +4,7 @@ Keys (all SI)::
 
     platform: carbon_fibre          # name in config/platforms or a path
     km: platform                    # plant motor constant: platform | thesis | N m/V
+    v_max: 2.0                      # optional override of the command range (V)
     payload: 0.06082                # kg, default the platform's nominal
     model: {type: single_mass}      # see flexarm_core.models.MODEL_TYPES
     sample_time: 0.002              # s
@@ -14,6 +15,7 @@ Keys (all SI)::
     sensors: {encoder: true, gauge_offset: 0.0}
     initial: {deflection: 0.0}      # initial tip deflection theta_t - theta_m (rad)
     batch: 1                        # runs with independent noise
+    payloads: [0.02, 0.06]          # optional sweep: len(payloads) x batch runs
     hold: zoh                       # zoh | exact (analog inner loop, open-loop controller)
 
 ``--set KEY=VALUE`` (dotted keys) overrides any field; values are parsed as YAML.
@@ -44,7 +46,7 @@ from flexarm_core.validate import as_float, check_keys, non_negative, positive
 
 TOP_KEYS = {'name', 'description', 'platform', 'km', 'payload', 'model', 'sample_time',
             'duration', 'reference', 'controller', 'noise', 'sensors', 'initial', 'batch',
-            'hold'}
+            'hold', 'payloads', 'v_max'}
 REQUIRED = {'platform', 'duration', 'reference', 'controller'}
 
 
@@ -78,6 +80,28 @@ class Scenario:
     source: str | None = None
     name: str = ''
     extra: dict[str, Any] = field(default_factory=dict)
+    batch_payloads: tuple[float, ...] = ()
+
+    @property
+    def runs(self) -> int:
+        """Runs simulated: batch, or len(payloads) x batch for a payload sweep."""
+        return self.batch * max(1, len(self.batch_payloads))
+
+    def run_payloads(self) -> list[float]:
+        """True payload of every run (kg), payload-major."""
+        if not self.batch_payloads:
+            return [self.payload] * self.batch
+        return [m for m in self.batch_payloads for _ in range(self.batch)]
+
+    def build_plants(self) -> list[PlantModel]:
+        """One plant per run of a payload sweep."""
+        cache: dict[float, PlantModel] = {}
+        out = []
+        for m in self.run_payloads():
+            if m not in cache:
+                cache[m] = self.build_plant(m)
+            out.append(cache[m])
+        return out
 
     @property
     def model_spec(self) -> dict[str, Any]:
@@ -123,8 +147,9 @@ class Scenario:
         if self.initial_deflection:
             x0 = plant.initial_state(ref.start, ref.start + self.initial_deflection)
         act = self.platform.actuator
-        res = simulate(plant, ctrl, ref, self.duration, self.sample_time, self.sensors(),
-                       act.v_max, batch=self.batch, inner_loop=self.inner_loop,
+        res = simulate(self.build_plants() if self.batch_payloads else plant, ctrl, ref,
+                       self.duration, self.sample_time, self.sensors(),
+                       act.v_max, batch=self.runs, inner_loop=self.inner_loop,
                        coulomb_torque=act.coulomb * act.nr, x0=x0,
                        log=getattr(ctrl, 'log_values', None),
                        hold=str(self.data.get('hold', 'zoh')))
@@ -201,6 +226,10 @@ def scenario_from_dict(data: dict[str, Any], source: str | None = None,
         platform = platform.with_km(platform.actuator.km_thesis)
     elif km_sel != 'platform':
         platform = platform.with_km(positive(km_sel, 'km', source))
+    if 'v_max' in data:
+        from dataclasses import replace as _replace
+        platform = _replace(platform, actuator=_replace(
+            platform.actuator, v_max=positive(data['v_max'], 'v_max', source)))
     hold = data.get('hold', 'zoh')
     if hold not in ('zoh', 'exact'):
         raise ConfigError(f"must be 'zoh' or 'exact', got {hold!r}", source, 'hold')
@@ -231,6 +260,10 @@ def scenario_from_dict(data: dict[str, Any], source: str | None = None,
     batch = data.get('batch', 1)
     if not isinstance(batch, int) or isinstance(batch, bool) or batch < 1:
         raise ConfigError(f'must be an integer >= 1, got {batch!r}', source, 'batch')
+    sweep = data.get('payloads') or []
+    if not isinstance(sweep, list):
+        raise ConfigError('expected a list of payloads (kg)', source, 'payloads')
+    sweep_t = tuple(positive(m, f'payloads[{i}]', source) for i, m in enumerate(sweep))
     sc = Scenario(data=data, platform=platform, payload=payload, sample_time=dt,
                   duration=duration, noise_std=std, seed=seed, batch=batch,
                   encoder=bool(sens.get('encoder', True)),
@@ -239,7 +272,7 @@ def scenario_from_dict(data: dict[str, Any], source: str | None = None,
                   initial_deflection=as_float(init.get('deflection', 0.0),
                                               'initial.deflection', source),
                   source=source, name=str(data.get('name', Path(source).stem if source
-                                                   else '')))
+                                                   else '')), batch_payloads=sweep_t)
     # build everything once so that a bad model, reference or controller fails now
     plant = sc.build_plant()
     ref = sc.build_reference()

@@ -1,5 +1,6 @@
 """Controllers: one interface (:class:`Controller`), a name -> class registry."""
 
+from flexarm_core.control.adaptive import AdaptiveController
 from flexarm_core.control.base import (build_controller, Controller, CONTROLLERS, Measurement,
                                        register)
 from flexarm_core.control.motor import (gains_from_a, gains_from_budget, MotorGains, MotorPD,
@@ -8,6 +9,6 @@ from flexarm_core.control.open_loop import OpenLoopController
 from flexarm_core.control.pid import PidController
 from flexarm_core.control.robust import RobustController
 
-__all__ = ['CONTROLLERS', 'Controller', 'Measurement', 'MotorGains', 'MotorPD',
-           'MotorPDController', 'OpenLoopController', 'PidController', 'RobustController',
+__all__ = ['AdaptiveController', 'CONTROLLERS', 'Controller', 'Measurement', 'MotorGains',
+           'MotorPD', 'MotorPDController', 'OpenLoopController', 'PidController', 'RobustController',
            'build_controller', 'gains_from_a', 'gains_from_budget', 'register']

@@ -5,8 +5,12 @@ continuous state space (the transfer functions the thesis writes), where ``r`` i
 *reference signal* computed from the tip reference's analytic derivatives (the reference
 itself, an inverted reference (3.6)/(3.8), or an offline-filtered one, Fig. 4.16).
 
-* Digitally (ROS graph, rig) the block is discretised exactly by zero-order hold at the
-  sample time: the measurements are sampled and held, so ZOH is the exact equivalent.
+* Digitally (ROS graph, rig) the block is discretised by the triangle-hold (first-order
+  hold) equivalent, computed exactly with a matrix exponential: the controller sees its
+  inputs as piecewise linear between samples, so a derivative filter s/(1 + tau s) becomes
+  the backward difference for tau -> 0 and the lead filter of (4.32) keeps a sane gain
+  when delta < T.  (The step-invariant ZOH equivalent would turn s/(1 + tau s) with
+  tau << T into (x_k - x_{k-1})/tau, a gain T/tau too large.)
 * In ``analog`` simulation the block is closed around the plant in continuous time together
   with the motor servo, reproducing the thesis' continuous simulations.
 """
@@ -43,15 +47,23 @@ class LinearOuterLoop:
         return self.a.shape[0]
 
     def discretize(self, dt: float) -> tuple[Array, Array, Array, Array]:
-        """Exact ZOH equivalent ``(Ad, Bd, C, D)`` at ``dt`` (s)."""
+        """Triangle-hold equivalent ``(Ad, Bd, Cd, Dd)`` at ``dt`` (s), causal form.
+
+        With x_{k+1} = Phi x_k + G1 u_k + G2 (u_{k+1} - u_k) (input linear over the sample)
+        and xi = x - G2 u: xi_{k+1} = Phi xi_k + (Phi G2 + G1 - G2) u_k,
+        y_k = C xi_k + (C G2 + D) u_k (Franklin, Powell & Workman).
+        """
         n = self.n
         if n == 0:
             return self.a, self.b, self.c, self.d
-        big = np.zeros((n + 3, n + 3))
+        m = self.b.shape[1]
+        big = np.zeros((n + 2 * m, n + 2 * m))
         big[:n, :n] = self.a
-        big[:n, n:] = self.b
+        big[:n, n:n + m] = self.b
+        big[n:n + m, n + m:] = np.eye(m) / dt
         e = expm(big * dt)
-        return e[:n, :n], e[:n, n:], self.c, self.d
+        phi, g1, g2 = e[:n, :n], e[:n, n:n + m], e[:n, n + m:]
+        return phi, phi @ g2 + g1 - g2, self.c, self.c @ g2 + self.d
 
     def poles(self) -> Array:
         """Controller poles (rad/s)."""
@@ -173,11 +185,21 @@ class LinearController(Controller):
             return out
         u = np.stack([r, meas.g_coup, meas.theta_m], axis=-1)
         if not getattr(self, '_primed', False):
-            self._x = self.steady_state(u)
+            self._x = self._steady_xi(u)
             self._primed = True
         y = self._x @ self._cd.T + u @ self._dd.T
         self._x = self._x @ self._ad.T + u @ self._bd.T
         return y[:, 0]
+
+    def _steady_xi(self, u: Array) -> Array:
+        """Discrete state (xi) at rest for constant inputs ``u`` (B, 3)."""
+        n = self.outer.n
+        if n == 0:
+            return np.zeros((u.shape[0], 0))
+        lhs = np.eye(n) - self._ad
+        if np.linalg.matrix_rank(lhs) < n:
+            return np.zeros((u.shape[0], n))
+        return np.linalg.solve(lhs, (u @ self._bd.T).T).T
 
     def steady_state(self, u: Array) -> Array:
         """Controller state at rest for constant inputs ``u`` (B, 3) (no start-up kick)."""

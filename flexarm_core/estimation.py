@@ -1,0 +1,323 @@
+"""Online payload estimation, chapter 5, and the tip estimate (2.68).
+
+General estimator (5.4)-(5.5): with the beam written as (5.1),
+theta_t = g11 theta_m + g12 F_t, G_coup = g21 theta_m + g22 F_t, and the inertial tip force
+F_t = -m l s^2 theta_t (5.2),
+
+    m = N(s) / D(s),   N = g21 theta_m - G_coup,
+                       D = l s^2 ((g11 g22 - g12 g21) theta_m + g12 G_coup)       (5.5)
+
+(after clearing the common denominators).  Forms provided:
+
+* single mass (5.30): N = G_coup, D = l^2 s^2 (theta_m - G_coup / c);
+* two masses (5.33), interior mass m1 at l/2 (massless tip), w^2 = E I/(2 m1 l^3): re-derived
+  (sympy) as N = (s^2 + 48 w^2) G_coup - (6 E I / l) s^2 theta_m,
+  D = l^2 s^2 ((s^2 + 96 w^2)/2 theta_m - l (7 s^2 + 1536 w^2)/(96 E I) G_coup),
+  which tends to (5.30) as m1 -> 0.  (The printed (5.31)-(5.33) are garbled in the dump.)
+
+Filtering (5.34)-(5.37): N and D are multiplied by F(s) = (wf/(s + wf))^r (r = the highest
+power of s, 2 for (5.30)), discretised as F(z) = ((1 - e^{-wf T}) z/(z - e^{-wf T}))^r and
+s -> (1 - z^-1)/T (5.37).  THESIS-NOTES: the gain of (5.41) is (1 - e^{-wf T})^2 = 3.92e-4 at
+wf = 10 rad/s, T = 2 ms, and (5.37) has (z - 1)^2 in its numerator.  The backward differences
+of order j lag by j/2 samples; every term is delayed to the lag of the highest order, so N
+and D describe the same instant (THESIS-NOTES: without it the estimate is biased by +2..+7 %).
+
+Acceptance (section 5.5.1): running mean and standard deviation of the last ``window``
+estimates, accept when std < sigma_m (``rule='printed'``; initial mean and std -2 kg).  Under
+gauge noise the printed rule rarely accepts heavy payloads (THESIS-NOTES), so the default
+``rule='relative'`` accepts when std < rel_tol x |mean|.  Samples whose |D| is below
+``den_fraction`` x the largest |D| seen (zero crossings of the tip acceleration) or that are
+not finite are skipped and counted.  Beam-mass correction: m = m_e - m_b/4.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from flexarm_core.errors import ConfigError
+from flexarm_core.validate import non_negative, positive
+
+Array = NDArray[np.float64]
+
+
+def tip_estimate(theta_m: ArrayLike, g_coup: ArrayLike, stiffness: float) -> Array:
+    """theta_te = theta_m - G_coup / c (2.68), rad."""
+    return np.asarray(theta_m, dtype=float) - np.asarray(g_coup, dtype=float) / positive(
+        stiffness, 'stiffness')
+
+
+@dataclass(frozen=True)
+class EstimatorModel:
+    """N = sum_j (a_m[j] theta_m + a_g[j] G) s^j and D likewise (ascending powers of s)."""
+
+    name: str
+    a_m: tuple[float, ...]
+    a_g: tuple[float, ...]
+    b_m: tuple[float, ...]
+    b_g: tuple[float, ...]
+
+    @property
+    def order(self) -> int:
+        """Highest power of s in N or D."""
+        return max(len(self.a_m), len(self.a_g), len(self.b_m), len(self.b_g)) - 1
+
+    @classmethod
+    def single_mass(cls, length: float, stiffness: float) -> 'EstimatorModel':
+        """(5.30): m = G / (l^2 s^2 (theta_m - G/c))."""
+        l2 = positive(length, 'length') ** 2
+        c = positive(stiffness, 'stiffness')
+        return cls('single_mass', (0.0,), (1.0,), (0.0, 0.0, l2), (0.0, 0.0, -l2 / c))
+
+    @classmethod
+    def two_mass(cls, ei: float, length: float, m1: float) -> 'EstimatorModel':
+        """(5.33) re-derived, interior mass m1 (kg) at l/2, see the module docstring."""
+        ell = positive(length, 'length')
+        ei = positive(ei, 'ei')
+        w2 = ei / (2 * positive(m1, 'm1') * ell ** 3)
+        l2 = ell ** 2
+        a_m = (0.0, 0.0, -6 * ei / ell)
+        a_g = (48 * w2, 0.0, 1.0)
+        b_m = (0.0, 0.0, l2 * 96 * w2 / 2, 0.0, l2 / 2)
+        k = l2 * ell / (96 * ei)
+        b_g = (0.0, 0.0, -k * 1536 * w2, 0.0, -k * 7)
+        return cls('two_mass', a_m, a_g, b_m, b_g)
+
+
+@dataclass(frozen=True)
+class EstimatorConfig:
+    """Estimator settings (SI).
+
+    Attributes
+    ----------
+    dt : float
+        Sample time (s).
+    wf : float or None
+        Filter cut-off (rad/s); None = no filter.
+    window : int
+        Estimates in the running window (j).
+    sigma_m : float
+        Printed acceptance threshold on the std (kg).
+    rule : str
+        ``'relative'`` (default) or ``'printed'``.
+    rel_tol : float
+        Relative threshold of the relative rule (-).
+    den_fraction : float
+        Skip samples with |D| below this fraction of the largest |D| seen (-).
+    beam_mass : float
+        Subtract beam_mass / 4 from accepted estimates (kg) (5.5.1); 0 = off.
+    initial : float
+        Mean and std reported before the window is full (kg), -2 as in the thesis.
+    """
+
+    dt: float
+    wf: float | None = None
+    window: int = 100
+    sigma_m: float = 1e-3
+    rule: str = 'relative'
+    rel_tol: float = 0.15
+    den_fraction: float = 0.1
+    beam_mass: float = 0.0
+    initial: float = -2.0
+
+    def __post_init__(self) -> None:
+        positive(self.dt, 'estimator.dt')
+        if self.wf is not None:
+            positive(self.wf, 'estimator.wf')
+        if isinstance(self.window, bool) or int(self.window) != self.window or self.window < 2:
+            raise ConfigError(f'must be an integer >= 2, got {self.window!r}',
+                              key='estimator.window')
+        positive(self.sigma_m, 'estimator.sigma_m')
+        positive(self.rel_tol, 'estimator.rel_tol')
+        if self.rule not in ('relative', 'printed'):
+            raise ConfigError(f"must be 'relative' or 'printed', got {self.rule!r}",
+                              key='estimator.rule')
+        if not 0.0 <= self.den_fraction < 1.0:
+            raise ConfigError(f'must be in [0, 1), got {self.den_fraction!r}',
+                              key='estimator.den_fraction')
+        non_negative(self.beam_mass, 'estimator.beam_mass')
+
+
+def default_wf(omega_max: float) -> float:
+    """"Half a decade above the highest natural frequency": wf = sqrt(10) w_max (rad/s)."""
+    return math.sqrt(10.0) * positive(omega_max, 'omega_max')
+
+
+@dataclass
+class EstimatorState:
+    """What :meth:`PayloadEstimator.update` returns (arrays of shape (B,)).
+
+    ``estimate`` is the raw m_k (nan when the sample was skipped); ``mean``/``std`` the window
+    statistics; ``accepted`` latches True; ``payload`` the accepted value (corrected), nan
+    until accepted; ``time_accepted`` (s) nan until accepted; ``skipped`` counts by reason.
+    """
+
+    estimate: Array
+    mean: Array
+    std: Array
+    accepted: NDArray[np.bool_]
+    payload: Array
+    time_accepted: Array
+    skipped: dict[str, Array] = field(default_factory=dict)
+
+
+class PayloadEstimator:
+    """Streaming estimator: ``update(theta_m, g_coup) -> EstimatorState`` per sample."""
+
+    def __init__(self, model: EstimatorModel, config: EstimatorConfig, batch: int = 1) -> None:
+        self.model = model
+        self.config = config
+        self.reset(batch)
+
+    def reset(self, batch: int | None = None) -> None:
+        """Forget everything (e.g. after a payload change)."""
+        if batch is not None:
+            self.batch = int(batch)
+        b = self.batch
+        cfg = self.config
+        self._k = 0
+        self._order = self.model.order
+        self._r = max(self._order, 1)
+        self._e = math.exp(-cfg.wf * cfg.dt) if cfg.wf is not None else 0.0
+        self._filt = None                 # (r, 2, B) cascade states for theta_m, G
+        self._hist = np.zeros((self._order + self._order // 2 + 1, 2, b))
+        self._n_hist = 0
+        self._dmax = np.zeros(b)
+        self._win = np.full((cfg.window, b), np.nan)
+        self._n_win = np.zeros(b, dtype=int)
+        self._pos = np.zeros(b, dtype=int)
+        self._accepted = np.zeros(b, dtype=bool)
+        self._payload = np.full(b, np.nan)
+        self._t_acc = np.full(b, np.nan)
+        self._skipped = {'non_finite': np.zeros(b, dtype=int),
+                         'small_denominator': np.zeros(b, dtype=int),
+                         'warm_up': np.zeros(b, dtype=int)}
+
+    def _filter(self, x: Array) -> Array:
+        if self.config.wf is None:
+            return x
+        e = self._e
+        if self._filt is None:
+            self._filt = np.repeat(x[None], self._r, axis=0)
+        y = x
+        for i in range(self._r):
+            self._filt[i] = e * self._filt[i] + (1 - e) * y
+            y = self._filt[i]
+        return y
+
+    def _combine(self, coeffs_m: tuple[float, ...], coeffs_g: tuple[float, ...]) -> Array:
+        """sum_j coef_j D^j x delayed to the lag of the highest order."""
+        hist = self._hist          # hist[i] = filtered (theta_m, G) i samples ago
+        jmax = self._order
+        out = np.zeros(self.batch)
+        dt = self.config.dt
+        for j in range(jmax + 1):
+            cm = coeffs_m[j] if j < len(coeffs_m) else 0.0
+            cg = coeffs_g[j] if j < len(coeffs_g) else 0.0
+            if cm == 0.0 and cg == 0.0:
+                continue
+            delay = (jmax - j) // 2
+            binom = [(-1) ** i * math.comb(j, i) for i in range(j + 1)]
+            diff = sum(w * hist[delay + i] for i, w in enumerate(binom)) / dt ** j
+            out = out + cm * diff[0] + cg * diff[1]
+        return out
+
+    def update(self, theta_m: ArrayLike, g_coup: ArrayLike, t: float | None = None
+               ) -> EstimatorState:
+        """Process one sample (rad, N m), batched (B,)."""
+        cfg = self.config
+        th = np.broadcast_to(np.asarray(theta_m, dtype=float), (self.batch,))
+        g = np.broadcast_to(np.asarray(g_coup, dtype=float), (self.batch,))
+        time = self._k * cfg.dt if t is None else float(t)
+        self._k += 1
+        finite = np.isfinite(th) & np.isfinite(g)
+        self._skipped['non_finite'] += ~finite
+        if self._n_hist:
+            prev = self._hist[0]
+            th = np.where(finite, th, prev[0] if cfg.wf is None else self._filt[-1, 0])
+            g = np.where(finite, g, prev[1] if cfg.wf is None else self._filt[-1, 1])
+        else:
+            th = np.where(finite, th, 0.0)
+            g = np.where(finite, g, 0.0)
+        xf = self._filter(np.stack([th, g]))
+        self._hist = np.roll(self._hist, 1, axis=0)
+        self._hist[0] = xf
+        self._n_hist += 1
+        est = np.full(self.batch, np.nan)
+        if self._n_hist >= self._hist.shape[0]:
+            num = self._combine(self.model.a_m, self.model.a_g)
+            den = self._combine(self.model.b_m, self.model.b_g)
+            self._dmax = np.maximum(self._dmax, np.abs(den))
+            ok = finite & (np.abs(den) > cfg.den_fraction * self._dmax) & (self._dmax > 0)
+            self._skipped['small_denominator'] += finite & ~ok
+            with np.errstate(divide='ignore', invalid='ignore'):
+                est = np.where(ok, num / np.where(ok, den, 1.0), np.nan)
+            rows = np.nonzero(ok)[0]
+            self._win[self._pos[rows], rows] = est[rows]
+            self._pos[rows] = (self._pos[rows] + 1) % cfg.window
+            self._n_win[rows] = np.minimum(self._n_win[rows] + 1, cfg.window)
+        else:
+            self._skipped['warm_up'] += 1
+        return self._state(est, time)
+
+    def _state(self, est: Array, time: float) -> EstimatorState:
+        cfg = self.config
+        full = self._n_win >= cfg.window
+        if np.any(full):
+            with np.errstate(invalid='ignore'):
+                mean = np.where(full, np.mean(self._win, axis=0), cfg.initial)
+                std = np.where(full, np.std(self._win, axis=0), cfg.initial)
+        else:
+            mean = np.full(self.batch, cfg.initial)
+            std = np.full(self.batch, cfg.initial)
+        if cfg.rule == 'printed':
+            ok = full & (std < cfg.sigma_m)
+        else:
+            ok = full & (std < cfg.rel_tol * np.abs(mean))
+        corrected = mean - cfg.beam_mass / 4.0
+        ok = ok & (corrected > 0) & ~self._accepted
+        self._payload = np.where(ok, corrected, self._payload)
+        self._t_acc = np.where(ok, time, self._t_acc)
+        self._accepted = self._accepted | ok
+        return EstimatorState(estimate=est, mean=mean, std=std, accepted=self._accepted.copy(),
+                              payload=self._payload.copy(), time_accepted=self._t_acc.copy(),
+                              skipped={k: v.copy() for k, v in self._skipped.items()})
+
+
+def estimator_from_config(cfg: dict[str, Any], platform: Any, dt: float,
+                          payload_range: tuple[float, float] | None = None
+                          ) -> PayloadEstimator:
+    """Build the estimator of a scenario's ``estimator`` mapping.
+
+    Keys: ``model`` (single_mass | two_mass), ``wf`` (rad/s, ``auto`` = half a decade above
+    the highest natural frequency of the payload range, or null), ``window``, ``sigma_m``,
+    ``rule``, ``rel_tol``, ``den_fraction``, ``beam_correction`` (bool).
+    """
+    from flexarm_core.validate import check_keys
+    check_keys(cfg, {'model', 'wf', 'window', 'sigma_m', 'rule', 'rel_tol', 'den_fraction',
+                     'beam_correction'}, set(), 'estimator')
+    link = platform.link
+    kind = cfg.get('model', 'single_mass')
+    if kind == 'single_mass':
+        model = EstimatorModel.single_mass(link.length, link.stiffness)
+    elif kind == 'two_mass':
+        model = EstimatorModel.two_mass(link.ei, link.length, link.mass / 2)
+    else:
+        raise ConfigError(f"must be 'single_mass' or 'two_mass', got {kind!r}",
+                          key='estimator.model')
+    wf = cfg.get('wf', 'auto')
+    if wf == 'auto':
+        lo = (payload_range or (platform.payload.min, platform.payload.max))[0]
+        wf = default_wf(platform.omega0(lo))
+    ec = EstimatorConfig(dt=dt, wf=None if wf is None else float(wf),
+                         window=cfg.get('window', 100),
+                         sigma_m=float(cfg.get('sigma_m', 1e-3)),
+                         rule=str(cfg.get('rule', 'relative')),
+                         rel_tol=float(cfg.get('rel_tol', 0.15)),
+                         den_fraction=float(cfg.get('den_fraction', 0.1)),
+                         beam_mass=link.mass if cfg.get('beam_correction', False) else 0.0)
+    return PayloadEstimator(model, ec)

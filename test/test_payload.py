@@ -1,0 +1,165 @@
+"""Chapter 5: payload estimator and adaptive PD (Tables 5.1, 5.2, 5.4, 5.6, 5.7)."""
+
+import numpy as np
+import pytest
+
+from flexarm_core.control.adaptive import design_pd, interpolate_gains, TABLE_5_6
+from flexarm_core.control.pid import pd_characteristic
+from flexarm_core.errors import ConfigError
+from flexarm_core.estimation import (EstimatorConfig, EstimatorModel, PayloadEstimator,
+                                     tip_estimate)
+from flexarm_core.platforms import load_platform
+from flexarm_core.scenario import scenario_from_dict
+
+PAYLOADS = [0.02134, 0.06082, 0.09982, 0.15023, 0.19992]
+
+
+@pytest.fixture(scope='module')
+def carbon():
+    return load_platform('carbon_fibre')
+
+
+def _open_loop_ramp(m, model='single_mass', **extra):
+    sc = scenario_from_dict(dict(
+        platform='carbon_fibre', km='thesis', payload=m, model=dict(type=model, **extra),
+        sample_time=0.002, duration=1.0, reference=dict(type='ramp', target=5.0, slope=1.0),
+        controller=dict(type='motor_pd', a=0.02, compensate_coupling=True),
+        sensors={'encoder': False}))
+    return sc.run()[0]
+
+
+def _estimate(res, model, **cfg):
+    est = PayloadEstimator(model, EstimatorConfig(0.002, **cfg))
+    for k in range(len(res.t)):
+        st = est.update(res.measured_theta_m[:, k], res.measured_g_coup[:, k], res.t[k])
+    return st
+
+
+@pytest.mark.parametrize('m', PAYLOADS)
+def test_open_loop_ramp_estimates_each_payload_within_1_percent_before_04_s(carbon, m):
+    res = _open_loop_ramp(m)
+    model = EstimatorModel.single_mass(carbon.link.length, carbon.link.stiffness)
+    st = _estimate(res, model, rule='printed', window=40, sigma_m=1e-3)
+    assert st.accepted[0] and st.time_accepted[0] < 0.4
+    assert st.payload[0] == pytest.approx(m, rel=0.01)
+    filt = _estimate(res, model, rule='printed', window=40, sigma_m=1e-3, wf=10.0)
+    assert filt.accepted[0] and filt.time_accepted[0] < 0.4
+    assert filt.payload[0] == pytest.approx(m, rel=0.02)
+
+
+def test_two_mass_plant_with_the_corrected_single_mass_estimator(carbon):
+    model = EstimatorModel.single_mass(carbon.link.length, carbon.link.stiffness)
+    errors = []
+    for m in PAYLOADS:
+        res = _open_loop_ramp(m, model='two_mass')
+        st = _estimate(res, model, wf=10.0, beam_mass=carbon.link.mass)
+        assert st.accepted[0]
+        errors.append(st.payload[0] / m - 1)
+    # of the order of Table 5.2 (a few %), largest for the lightest payload
+    assert max(abs(e) for e in errors) < 0.1
+    assert abs(errors[0]) == max(abs(e) for e in errors)
+
+
+def test_two_mass_estimator_5_33_is_exact_on_the_two_mass_plant(carbon):
+    model = EstimatorModel.two_mass(carbon.link.ei, carbon.link.length, carbon.link.mass / 2)
+    for m in (0.02134, 0.19992):
+        res = _open_loop_ramp(m, model='two_mass')
+        st = _estimate(res, model, rule='printed', window=40, wf=30.0)
+        # the two-mass plant's tip carries m + m_b/4 (section 2.4.3)
+        assert st.payload[0] == pytest.approx(m + carbon.link.mass / 4, rel=0.02)
+
+
+def test_distributed_plant_with_the_single_mass_estimator(carbon):
+    model = EstimatorModel.single_mass(carbon.link.length, carbon.link.stiffness)
+    errors = []
+    for m in PAYLOADS:
+        res = _open_loop_ramp(m, model='distributed', modes=2)
+        st = _estimate(res, model, wf=10.0, beam_mass=carbon.link.mass)
+        assert st.accepted[0]
+        errors.append(st.payload[0] / m - 1)
+    assert max(abs(e) for e in errors) < 0.1
+
+
+def test_tip_estimate_is_2_68():
+    np.testing.assert_allclose(tip_estimate([0.5, 1.0], [0.1, -0.2], 2.0), [0.45, 1.1])
+
+
+def test_bad_estimator_settings_are_refused():
+    with pytest.raises(ConfigError, match=r'estimator\.window: must be an integer >= 2'):
+        EstimatorConfig(0.002, window=-3)
+    with pytest.raises(ConfigError, match=r'estimator\.sigma_m: must be > 0'):
+        EstimatorConfig(0.002, sigma_m=0.0)
+    with pytest.raises(ConfigError, match=r'estimator\.wf: must be > 0'):
+        EstimatorConfig(0.002, wf=-1.0)
+
+
+def test_nan_samples_are_skipped_and_counted_never_output(carbon):
+    model = EstimatorModel.single_mass(carbon.link.length, carbon.link.stiffness)
+    res = _open_loop_ramp(0.06082)
+    est = PayloadEstimator(model, EstimatorConfig(0.002, rule='printed', window=40))
+    for k in range(len(res.t)):
+        th = res.measured_theta_m[:, k].copy()
+        if k % 7 == 3:
+            th[:] = np.nan
+        st = est.update(th, res.measured_g_coup[:, k], res.t[k])
+        assert np.all(np.isfinite(st.mean)) and np.all(np.isfinite(st.std))
+        assert not np.any(st.accepted & ~(st.payload > 0))
+    assert st.skipped['non_finite'][0] == len([k for k in range(len(res.t)) if k % 7 == 3])
+    assert st.skipped['small_denominator'][0] > 0   # the start of the ramp: no acceleration
+
+
+def test_table_5_6_gains_give_no_overshoot_for_every_payload_and_the_design_is_close(carbon):
+    from scipy import signal
+    t = np.linspace(0, 6, 6001)
+    for m, kp, kv in TABLE_5_6:
+        w0 = carbon.omega0(m)
+        den = pd_characteristic(kp, kv, 0.02, w0)
+        _, y = signal.step(([1 + kp], den), T=t)
+        assert y.max() < 1 + 1e-4
+        kp_d, kv_d = design_pd(0.02, w0)
+        # the double-pole rule reproduces Table 5.6 within 4 % (1 % not reached, see docs)
+        assert kp_d == pytest.approx(kp, rel=0.04)
+        assert kv_d == pytest.approx(kv, rel=0.04)
+    kp, kv = interpolate_gains(0.08)
+    assert kp == pytest.approx(-0.7963 + (0.08 - 0.06082) / (0.09982 - 0.06082)
+                               * (-0.6697 + 0.7963))
+
+
+def _closed_loop(seeds, adapt=True, rule='relative', window=100):
+    sc = scenario_from_dict(dict(
+        platform='carbon_fibre', km='thesis', payload=0.06082, payloads=PAYLOADS,
+        batch=seeds, model={'type': 'single_mass'}, sample_time=0.002, duration=4.0,
+        v_max=20.0, reference=dict(type='step', target=1.0),
+        controller=dict(type='adaptive', a=0.02, compensate_coupling=True, adapt=adapt,
+                        estimator=dict(model='single_mass', wf=10.0, rule=rule,
+                                       window=window)),
+        noise={'strain_variance': 1e-5, 'seed': 11}))
+    res, metrics = sc.run()
+    return sc, res, metrics
+
+
+def test_adaptive_pd_over_200_noise_seeds_per_payload_meets_table_5_7():
+    sc, res, metrics = _closed_loop(200)
+    pl = np.array(sc.run_payloads())
+    acc = res.logs['payload'][:, -1]
+    t_acc = np.argmax(np.isfinite(res.logs['payload']), axis=1) * 0.002
+    for m in PAYLOADS:
+        sel = pl == m
+        a = acc[sel]
+        assert np.mean(np.isfinite(a) & (t_acc[sel] <= 1.0)) >= 0.99
+        assert abs(np.nanmean(a) / m - 1) < 0.10
+        assert np.nanmax(np.abs(a / m - 1)) < 0.25
+    # adaptive runs: no overshoot
+    assert np.max(metrics['overshoot']) < 0.01
+
+
+def test_nominal_pd_overshoots_about_14_percent_at_200_g_and_the_printed_rule_fails():
+    sc, res, metrics = _closed_loop(20, adapt=False)
+    pl = np.array(sc.run_payloads())
+    assert 0.10 < np.mean(metrics['overshoot'][pl == 0.19992]) < 0.20
+    sc, res, _ = _closed_loop(50, rule='printed', window=40)
+    pl = np.array(sc.run_payloads())
+    acc = np.isfinite(res.logs['payload'][:, -1])
+    rates = {m: float(np.mean(acc[pl == m])) for m in PAYLOADS}
+    assert rates[0.02134] > 0.9
+    assert all(rates[m] < 0.1 for m in PAYLOADS[1:])
