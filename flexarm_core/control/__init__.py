@@ -10,5 +10,6 @@ from flexarm_core.control.pid import PidController
 from flexarm_core.control.robust import RobustController
 
 __all__ = ['AdaptiveController', 'CONTROLLERS', 'Controller', 'Measurement', 'MotorGains',
-           'MotorPD', 'MotorPDController', 'OpenLoopController', 'PidController', 'RobustController',
-           'build_controller', 'gains_from_a', 'gains_from_budget', 'register']
+           'MotorPD', 'MotorPDController', 'OpenLoopController', 'PidController',
+           'RobustController', 'build_controller', 'gains_from_a', 'gains_from_budget',
+           'register']
