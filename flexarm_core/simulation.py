@@ -295,7 +295,7 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
              v_max: float, batch: int = 1, inner_loop: str = 'digital',
              coulomb_torque: float = 0.0, x0: Array | None = None,
              log: Callable[[Controller], dict[str, Array]] | None = None,
-             hold: str = 'zoh') -> SimulationResult:
+             hold: str = 'zoh', record: Sequence[str] | None = None) -> SimulationResult:
     """Run ``batch`` closed loops for ``duration`` seconds at sample time ``dt``.
 
     Parameters
@@ -327,6 +327,10 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
         the thesis' simulations: within each sample, split at the reference's breakpoints,
         theta_rm is the polynomial given by its Taylor coefficients and the response is
         computed exactly.
+    record : sequence of str, optional
+        Keep only these outputs (the command is always kept; the measured signals, the
+        requested command and the motor reference are dropped): for Monte-Carlo batches
+        whose full histories would not fit in memory.  Default: keep everything.
     """
     plist = [plants] if not isinstance(plants, (list, tuple)) else list(plants)
     if len(plist) > 1:
@@ -375,12 +379,15 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
     rng = np.random.default_rng(sensors.seed)
     refs = reference.derivatives(t)
     # time-major buffers: one contiguous row per sample
-    yall = np.empty((n, batch, len(names)))
+    keep = list(range(len(names))) if record is None else [names.index(r) for r in record]
+    full = record is None
+    nf = n if full else 1
+    yall = np.empty((n, batch, len(keep)))
     cmd = np.empty((n, batch))
-    req = np.empty((n, batch))
-    mref = np.empty((n, batch))
-    mth = np.empty((n, batch))
-    mg = np.empty((n, batch))
+    req = np.empty((nf, batch))
+    mref = np.empty((nf, batch))
+    mth = np.empty((nf, batch))
+    mg = np.empty((nf, batch))
     logs: dict[str, list[Array]] = {}
     controller.reset(batch)
     u = np.zeros((batch, 3 if inner_loop == 'analog' else 2))
@@ -410,12 +417,13 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
             v = np.clip(np.where(np.isfinite(v_req), v_req, 0.0), -v_max, v_max)
             u[:, 0] = v
             yv = y
-        yall[k] = yv
+        yall[k] = yv[:, keep] if not full else yv
         cmd[k] = v
-        req[k] = v_req
-        mref[k] = theta_rm if theta_rm is not None else np.nan
-        mth[k] = meas.theta_m
-        mg[k] = meas.g_coup
+        kk = k if full else 0
+        req[kk] = v_req
+        mref[kk] = theta_rm if theta_rm is not None else np.nan
+        mth[kk] = meas.theta_m
+        mg[kk] = meas.g_coup
         if log is not None:
             for key, val in log(controller).items():
                 logs.setdefault(key, []).append(np.broadcast_to(val, (batch,)).copy())
@@ -440,7 +448,7 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
             'reference_end': reference.end_time, 'target': reference.target,
             'start': reference.start}
     # (B, N) views of the time-major buffers (no copy)
-    out = {name: yall[:, :, j].T for j, name in enumerate(names)}
+    out = {names[i]: yall[:, :, j].T for j, i in enumerate(keep)}
     return SimulationResult(t=t, outputs=out, command=cmd.T, requested=req.T,
                             reference=refs, motor_reference=mref.T,
                             measured_theta_m=mth.T, measured_g_coup=mg.T,
