@@ -401,7 +401,7 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
         noise = rng.standard_normal(batch) * noise_std if noise_std > 0 else None
         raw = sensors.gauge.raw(y[:, i_g], noise)
         meas = Measurement(t=float(t[k]), theta_m=sensors.encoder.measure(y[:, 0]),
-                           g_coup=sensors.calibration.torque(raw))
+                           g_coup=sensors.calibration.torque(raw), theta_t=y[:, 1])
         ref_k = refs[k]
         if inner_loop == 'analog':
             u[:, 0] = controller.reference_signal(ref_k)

@@ -36,11 +36,15 @@ class Measurement:
         Encoder motor angle, link side (rad).
     g_coup : ndarray, shape (B,)
         Coupling torque from the strain gauges (N m).
+    theta_t : ndarray, shape (B,), optional
+        Tip angle from an external sensor (the thesis' camera system), offline only; None on
+        the ROS graph and the rig.
     """
 
     t: float
     theta_m: Array
     g_coup: Array
+    theta_t: Array | None = None
 
 
 class Controller(ABC):

@@ -8,11 +8,16 @@ where alpha, beta are (2.64)'s stiffness coefficients divided by m l^2 (2.65) an
 radius is rho_t = l cos(gamma d) (2.66).  ``v`` is the absolute tip velocity theta_t'
 (external friction, as (2.63) prints it) or the relative velocity d' (internal dissipation
 of the beam), selected by ``damping_mode`` (THESIS-NOTES: the relative reading reproduces
-chapter 6).  Since the payload's inertia about the hub is m rho_t^2 = m l^2 cos^2(gamma d),
-the torque the beam transmits (the coupling torque at the root) is
+chapter 6).  (2.67) is the payload's equation of motion with inertia m l^2, so the torque
+the beam transmits to it (the coupling torque at the root of a massless beam) is the whole
+torque of (2.67) on the payload:
 
-    G_coup = -m l^2 (alpha d + beta d^3)                    (absolute damping)
-    G_coup = -m l^2 (alpha d + beta d^3 + xi cos^2(gamma d) d')   (relative damping)
+    G_coup = -m l^2 (alpha d + beta d^3) / cos^2(gamma d)           (absolute damping)
+    G_coup = -m l^2 ((alpha d + beta d^3) / cos^2(gamma d) + xi d')   (relative damping)
+
+i.e. G_coup = m l^2 theta_t'' (+ m l^2 xi theta_t' for the external, absolute damping).  With
+this reading the integral of G_coup over a rest-to-rest move is zero (momentum balance),
+which is what makes the force waves of chapter 6 exact (THESIS-NOTES).
 
 and the motor obeys J theta_m'' = Km nr V + tau_d - nu theta_m' - G_coup (section 2.2).
 With beta = gamma = 0 this is the linear model (2.63) with w0^2 = alpha.
@@ -78,9 +83,9 @@ class NonlinearModel:
         acc_t = -(self.xi * vel + elastic / cos2)
         ml2 = self.payload * self.length ** 2
         if self.damping_mode == 'relative':
-            g = -ml2 * (elastic + self.xi * cos2 * vel)
+            g = -ml2 * (elastic / cos2 + self.xi * vel)
         else:
-            g = -ml2 * elastic
+            g = -ml2 * elastic / cos2
         return acc_t, g, cos2
 
     def f(self, t: float, x: Array, u: Array) -> Array:
