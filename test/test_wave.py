@@ -1,6 +1,5 @@
 """Chapter 6: wave-absorb and force-wave control, linear and nonlinear arms."""
 
-import numpy as np
 import pytest
 
 from flexarm_core.control.wave import WaveConfig

@@ -12,5 +12,5 @@ from flexarm_core.control.wave import WaveController
 
 __all__ = ['AdaptiveController', 'CONTROLLERS', 'Controller', 'Measurement', 'MotorGains',
            'MotorPD', 'MotorPDController', 'OpenLoopController', 'PidController',
-           'RobustController', 'WaveController', 'build_controller', 'gains_from_a', 'gains_from_budget',
-           'register']
+           'RobustController', 'WaveController', 'build_controller', 'gains_from_a',
+           'gains_from_budget', 'register']
