@@ -8,7 +8,15 @@ from setuptools import find_packages, setup
 package_name = 'flexarm_ros'
 
 NODES = [
-    # filled as nodes appear: ('plant_sim', 'flexarm_ros.nodes.plant_sim:main'), ...
+    ('plant_sim', 'flexarm_ros.nodes.plant_sim:main'),
+    ('strain_torque_estimator', 'flexarm_ros.nodes.strain_torque_estimator:main'),
+    ('payload_estimator', 'flexarm_ros.nodes.payload_estimator:main'),
+    ('trajectory_server', 'flexarm_ros.nodes.trajectory_server:main'),
+    ('open_loop_controller', 'flexarm_ros.nodes.controller:open_loop_main'),
+    ('pid_controller', 'flexarm_ros.nodes.controller:pid_main'),
+    ('robust_controller', 'flexarm_ros.nodes.controller:robust_main'),
+    ('adaptive_controller', 'flexarm_ros.nodes.controller:adaptive_main'),
+    ('wave_controller', 'flexarm_ros.nodes.controller:wave_main'),
 ]
 
 

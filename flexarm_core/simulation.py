@@ -83,8 +83,12 @@ class SimulationResult:
         return self.outputs['theta_m']
 
 
-class _BatchPlant:
-    """Stacks same-shape models so one matrix product advances every run."""
+class BatchPlant:
+    """Stacks same-shape models so one matrix product advances every run.
+
+    ``step(x, u)`` and ``output(x, u)`` with ``x: (B, n_x)``, ``u: (B, 2)``; plant_sim uses the
+    same object so that a run through the ROS graph rounds exactly like :func:`simulate`.
+    """
 
     def __init__(self, plants: Sequence[PlantModel], batch: int, dt: float) -> None:
         self.plants = list(plants)
@@ -98,15 +102,17 @@ class _BatchPlant:
             if len(shapes) != 1:
                 raise ConfigError('models of a batch must have the same number of states',
                                   key='model')
+            # contiguous copies, the same layout as LinearModel.stepper uses, so a run here
+            # and the same run in plant_sim round identically
             mats = [p.discretize(dt) for p in self.plants]
-            self.ad_t = np.stack([m[0].T for m in mats])
-            self.bd_t = np.stack([m[1].T for m in mats])
-            self.c_t = np.stack([p.c.T for p in self.plants])
-            self.d_t = np.stack([p.d.T for p in self.plants])
+            self.ad_t = np.stack([m[0].T.copy() for m in mats])
+            self.bd_t = np.stack([m[1].T.copy() for m in mats])
+            self.c_t = np.stack([p.c.T.copy() for p in self.plants])
+            self.d_t = np.stack([p.d.T.copy() for p in self.plants])
             self.kind = 'linear'
             if not self.per_run:
-                self.ad_t, self.bd_t = self.ad_t[0], self.bd_t[0]
-                self.c_t, self.d_t = self.c_t[0], self.d_t[0]
+                self.ad_t, self.bd_t = self.ad_t[0].copy(), self.bd_t[0].copy()
+                self.c_t, self.d_t = self.c_t[0].copy(), self.d_t[0].copy()
         elif all(isinstance(p, NonlinearModel) for p in self.plants):
             self.kind = 'nonlinear'
             if self.per_run:
@@ -352,8 +358,9 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
         raise ConfigError('the exact hold needs the analog inner loop, a linear controller, '
                           'no Coulomb friction and no gauge noise', key='hold')
     n = int(round(duration / dt)) + 1
-    t = np.arange(n) * dt
-    bp = _BatchPlant(plist, batch, dt)
+    # sample times from integer nanoseconds, exactly as the ROS graph stamps them
+    t = (np.arange(n) * int(round(dt * 1e9))) * 1e-9
+    bp = BatchPlant(plist, batch, dt)
     if exact and bp.kind != 'linear':
         raise ConfigError('the exact hold needs a linear model', key='hold')
     breaks = np.asarray(getattr(reference, 'breakpoints', []), dtype=float)
@@ -377,7 +384,8 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
         u0 = np.stack([r0, y0[:, names.index('g_coup')], y0[:, 0]], axis=-1)
         x[:, -n_outer:] = controller.steady_state(u0)
     rng = np.random.default_rng(sensors.seed)
-    refs = reference.derivatives(t)
+    # evaluated sample by sample, as a node does (vectorised pow may differ in the last bit)
+    refs = np.stack([reference.derivatives(float(tk)) for tk in t])
     # time-major buffers: one contiguous row per sample
     keep = list(range(len(names))) if record is None else [names.index(r) for r in record]
     full = record is None
@@ -455,7 +463,7 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
                             info=info, logs={k: np.stack(v, axis=1) for k, v in logs.items()})
 
 
-def x_omega(bp: _BatchPlant, x: Array, u: Array, i_w: int) -> Array:
+def x_omega(bp: BatchPlant, x: Array, u: Array, i_w: int) -> Array:
     """Motor velocity of every run (rad/s)."""
     return bp.output(x, u)[:, i_w]
 

@@ -1,0 +1,57 @@
+"""Command safety of the plant and the hardware bridge (not of the controllers).
+
+:class:`CommandGuard` turns a requested motor command into the applied one: non-finite
+commands and missing ones (watchdog) become 0 V and are counted, the rest is saturated to
++-v_max; while more than one node publishes commands, 0 V is applied.
+"""
+
+from __future__ import annotations
+
+import math
+
+from flexarm_core.validate import positive
+
+
+class CommandGuard:
+    """Saturation, NaN/inf rejection, watchdog and multiple-publisher refusal."""
+
+    def __init__(self, v_max: float) -> None:
+        self.v_max = positive(v_max, 'v_max')
+        self.non_finite = 0
+        self.saturated = 0
+        self.watchdog = 0
+        self.refused = 0
+        self.applied = 0
+        self.fault = ''
+
+    def apply(self, command: float | None) -> float:
+        """The voltage to apply for ``command`` (None: no fresh command -> 0 V)."""
+        if command is None:
+            return 0.0
+        if not math.isfinite(command):
+            self.non_finite += 1
+            self.fault = f'non-finite command refused ({self.non_finite} so far)'
+            return 0.0
+        self.applied += 1
+        if self.fault.startswith('watchdog') or self.fault.startswith('more than one'):
+            self.fault = ''           # commands resumed
+        if abs(command) > self.v_max:
+            self.saturated += 1
+            return math.copysign(self.v_max, command)
+        return float(command)
+
+    def watchdog_fault(self, timeout: float) -> None:
+        """Record a missing command."""
+        self.watchdog += 1
+        self.fault = f'watchdog: no command within {timeout:g} s ({self.watchdog} so far)'
+
+    def refuse_multiple(self, names: list[str]) -> None:
+        """Record a sample refused because several nodes publish commands."""
+        self.refused += 1
+        self.fault = f'more than one motor_command publisher: {", ".join(names)}'
+
+    def counters(self) -> dict[str, int]:
+        """Counts for diagnostics."""
+        return {'applied': self.applied, 'saturated': self.saturated,
+                'non_finite': self.non_finite, 'watchdog': self.watchdog,
+                'refused_multiple_publishers': self.refused}

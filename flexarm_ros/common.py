@@ -1,0 +1,100 @@
+"""Shared helpers of the flexarm nodes: time stamps, parameters, main()."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, Sequence
+
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+
+NS_PER_S = 1_000_000_000
+
+
+def to_stamp(t: float) -> tuple[int, int]:
+    """Seconds to (sec, nanosec), rounded to the nanosecond."""
+    ns = int(round(t * NS_PER_S))
+    return ns // NS_PER_S, ns % NS_PER_S
+
+
+def stamp_ns(stamp: Any) -> int:
+    """A builtin_interfaces/Time as integer nanoseconds (the key that matches samples)."""
+    return int(stamp.sec) * NS_PER_S + int(stamp.nanosec)
+
+
+def set_stamp(header: Any, t: float) -> None:
+    """Write t (s) into a std_msgs/Header stamp."""
+    header.stamp.sec, header.stamp.nanosec = to_stamp(t)
+
+
+def descriptor(description: str, lo: float | None = None, hi: float | None = None,
+               read_only: bool = False, integer: bool = False) -> ParameterDescriptor:
+    """ParameterDescriptor with a range when bounds are given."""
+    d = ParameterDescriptor(description=description, read_only=read_only)
+    if lo is not None and hi is not None:
+        if integer:
+            d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+        else:
+            d.floating_point_range = [FloatingPointRange(from_value=float(lo),
+                                                         to_value=float(hi), step=0.0)]
+    return d
+
+
+def declare_value(node: Node, name: str, value: Any, description: str,
+                  lo: float | None = None, hi: float | None = None,
+                  read_only: bool = False) -> Any:
+    """Declare ``name`` with a descriptor; returns the (possibly overridden) value."""
+    if isinstance(value, bool):
+        desc = descriptor(description, read_only=read_only)
+        desc.type = ParameterType.PARAMETER_BOOL
+    elif isinstance(value, int):
+        desc = descriptor(description, lo, hi, read_only, integer=True)
+    elif isinstance(value, float):
+        desc = descriptor(description, lo, hi, read_only)
+    else:
+        desc = descriptor(description, read_only=read_only)
+    return node.declare_parameter(name, value, desc).value
+
+
+def refuse(reason: str) -> SetParametersResult:
+    """A refused parameter change with its reason."""
+    return SetParametersResult(successful=False, reason=reason)
+
+
+def accept() -> SetParametersResult:
+    """An accepted parameter change."""
+    return SetParametersResult(successful=True)
+
+
+def finite(x: float) -> bool:
+    """True for a finite float."""
+    return isinstance(x, (int, float)) and math.isfinite(x)
+
+
+def spin_node(node_factory: Callable[[], Node], args: Sequence[str] | None = None,
+              loop: Callable[[Node, SingleThreadedExecutor], None] | None = None) -> int:
+    """The ros2/demos main(): init, spin, catch Ctrl-C/shutdown, destroy, try_shutdown."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = node_factory()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        if loop is not None:
+            loop(node, executor)
+        else:
+            while rclpy.ok():
+                executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            close = getattr(node, 'close', None)
+            if close is not None:
+                close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

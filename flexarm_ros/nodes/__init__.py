@@ -1,0 +1,1 @@
+"""The flexarm rclpy nodes (thin wrappers over flexarm_core)."""

@@ -1,0 +1,160 @@
+"""Controller nodes: one node class over the flexarm_core controller registry.
+
+Subscribes ``joint_states`` (motor), ``coupling_torque``, ``reference`` (see
+trajectory_server) and, for the adaptive controller, ``payload``; publishes
+``motor_command`` (std_msgs/Float64, V) once per sample, when the three stamped inputs of
+that sample have arrived (lockstep-safe).  Every key of the scenario's ``controller``
+mapping is a parameter; a change is validated by building the core configuration and takes
+effect at the next sample, or is refused with the core's reason (e.g. ``controller.mu: must
+be in (0, 1)``).
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+from geometry_msgs.msg import WrenchStamped
+import numpy as np
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, String
+
+from flexarm_core.control.base import Measurement
+from flexarm_core.errors import FlexarmError
+from flexarm_core.scenario import load_scenario
+from flexarm_ros.common import accept, declare_value, refuse, spin_node, stamp_ns
+from flexarm_ros.nodes.trajectory_server import derivatives_from_message
+
+DEFAULTS = {
+    'open_loop': {'type': 'open_loop', 'a': 0.00888, 'inversion': 'system',
+                  'compensate_coupling': True, 'km': 'thesis'},
+    'pid': {'type': 'pid', 'a': 0.02, 'kp': -0.7963, 'kv': 0.07447, 'ki': 0.0,
+            'compensate_coupling': True, 'km': 'thesis'},
+    'robust': {'type': 'robust', 'a': 0.02, 'beta': 0.03, 'mu': 0.85,
+               'compensate_coupling': True, 'km': 'thesis'},
+    'adaptive': {'type': 'adaptive', 'a': 0.02, 'compensate_coupling': True, 'km': 'thesis'},
+    'wave': {'type': 'wave', 'mode': 'force', 'a': 0.02, 'compensate_coupling': True,
+             'km': 'thesis'},
+}
+
+
+class ControllerNode(Node):
+    """A flexarm_core controller behind topics and parameters."""
+
+    def __init__(self, kind: str, **kwargs: Any) -> None:
+        super().__init__(f'{kind}_controller', **kwargs)
+        self.kind = kind
+        path = declare_value(self, 'scenario', '', 'scenario YAML; its controller mapping is '
+                             'used when its type matches this node', read_only=True)
+        self.scenario = load_scenario(path or None)
+        cfg = dict(self.scenario.data['controller'])
+        if cfg.get('type') != kind:
+            cfg = dict(DEFAULTS[kind])
+        if kind == 'adaptive':
+            cfg['estimator'] = None            # the payload comes from payload_estimator
+        self.cfg = cfg
+        for key, value in cfg.items():
+            if key in ('type', 'estimator', 'table') or value is None:
+                continue
+            cfg[key] = declare_value(self, key, value, f'controller {key} (see docs)')
+        self.ctrl = self._build(cfg)
+        self.add_on_set_parameters_callback(self._on_set)
+        rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub = self.create_publisher(Float64, 'motor_command', rel)
+        self.pub_status = self.create_publisher(String, '~/status', 10)
+        self.create_subscription(JointState, 'joint_states', self._on_js, rel)
+        self.create_subscription(WrenchStamped, 'coupling_torque', self._on_g, rel)
+        self.create_subscription(JointState, 'reference', self._on_ref, rel)
+        if kind == 'adaptive':
+            self.create_subscription(Float64, 'payload', self._on_payload, 10)
+        self._m: dict[int, float] = {}
+        self._g: dict[int, float] = {}
+        self._r: dict[int, list[float]] = {}
+        self.samples = 0
+
+    def _build(self, cfg: dict[str, Any]) -> Any:
+        sc = self.scenario
+        plant = sc.build_plant()
+        ctrl = sc.build_controller(plant) if cfg is sc.data['controller'] else None
+        if ctrl is None:
+            from flexarm_core.control import build_controller
+            from flexarm_core.scenario import ControllerContext
+            ctx = ControllerContext(sc.platform, sc.payload, sc.sample_time, plant,
+                                    sc.build_reference(), sc.source)
+            ctrl = build_controller(copy.deepcopy(cfg), ctx, sc.source)
+        ctrl.reset(1)
+        return ctrl
+
+    def _on_set(self, params: list[Any]) -> Any:
+        new = dict(self.cfg)
+        for p in params:
+            if p.name in new:
+                new[p.name] = p.value
+        if new == self.cfg:
+            return accept()
+        try:
+            fresh = self._build(new)
+        except FlexarmError as exc:
+            return refuse(str(exc))
+        if hasattr(self.ctrl, 'configure') and hasattr(fresh, 'config') and \
+                type(fresh) is type(self.ctrl):
+            self.ctrl.configure(fresh.config)
+            self.ctrl.inner.configure(fresh.inner.config)
+        else:
+            self.ctrl = fresh
+        self.cfg = new
+        return accept()
+
+    def _on_payload(self, msg: Float64) -> None:
+        self.ctrl.set_payload(float(msg.data))
+        st = String()
+        st.data = str(self.ctrl.status())
+        self.pub_status.publish(st)
+
+    def _on_js(self, msg: JointState) -> None:
+        if 'motor' in msg.name:
+            self._try(stamp_ns(msg.header.stamp), m=float(msg.position[msg.name.index('motor')]))
+
+    def _on_g(self, msg: WrenchStamped) -> None:
+        self._try(stamp_ns(msg.header.stamp), g=float(msg.wrench.torque.z))
+
+    def _on_ref(self, msg: JointState) -> None:
+        self._try(stamp_ns(msg.header.stamp), r=derivatives_from_message(msg))
+
+    def _try(self, key: int, m: float | None = None, g: float | None = None,
+             r: list[float] | None = None) -> None:
+        if m is not None:
+            self._m[key] = m
+        if g is not None:
+            self._g[key] = g
+        if r is not None:
+            self._r[key] = r
+        if key in self._m and key in self._g and key in self._r:
+            meas = Measurement(t=key * 1e-9, theta_m=np.array([self._m.pop(key)]),
+                               g_coup=np.array([self._g.pop(key)]))
+            ref = np.asarray(self._r.pop(key))
+            v = float(self.ctrl.command(meas, ref)[0])
+            out = Float64()
+            out.data = v
+            self.pub.publish(out)
+            self.samples += 1
+            for d in (self._m, self._g, self._r):
+                for old in [k for k in d if k < key]:
+                    del d[old]
+
+
+def make_main(kind: str) -> Any:
+    """Entry point factory for ``<kind>_controller``."""
+    def main(args: list[str] | None = None) -> int:
+        return spin_node(lambda: ControllerNode(kind), args)
+    main.__doc__ = f'Entry point of ``{kind}_controller``.'
+    return main
+
+
+open_loop_main = make_main('open_loop')
+pid_main = make_main('pid')
+robust_main = make_main('robust')
+adaptive_main = make_main('adaptive')
+wave_main = make_main('wave')

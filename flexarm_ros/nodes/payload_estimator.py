@@ -1,0 +1,117 @@
+"""payload_estimator: the chapter 5 estimator on ``joint_states`` + ``coupling_torque``.
+
+Publishes ``payload`` (std_msgs/Float64, kg) once per accepted estimate and ``payload/std``
+(kg) every sample (the window's standard deviation); ``~/reset`` (std_srvs/Trigger) starts a
+new estimation (e.g. after a payload change).  Parameters: ``wf`` (rad/s, 0 = no filter),
+``window``, ``rule`` (relative | printed), ``rel_tol``, ``sigma_m`` (kg),
+``beam_correction``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from geometry_msgs.msg import WrenchStamped
+import numpy as np
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
+
+from flexarm_core.errors import FlexarmError
+from flexarm_core.estimation import estimator_from_config
+from flexarm_core.scenario import load_scenario
+from flexarm_ros.common import accept, declare_value, refuse, spin_node, stamp_ns
+
+
+class PayloadEstimatorNode(Node):
+    """Streaming payload estimator node."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('payload_estimator', **kwargs)
+        path = declare_value(self, 'scenario', '', 'scenario YAML (platform, sample time)',
+                             read_only=True)
+        self.scenario = load_scenario(path or None)
+        self.cfg = {
+            'wf': declare_value(self, 'wf', 10.0, 'filter cut-off (rad/s); 0 = none', 0.0, 1e4),
+            'window': declare_value(self, 'window', 100, 'estimates in the window', 2, 100000),
+            'rule': declare_value(self, 'rule', 'relative', 'relative | printed'),
+            'rel_tol': declare_value(self, 'rel_tol', 0.15, 'relative acceptance threshold',
+                                     1e-6, 10.0),
+            'sigma_m': declare_value(self, 'sigma_m', 1e-3, 'printed threshold (kg)', 1e-9,
+                                     10.0),
+            'beam_correction': declare_value(self, 'beam_correction', False,
+                                             'subtract m_b/4 (5.5.1)'),
+        }
+        self.est = self._build(self.cfg)
+        self.add_on_set_parameters_callback(self._on_set)
+        rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub = self.create_publisher(Float64, 'payload', 10)
+        self.pub_std = self.create_publisher(Float64, 'payload/std', 10)
+        self.create_subscription(JointState, 'joint_states', self._on_js, rel)
+        self.create_subscription(WrenchStamped, 'coupling_torque', self._on_g, rel)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self._m: dict[int, float] = {}
+        self._g: dict[int, float] = {}
+        self._published = False
+
+    def _build(self, cfg: dict[str, Any]) -> Any:
+        c = dict(cfg)
+        c['wf'] = None if not c['wf'] else float(c['wf'])
+        return estimator_from_config(c, self.scenario.platform, self.scenario.sample_time)
+
+    def _on_set(self, params: list[Any]) -> Any:
+        new = dict(self.cfg)
+        for p in params:
+            if p.name in new:
+                new[p.name] = p.value
+        try:
+            est = self._build(new)
+        except FlexarmError as exc:
+            return refuse(str(exc))
+        self.cfg, self.est = new, est
+        self._published = False
+        return accept()
+
+    def _on_reset(self, _req: Any, resp: Any) -> Any:
+        self.est.reset()
+        self._published = False
+        resp.success = True
+        resp.message = 'estimator reset'
+        return resp
+
+    def _on_js(self, msg: JointState) -> None:
+        if 'motor' in msg.name:
+            key = stamp_ns(msg.header.stamp)
+            self._m[key] = float(msg.position[msg.name.index('motor')])
+            self._try(key)
+
+    def _on_g(self, msg: WrenchStamped) -> None:
+        key = stamp_ns(msg.header.stamp)
+        self._g[key] = float(msg.wrench.torque.z)
+        self._try(key)
+
+    def _try(self, key: int) -> None:
+        if key not in self._m or key not in self._g:
+            return
+        st = self.est.update(np.array([self._m.pop(key)]), np.array([self._g.pop(key)]),
+                             key * 1e-9)
+        std = Float64()
+        std.data = float(st.std[0])
+        self.pub_std.publish(std)
+        if st.accepted[0] and not self._published:
+            out = Float64()
+            out.data = float(st.payload[0])
+            self.pub.publish(out)
+            self._published = True
+            self.get_logger().info(f'payload {out.data:.5f} kg accepted at '
+                                   f'{st.time_accepted[0]:.3f} s')
+        for d in (self._m, self._g):
+            for old in [k for k in d if k < key]:
+                del d[old]
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``payload_estimator``."""
+    return spin_node(PayloadEstimatorNode, args)

@@ -1,0 +1,239 @@
+"""plant_sim: the simulated arm (any platform and model of flexarm_core).
+
+Publishes ``joint_states`` (joint ``motor``: encoder angle, rad), ``strain_gauge/raw``
+(geometry_msgs/WrenchStamped, torque.z = amplifier output in volts), ``ground_truth/
+joint_states`` (``motor``, ``tip`` and, for the nonlinear model, ``tip_radius`` in m as the
+third position) and ``/clock``; subscribes ``motor_command`` (std_msgs/Float64, V).
+
+Modes: ``lockstep`` publishes sample k and advances only when the command answering it has
+arrived (deterministic, as fast as the graph allows); ``realtime`` ticks at the sample time
+and applies the latest command.  Safety: saturation to +-v_max, non-finite commands refused
+and counted (0 V applied), a watchdog (no command within ``watchdog_timeout`` s -> 0 V and a
+diagnosed fault; recovery when commands resume), and refusal (0 V, error naming the nodes)
+while more than one node publishes ``motor_command``.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import WrenchStamped
+import numpy as np
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+from flexarm_core.safety import CommandGuard
+from flexarm_core.simulation import BatchPlant
+from flexarm_core.scenario import load_scenario
+from flexarm_ros.common import accept, declare_value, refuse, set_stamp, spin_node, to_stamp
+
+
+class PlantSim(Node):
+    """Simulated plant node."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('plant_sim', **kwargs)
+        path = declare_value(self, 'scenario', '', 'scenario YAML (platform, model, payload, '
+                             'sample time, noise); empty = the default scenario',
+                             read_only=True)
+        self.scenario = load_scenario(path or None)
+        sc = self.scenario
+        self.payload = declare_value(self, 'payload', float(sc.payload), 'tip payload (kg)',
+                                     1e-4, 100.0)
+        self.mode = declare_value(self, 'mode', 'lockstep', 'lockstep | realtime')
+        self.dt = declare_value(self, 'sample_time', float(sc.sample_time), 'sample time (s)',
+                                1e-4, 1.0, read_only=True)
+        self.duration = declare_value(self, 'duration', float(sc.duration),
+                                      'run length (s); 0 = run until stopped', 0.0, 1e6)
+        self.timeout = declare_value(self, 'watchdog_timeout', 0.5,
+                                     'wall time without a command before 0 V (s)', 1e-3, 60.0)
+        self.noise_std = declare_value(self, 'noise_std', float(sc.noise_std),
+                                       'strain-gauge noise as torque (N m)', 0.0, 1e3)
+        self.seed = declare_value(self, 'seed', int(sc.seed or 0), 'noise seed', 0, 2 ** 31)
+        self.record = declare_value(self, 'record_path', '', 'write the run (npz) here at '
+                                    'the end; empty = no file')
+        self.wait_for = declare_value(self, 'wait_for_subscribers', 1,
+                                      'lockstep: subscribers of joint_states to wait for', 0,
+                                      100)
+        self.add_on_set_parameters_callback(self._on_set)
+        self._build()
+        rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub_js = self.create_publisher(JointState, 'joint_states', rel)
+        self.pub_raw = self.create_publisher(WrenchStamped, 'strain_gauge/raw', rel)
+        self.pub_gt = self.create_publisher(JointState, 'ground_truth/joint_states', rel)
+        self.pub_clock = self.create_publisher(Clock, '/clock', rel)
+        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.pub_applied = self.create_publisher(Float64, 'motor_command/applied', rel)
+        self.sub_cmd = self.create_subscription(Float64, 'motor_command', self._on_cmd, rel)
+        self._cmd: float | None = None
+        self._last_cmd_wall = time.monotonic()
+        self.k = 0
+        self.log: dict[str, list[float]] = {'t': [], 'theta_m': [], 'theta_t': [],
+                                            'g_coup': [], 'command': []}
+
+    def _build(self) -> None:
+        sc = self.scenario
+        self.plant = sc.build_plant(self.payload)
+        self.batch_plant = BatchPlant([self.plant], 1, self.dt)   # the simulator's stepper
+        sens = sc.sensors()
+        self.encoder = sens.encoder
+        self.gauge = type(sens.gauge)(sens.gauge.gain, sens.gauge.offset, self.noise_std)
+        self.rng = np.random.default_rng(self.seed)
+        act = sc.platform.actuator
+        self.guard = CommandGuard(act.v_max)
+        self.coulomb = act.coulomb * act.nr
+        if not hasattr(self, 'x'):
+            ref = sc.build_reference()
+            self.x = self.plant.initial_state(ref.start)[None, :]
+            if sc.initial_deflection:
+                self.x = self.plant.initial_state(ref.start,
+                                                  ref.start + sc.initial_deflection)[None, :]
+
+    def _on_set(self, params: list[Any]) -> Any:
+        for p in params:
+            if p.name == 'payload':
+                if not p.value > 0:
+                    return refuse(f'payload must be > 0 kg, got {p.value}')
+                # the payload-change experiment: same state, new plant from the next sample
+                self.payload = float(p.value)
+                self.plant = self.scenario.build_plant(self.payload)
+                self.batch_plant = BatchPlant([self.plant], 1, self.dt)
+            elif p.name == 'mode' and p.value not in ('lockstep', 'realtime'):
+                return refuse(f"mode must be 'lockstep' or 'realtime', got {p.value!r}")
+            elif p.name == 'watchdog_timeout':
+                self.timeout = float(p.value)
+        return accept()
+
+    def _on_cmd(self, msg: Float64) -> None:
+        self._cmd = float(msg.data)
+        self._last_cmd_wall = time.monotonic()
+
+    # --- one sample -------------------------------------------------------------------
+    def publish_sample(self) -> None:
+        """Publish /clock and the sensor messages of sample k."""
+        t = (self.k * int(round(self.dt * 1e9))) * 1e-9
+        u0 = np.zeros((1, 2))
+        y = self.batch_plant.output(self.x, u0)
+        self._y = y
+        clock = Clock()
+        clock.clock.sec, clock.clock.nanosec = to_stamp(t)
+        self.pub_clock.publish(clock)
+        noise = self.rng.standard_normal(1) * self.noise_std if self.noise_std > 0 else None
+        raw = float(self.gauge.raw(y[:, 2], noise)[0])
+        js = JointState()
+        set_stamp(js.header, t)
+        js.name = ['motor']
+        js.position = [float(self.encoder.measure(y[:, 0])[0])]
+        self.pub_js.publish(js)
+        w = WrenchStamped()
+        set_stamp(w.header, t)
+        w.header.frame_id = 'strain_gauge'
+        w.wrench.torque.z = raw
+        self.pub_raw.publish(w)
+        gt = JointState()
+        set_stamp(gt.header, t)
+        gt.name = ['motor', 'tip'] + (['tip_radius'] if y.shape[1] > 5 and
+                                      'rho_t' in self.plant.output_names else [])
+        gt.position = [float(y[0, 0]), float(y[0, 1])] + (
+            [float(y[0, self.plant.output_names.index('rho_t')])] if len(gt.name) > 2 else [])
+        gt.velocity = [float(y[0, 3]), float(y[0, 4])] + ([0.0] if len(gt.name) > 2 else [])
+        gt.effort = [float(y[0, 2]), 0.0] + ([0.0] if len(gt.name) > 2 else [])
+        self.pub_gt.publish(gt)
+
+    def advance(self, command: float | None) -> float:
+        """Apply the guarded command over one sample; returns the applied voltage."""
+        pubs = self.get_publishers_info_by_topic(self.sub_cmd.topic_name)
+        if len(pubs) > 1:
+            names = sorted({f'{p.node_namespace.rstrip("/")}/{p.node_name}' for p in pubs})
+            self.guard.refuse_multiple(names)
+            self.get_logger().error(f'{len(pubs)} nodes publish motor_command ({", ".join(names)})'
+                                    ': applying 0 V', throttle_duration_sec=1.0)
+            v = 0.0
+        else:
+            v = self.guard.apply(command)
+        u = np.array([[v, 0.0]])
+        if self.coulomb:
+            u[0, 1] = -self.coulomb * np.sign(self._y[0, 3])
+        self.x = self.batch_plant.step(self.x, u)
+        t = (self.k * int(round(self.dt * 1e9))) * 1e-9
+        for key, val in (('t', t), ('theta_m', self._y[0, 0]), ('theta_t', self._y[0, 1]),
+                         ('g_coup', self._y[0, 2]), ('command', v)):
+            self.log[key].append(float(val))
+        applied = Float64()
+        applied.data = v
+        self.pub_applied.publish(applied)
+        self.k += 1
+        return v
+
+    def diagnose(self) -> None:
+        """Publish the safety counters on /diagnostics."""
+        arr = DiagnosticArray()
+        st = DiagnosticStatus()
+        st.name = f'{self.get_namespace().rstrip("/")}/plant_sim'
+        st.hardware_id = self.scenario.platform.name
+        g = self.guard
+        st.level = DiagnosticStatus.ERROR if g.fault else DiagnosticStatus.OK
+        st.message = g.fault or 'ok'
+        st.values = [KeyValue(key=k, value=str(v)) for k, v in g.counters().items()]
+        arr.status = [st]
+        self.pub_diag.publish(arr)
+
+    def close(self) -> None:
+        """Write the record file, if asked."""
+        if self.record:
+            np.savez(self.record, **{k: np.asarray(v) for k, v in self.log.items()},
+                     **{f'guard_{k}': v for k, v in self.guard.counters().items()})
+
+
+def _run(node: PlantSim, executor: Any) -> None:
+    n_steps = int(round(node.duration / node.dt)) + 1 if node.duration > 0 else None
+    if node.mode == 'lockstep':
+        # handshake: a command publisher and the sensor subscribers must be there, or the
+        # first samples would be lost
+        while rclpy.ok() and (node.count_publishers(node.sub_cmd.topic_name) < 1
+                              or node.pub_js.get_subscription_count() < node.wait_for):
+            executor.spin_once(timeout_sec=0.05)
+        time.sleep(0.2)
+        while rclpy.ok() and (n_steps is None or node.k < n_steps):
+            node._cmd = None
+            node.publish_sample()
+            start = time.monotonic()
+            while node._cmd is None and time.monotonic() - start < node.timeout:
+                executor.spin_once(timeout_sec=node.timeout)
+            if node._cmd is None:
+                node.guard.watchdog_fault(node.timeout)
+                node.get_logger().warn(f'no command within {node.timeout:g} s at sample '
+                                       f'{node.k}: applying 0 V', throttle_duration_sec=1.0)
+                node.diagnose()
+            node.advance(node._cmd)
+            if node.k % 500 == 0:
+                node.diagnose()
+        node.diagnose()
+        return
+    period = node.dt
+    nxt = time.monotonic()
+    while rclpy.ok() and (n_steps is None or node.k < n_steps):
+        node.publish_sample()
+        nxt += period
+        while True:
+            left = nxt - time.monotonic()
+            if left <= 0:
+                break
+            executor.spin_once(timeout_sec=left)
+        stale = time.monotonic() - node._last_cmd_wall > node.timeout
+        if stale and node._cmd is not None:
+            node.guard.watchdog_fault(node.timeout)
+        node.advance(None if stale else node._cmd)
+        if node.k % 250 == 0:
+            node.diagnose()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``plant_sim``."""
+    return spin_node(PlantSim, args, _run)

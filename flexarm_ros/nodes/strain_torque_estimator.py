@@ -1,0 +1,122 @@
+"""strain_torque_estimator: raw gauge volts -> coupling torque and tip estimate.
+
+Subscribes ``strain_gauge/raw`` (WrenchStamped, torque.z in V) and ``joint_states``
+(motor); publishes ``coupling_torque`` (WrenchStamped, torque.z in N m, same stamp) and
+``tip/joint_states`` (joint ``tip``: theta_te = theta_m - G/c (2.68)).  Calibration
+``gain`` (V per N m) and ``offset`` (V) default to the platform's gauge; the ``~/tare``
+service (std_srvs/Trigger) sets the offset to the mean of the last ``tare_samples`` raw
+readings, taken at rest.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Any
+
+from geometry_msgs.msg import WrenchStamped
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+
+from flexarm_core.scenario import load_scenario
+from flexarm_core.sensors import StrainCalibration
+from flexarm_ros.common import accept, declare_value, refuse, spin_node, stamp_ns
+
+
+class StrainTorqueEstimator(Node):
+    """Gauge calibration node."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('strain_torque_estimator', **kwargs)
+        path = declare_value(self, 'scenario', '', 'scenario YAML (platform)', read_only=True)
+        sc = load_scenario(path or None)
+        sens = sc.sensors()
+        gain = declare_value(self, 'gain', float(sens.calibration.gain),
+                             'gauge gain (V per N m)', 1e-9, 1e9)
+        offset = declare_value(self, 'offset', float(sens.calibration.offset),
+                               'gauge offset (V)', -1e3, 1e3)
+        self.stiffness = declare_value(self, 'stiffness', float(sc.platform.link.stiffness),
+                                       'beam stiffness c for (2.68) (N m/rad)', 1e-9, 1e9)
+        self.tare_n = declare_value(self, 'tare_samples', 100, 'samples averaged by ~/tare',
+                                    1, 100000)
+        self.cal = StrainCalibration(gain, offset)
+        self.add_on_set_parameters_callback(self._on_set)
+        rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub_g = self.create_publisher(WrenchStamped, 'coupling_torque', rel)
+        self.pub_tip = self.create_publisher(JointState, 'tip/joint_states', rel)
+        self.create_subscription(WrenchStamped, 'strain_gauge/raw', self._on_raw, rel)
+        self.create_subscription(JointState, 'joint_states', self._on_js, rel)
+        self.create_service(Trigger, '~/tare', self._on_tare)
+        self._raw: deque[float] = deque(maxlen=self.tare_n)
+        self._g: dict[int, float] = {}
+        self._m: dict[int, float] = {}
+
+    def _on_set(self, params: list[Any]) -> Any:
+        gain, offset = self.cal.gain, self.cal.offset
+        for p in params:
+            if p.name == 'gain':
+                if not p.value > 0:
+                    return refuse(f'gain must be > 0 V per N m, got {p.value}')
+                gain = float(p.value)
+            elif p.name == 'offset':
+                offset = float(p.value)
+            elif p.name == 'stiffness':
+                if not p.value > 0:
+                    return refuse(f'stiffness must be > 0 N m/rad, got {p.value}')
+                self.stiffness = float(p.value)
+        self.cal = StrainCalibration(gain, offset)
+        return accept()
+
+    def _on_tare(self, _req: Any, resp: Any) -> Any:
+        if not self._raw:
+            resp.success = False
+            resp.message = 'no raw gauge samples received yet'
+            return resp
+        self.cal = self.cal.tared(list(self._raw))
+        self.set_parameters([rclpy_param('offset', self.cal.offset)])
+        resp.success = True
+        resp.message = f'offset = {self.cal.offset:.6g} V from {len(self._raw)} samples'
+        return resp
+
+    def _on_raw(self, msg: WrenchStamped) -> None:
+        raw = float(msg.wrench.torque.z)
+        self._raw.append(raw)
+        g = float(self.cal.torque(raw))
+        out = WrenchStamped()
+        out.header = msg.header
+        out.header.frame_id = 'beam_root'
+        out.wrench.torque.z = g
+        self.pub_g.publish(out)
+        key = stamp_ns(msg.header.stamp)
+        self._g[key] = g
+        self._tip(key, msg.header)
+
+    def _on_js(self, msg: JointState) -> None:
+        if 'motor' not in msg.name:
+            return
+        key = stamp_ns(msg.header.stamp)
+        self._m[key] = float(msg.position[msg.name.index('motor')])
+        self._tip(key, msg.header)
+
+    def _tip(self, key: int, header: Any) -> None:
+        if key in self._g and key in self._m:
+            tip = JointState()
+            tip.header = header
+            tip.name = ['tip']
+            tip.position = [self._m.pop(key) - self._g.pop(key) / self.stiffness]
+            self.pub_tip.publish(tip)
+        for d in (self._g, self._m):
+            while len(d) > 200:
+                d.pop(next(iter(d)))
+
+
+def rclpy_param(name: str, value: float) -> Any:
+    """An rclpy Parameter (deferred import keeps the module light)."""
+    from rclpy.parameter import Parameter
+    return Parameter(name, Parameter.Type.DOUBLE, value)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``strain_torque_estimator``."""
+    return spin_node(StrainTorqueEstimator, args)

@@ -1,0 +1,175 @@
+"""The ROS 2 node graph: real rclpy processes over real DDS on a private domain."""
+
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from flexarm_core.scenario import load_scenario  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
+
+
+@pytest.fixture(scope='module')
+def ros_env():
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(100 + os.getpid() % 100)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env.setdefault('RCUTILS_LOGGING_BUFFERED_STREAM', '1')
+    old = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
+    os.environ.update({k: env[k] for k in old})
+    yield env
+    for k, v in old.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
+
+
+def _shm_clean(env):
+    """Remove the shared-memory files a SIGKILLed participant leaves (ROS-NOTES)."""
+    tool = Path(sys.executable).parent / 'fastdds'
+    if tool.exists():
+        subprocess.run([str(tool), 'shm', 'clean'], env=env, capture_output=True, timeout=30)
+
+
+class Graph:
+    """Processes started by a test, all ended by it."""
+
+    def __init__(self, env):
+        self.env = env
+        self.procs = []
+
+    def start(self, node, *params, ns='/flexarm'):
+        cmd = [sys.executable, '-m', 'flexarm_ros.cli', 'run', node, '--ros-args',
+               '-r', f'__ns:={ns}']
+        for p in params:
+            cmd += ['-p', p]
+        proc = subprocess.Popen(cmd, env=self.env, stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True)
+        self.procs.append(proc)
+        return proc
+
+    def stop(self):
+        for p in self.procs:
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in self.procs:
+            try:
+                p.wait(10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        self.procs = []
+
+
+@pytest.fixture()
+def graph(ros_env):
+    g = Graph(ros_env)
+    yield g
+    g.stop()
+
+
+def _lockstep_run(graph, out, controller='robust_controller', scenario=SCENARIO,
+                  extra=(), timeout=120):
+    graph.start('strain_torque_estimator', f'scenario:={scenario}')
+    graph.start('trajectory_server', f'scenario:={scenario}')
+    graph.start(controller, f'scenario:={scenario}')
+    plant = graph.start('plant_sim', f'scenario:={scenario}', f'record_path:={out}',
+                        'wait_for_subscribers:=2', *extra)
+    plant.wait(timeout)
+    graph.stop()
+    return np.load(out)
+
+
+def test_lockstep_graph_reproduces_flexarm_simulate_and_is_deterministic(graph, tmp_path):
+    first = _lockstep_run(graph, tmp_path / 'a.npz')
+    second = _lockstep_run(graph, tmp_path / 'b.npz')
+    res, _ = load_scenario(SCENARIO).run()
+    assert len(first['t']) == len(res.t)
+    np.testing.assert_allclose(first['theta_t'], res.theta_t[0], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(first['command'], res.command[0], rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(first['theta_t'], second['theta_t'])
+    assert int(first['guard_watchdog']) == 0
+
+
+def test_param_set_is_refused_with_the_bound_and_applied_when_valid(graph, ros_env):
+    graph.start('robust_controller', f'scenario:={SCENARIO}')
+
+    def cli(*args):
+        return subprocess.run([sys.executable, '-m', 'flexarm_ros.cli', 'param', *args,
+                               '--timeout', '20'], env=ros_env, capture_output=True,
+                              text=True, timeout=60)
+    bad = cli('set', '/flexarm/robust_controller', 'mu', '1.5')
+    assert bad.returncode == 1
+    assert 'mu' in bad.stderr and '(0, 1)' in bad.stderr
+    ok = cli('set', '/flexarm/robust_controller', 'mu', '0.8')
+    assert ok.returncode == 0, ok.stderr
+    got = cli('get', '/flexarm/robust_controller', 'mu')
+    assert got.stdout.strip() == '0.8'
+    low = cli('set', '/flexarm/robust_controller', 'beta', '0.01')
+    assert low.returncode == 1 and 'beta' in low.stderr and '>= a' in low.stderr
+
+
+def test_nan_commands_are_counted_and_never_applied(graph, ros_env, tmp_path):
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    out = tmp_path / 'nan.npz'
+    plant = graph.start('plant_sim', f'scenario:={SCENARIO}', f'record_path:={out}',
+                        'duration:=0.2', 'wait_for_subscribers:=1')
+    rclpy.init()
+    node = rclpy.create_node('nan_controller', namespace='/flexarm')
+    pub = node.create_publisher(Float64, 'motor_command', 50)
+
+    def answer(_msg):
+        m = Float64()
+        m.data = float('nan')
+        pub.publish(m)
+    node.create_subscription(JointState, 'joint_states', answer, 50)
+    try:
+        deadline = time.monotonic() + 60
+        while plant.poll() is None and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    plant.wait(10)
+    rec = np.load(out)
+    assert np.all(rec['command'] == 0.0)
+    assert int(rec['guard_non_finite']) == len(rec['t'])
+
+
+def test_two_controllers_at_once_are_refused(graph, tmp_path):
+    out = tmp_path / 'two.npz'
+    graph.start('robust_controller', f'scenario:={SCENARIO}')
+    graph.start('pid_controller', f'scenario:={SCENARIO}')
+    rec = _lockstep_run(graph, out, extra=('duration:=0.2', 'watchdog_timeout:=0.2'))
+    assert np.all(rec['command'] == 0.0)
+    assert int(rec['guard_refused_multiple_publishers']) == len(rec['t'])
+
+
+def test_watchdog_zeroes_the_command_when_the_controller_dies(graph, tmp_path):
+    out = tmp_path / 'wd.npz'
+    graph.start('strain_torque_estimator', f'scenario:={SCENARIO}')
+    graph.start('trajectory_server', f'scenario:={SCENARIO}')
+    ctrl = graph.start('robust_controller', f'scenario:={SCENARIO}')
+    plant = graph.start('plant_sim', f'scenario:={SCENARIO}', f'record_path:={out}',
+                        'mode:=realtime', 'duration:=4.0', 'watchdog_timeout:=0.05')
+    time.sleep(4.0)                  # discovery, then the manoeuvre is running
+    ctrl.kill()                      # the controller dies mid-manoeuvre (SIGKILL)
+    ctrl.wait()
+    _shm_clean(graph.env)
+    plant.wait(60)
+    rec = np.load(out)
+    assert int(rec['guard_watchdog']) > 0
+    # the last half second: nothing but 0 V applied
+    tail = rec['command'][rec['t'] > rec['t'][-1] - 0.5]
+    assert len(tail) > 100 and np.all(tail == 0.0)
