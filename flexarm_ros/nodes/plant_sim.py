@@ -29,8 +29,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from flexarm_core.safety import CommandGuard
-from flexarm_core.simulation import BatchPlant
 from flexarm_core.scenario import load_scenario
+from flexarm_core.simulation import BatchPlant
 from flexarm_ros.common import accept, declare_value, refuse, set_stamp, spin_node, to_stamp
 
 
