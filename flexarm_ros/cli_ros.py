@@ -91,8 +91,9 @@ def _launch(args: argparse.Namespace) -> int:
 def _launch_single(specs: list[dict[str, Any]], ns: str) -> int:
     """All nodes in one process and one executor (the plant drives the loop)."""
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
     from rclpy.parameter import Parameter
+    from flexarm_ros.common import make_executor
     from flexarm_ros.nodes import controller, payload_estimator, plant_sim, \
         strain_torque_estimator, trajectory_server
     classes = {'plant_sim': plant_sim.PlantSim,
@@ -102,7 +103,7 @@ def _launch_single(specs: list[dict[str, Any]], ns: str) -> int:
     rclpy.init()
     nodes = []
     try:
-        executor = SingleThreadedExecutor()
+        executor = make_executor()
         plant = None
         for s in specs:
             params = [Parameter(k, value=v) for k, v in (s.get('parameters') or {}).items()]

@@ -74,6 +74,20 @@ def finite(x: float) -> bool:
     return isinstance(x, (int, float)) and math.isfinite(x)
 
 
+def make_executor() -> Any:
+    """rclpy's EventsExecutor when available (2x the loop rate here, ROS-NOTES), else the
+    SingleThreadedExecutor; ``FLEXARM_EXECUTOR=single`` forces the latter.  Always spun with
+    a finite timeout (an EventsExecutor spun without one never returns)."""
+    import os
+    if os.environ.get('FLEXARM_EXECUTOR', 'events') != 'single':
+        try:
+            from rclpy.experimental import EventsExecutor
+            return EventsExecutor()
+        except ImportError:
+            pass
+    return SingleThreadedExecutor()
+
+
 def spin_node(node_factory: Callable[[], Node], args: Sequence[str] | None = None,
               loop: Callable[[Node, SingleThreadedExecutor], None] | None = None) -> int:
     """The ros2/demos main(): init, spin, catch Ctrl-C/shutdown, destroy, try_shutdown."""
@@ -81,7 +95,7 @@ def spin_node(node_factory: Callable[[], Node], args: Sequence[str] | None = Non
     node = None
     try:
         node = node_factory()
-        executor = SingleThreadedExecutor()
+        executor = make_executor()
         executor.add_node(node)
         if loop is not None:
             loop(node, executor)

@@ -48,9 +48,11 @@ class Graph:
         self.env = env
         self.procs = []
 
-    def start(self, node, *params, ns='/flexarm'):
+    def start(self, node, *params, ns='/flexarm', params_file=None):
         cmd = [sys.executable, '-m', 'flexarm_ros.cli', 'run', node, '--ros-args',
                '-r', f'__ns:={ns}']
+        if params_file:
+            cmd += ['--params-file', str(params_file)]
         for p in params:
             cmd += ['-p', p]
         proc = subprocess.Popen(cmd, env=self.env, stdout=subprocess.PIPE,
@@ -117,6 +119,16 @@ def test_param_set_is_refused_with_the_bound_and_applied_when_valid(graph, ros_e
     assert got.stdout.strip() == '0.8'
     low = cli('set', '/flexarm/robust_controller', 'beta', '0.01')
     assert low.returncode == 1 and 'beta' in low.stderr and '>= a' in low.stderr
+
+
+def test_params_files_in_the_ros2_form_are_applied(graph, ros_env):
+    pf = ROOT / 'config' / 'params' / 'pid_controller.yaml'
+    graph.start('pid_controller', params_file=pf, ns='/arm2')
+    got = subprocess.run([sys.executable, '-m', 'flexarm_ros.cli', 'param', 'get',
+                          '/arm2/pid_controller', 'kv', '--timeout', '20'], env=ros_env,
+                         capture_output=True, text=True, timeout=60)
+    assert got.returncode == 0, got.stderr
+    assert float(got.stdout) == 0.07447
 
 
 def test_nan_commands_are_counted_and_never_applied(graph, ros_env, tmp_path):

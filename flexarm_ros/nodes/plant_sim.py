@@ -75,7 +75,9 @@ class PlantSim(Node):
         self._last_cmd_wall = time.monotonic()
         self.k = 0
         self.log: dict[str, list[float]] = {'t': [], 'theta_m': [], 'theta_t': [],
-                                            'g_coup': [], 'command': []}
+                                            'g_coup': [], 'command': [], 'latency': []}
+        self._pub_wall = 0.0
+        self._cmd_wall = -1.0
 
     def _build(self) -> None:
         sc = self.scenario
@@ -112,7 +114,7 @@ class PlantSim(Node):
 
     def _on_cmd(self, msg: Float64) -> None:
         self._cmd = float(msg.data)
-        self._last_cmd_wall = time.monotonic()
+        self._last_cmd_wall = self._cmd_wall = time.monotonic()
 
     # --- one sample -------------------------------------------------------------------
     def publish_sample(self) -> None:
@@ -121,6 +123,7 @@ class PlantSim(Node):
         u0 = np.zeros((1, 2))
         y = self.batch_plant.output(self.x, u0)
         self._y = y
+        self._pub_wall = time.monotonic()
         clock = Clock()
         clock.clock.sec, clock.clock.nanosec = to_stamp(t)
         self.pub_clock.publish(clock)
@@ -162,8 +165,10 @@ class PlantSim(Node):
             u[0, 1] = -self.coulomb * np.sign(self._y[0, 3])
         self.x = self.batch_plant.step(self.x, u)
         t = (self.k * int(round(self.dt * 1e9))) * 1e-9
+        # sample-to-command latency (s); nan when no command answered this sample
+        lat = self._cmd_wall - self._pub_wall if self._cmd_wall >= self._pub_wall else np.nan
         for key, val in (('t', t), ('theta_m', self._y[0, 0]), ('theta_t', self._y[0, 1]),
-                         ('g_coup', self._y[0, 2]), ('command', v)):
+                         ('g_coup', self._y[0, 2]), ('command', v), ('latency', lat)):
             self.log[key].append(float(val))
         applied = Float64()
         applied.data = v
@@ -193,13 +198,13 @@ class PlantSim(Node):
 
 def _run(node: PlantSim, executor: Any) -> None:
     n_steps = int(round(node.duration / node.dt)) + 1 if node.duration > 0 else None
+    # handshake (both modes): a command publisher and the sensor subscribers must be there,
+    # or the first samples would be lost; in realtime the watchdog covers later gaps
+    while rclpy.ok() and (node.count_publishers(node.sub_cmd.topic_name) < 1
+                          or node.pub_js.get_subscription_count() < node.wait_for):
+        executor.spin_once(timeout_sec=0.05)
+    time.sleep(0.2)
     if node.mode == 'lockstep':
-        # handshake: a command publisher and the sensor subscribers must be there, or the
-        # first samples would be lost
-        while rclpy.ok() and (node.count_publishers(node.sub_cmd.topic_name) < 1
-                              or node.pub_js.get_subscription_count() < node.wait_for):
-            executor.spin_once(timeout_sec=0.05)
-        time.sleep(0.2)
         while rclpy.ok() and (n_steps is None or node.k < n_steps):
             node._cmd = None
             node.publish_sample()
