@@ -124,6 +124,10 @@ class BatchPlant:
                 model = first
             self.model = model
             self._step = model.stepper(dt)
+        elif not self.per_run and hasattr(first, 'stepper'):
+            self.kind = 'nonlinear'          # any model with its own stepper, one run
+            self.model = first
+            self._step = first.stepper(dt)
         else:
             raise ConfigError('a batch cannot mix linear and nonlinear models', key='model')
         self._poly_cache: dict[float, tuple[Array, Array]] = {}

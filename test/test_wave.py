@@ -95,3 +95,15 @@ def test_non_positive_wave_parameters_are_refused(field):
     values[field] = 0.0
     with pytest.raises(ConfigError, match=rf'controller\.{field}: must be > 0'):
         WaveConfig(**values)
+
+
+def test_a_linear_element_at_the_actuator_removes_the_wave_absorb_error():
+    # section 6.5.1: X1 measured at the far end of a linear element (J_a = m l^2,
+    # k_a = J_a alpha) in front of the nonlinear beam
+    j_a = 0.04376 * 1.0 ** 2
+    k_a = j_a * 8.7907
+    plain = _glass({'mode': 'absorb', 'x1': 'tip_sensor'}, None)
+    chain = _run('glass_fibre', {'type': 'nonlinear_chain', 'substeps': 2}, 0.04376,
+                 dict(type='step', target=1.0),
+                 {'mode': 'absorb', 'm': j_a, 'k': k_a, 'c_e': k_a}, 25.0)
+    assert abs(chain['steady_state_error'][0]) < 0.05 * abs(plain['steady_state_error'][0])

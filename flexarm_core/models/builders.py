@@ -8,7 +8,7 @@ from flexarm_core.errors import ConfigError
 from flexarm_core.models.base import PlantModel
 from flexarm_core.models.distributed import distributed_model
 from flexarm_core.models.lumped import lumped_model, single_mass_model, two_mass_model
-from flexarm_core.models.nonlinear import nonlinear_model
+from flexarm_core.models.nonlinear import nonlinear_chain_model, nonlinear_model
 from flexarm_core.platforms import Platform
 from flexarm_core.validate import check_keys
 
@@ -20,6 +20,8 @@ MODEL_TYPES: dict[str, tuple[set[str], Callable[..., PlantModel]]] = {
     'distributed': (_COMMON | {'modes', 'tip_inertia'}, distributed_model),
     'nonlinear': ({'type', 'damping_mode', 'substeps', 'alpha', 'beta', 'xi', 'gamma'},
                   nonlinear_model),
+    'nonlinear_chain': ({'type', 'damping_mode', 'substeps', 'k_a', 'j_a'},
+                        nonlinear_chain_model),
 }
 """Model name -> (allowed keys, builder)."""
 

@@ -141,3 +141,66 @@ def nonlinear_model(platform: Platform, payload: float | None = None,
                           substeps=int(substeps),
                           info={'payload': m, 'omega0': float(np.sqrt(a0 * scale)),
                                 'stiffness': a0 * scale * m * platform.link.length ** 2})
+
+
+@dataclass(frozen=True)
+class NonlinearChainModel:
+    """(2.67) behind a linear element: the correction of section 6.5.1.
+
+    motor (J, nu) --k_a-- inertia J_a (angle theta_a) --nonlinear beam (2.67)-- payload.
+    States ``[theta_m, theta_a, theta_t, w_m, w_a, w_t]``.  The coupling torque output is the
+    torque at the actuator interface, k_a (theta_m - theta_a), so the tip estimate
+    theta_m - G/k_a of a wave controller with c_e = k_a is the far end of the linear element
+    (X1), as the thesis' correction needs.
+    """
+
+    beam: NonlinearModel
+    k_a: float
+    j_a: float
+    name: str = 'nonlinear_chain'
+    n_states: int = 6
+    output_names: tuple[str, ...] = ('theta_m', 'theta_t', 'g_coup', 'omega_m', 'omega_t',
+                                     'theta_a')
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def _beam_torque(self, x: Array) -> Array:
+        # the beam sees theta_a as its root: reuse (2.67) with theta_m -> theta_a
+        xb = np.stack([x[..., 1], x[..., 2], x[..., 4], x[..., 5]], axis=-1)
+        acc_t, g, _ = self.beam._parts(xb)
+        return acc_t, g
+
+    def f(self, t: float, x: Array, u: Array) -> Array:
+        """dx/dt for ``x: (..., 6)``, ``u: (..., 2)``."""
+        b = self.beam
+        acc_t, g_beam = self._beam_torque(x)
+        spring = self.k_a * (x[..., 0] - x[..., 1])
+        acc_m = (b.torque_gain * u[..., 0] + u[..., 1] - b.nu_hub * x[..., 3] - spring) / b.j_hub
+        acc_a = (spring - g_beam) / self.j_a
+        return np.stack([x[..., 3], x[..., 4], x[..., 5], acc_m, acc_a, acc_t], axis=-1)
+
+    def output(self, x: Array, u: Array) -> Array:
+        """Standard outputs, G = k_a (theta_m - theta_a), and theta_a."""
+        spring = self.k_a * (x[..., 0] - x[..., 1])
+        return np.stack([x[..., 0], x[..., 2], spring, x[..., 3], x[..., 5], x[..., 1]],
+                        axis=-1)
+
+    def initial_state(self, theta_m: float = 0.0, theta_t: float | None = None) -> Array:
+        """Rest state (the linear element and the beam undeflected)."""
+        tt = theta_m if theta_t is None else theta_t
+        return np.array([theta_m, theta_m, tt, 0.0, 0.0, 0.0])
+
+    def stepper(self, dt: float) -> Stepper:
+        """RK4 with the beam's substeps."""
+        return rk4_stepper(self.f, dt, self.beam.substeps)
+
+
+def nonlinear_chain_model(platform: Platform, payload: float | None = None,
+                          damping_mode: str = 'relative', substeps: int = 8,
+                          k_a: float | None = None, j_a: float | None = None
+                          ) -> NonlinearChainModel:
+    """The nonlinear arm behind a linear element (default: J_a = m l^2, k_a = J_a alpha)."""
+    beam = nonlinear_model(platform, payload, damping_mode, substeps)
+    ja = beam.payload * beam.length ** 2 if j_a is None else positive(j_a, 'model.j_a')
+    ka = ja * beam.alpha if k_a is None else positive(k_a, 'model.k_a')
+    return NonlinearChainModel(beam, ka, ja, info={'payload': beam.payload, 'k_a': ka,
+                                                   'j_a': ja})
