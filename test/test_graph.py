@@ -103,6 +103,37 @@ def test_lockstep_graph_reproduces_flexarm_simulate_and_is_deterministic(graph, 
     assert int(first['guard_watchdog']) == 0
 
 
+def test_lockstep_graph_with_the_wave_controller_reproduces_simulate(graph, tmp_path):
+    sc = str(ROOT / 'config' / 'scenarios' / 'wave_carbon.yaml')
+    rec = _lockstep_run(graph, tmp_path / 'w.npz', controller='wave_controller', scenario=sc)
+    res, _ = load_scenario(sc).run()
+    np.testing.assert_allclose(rec['theta_t'], res.theta_t[0], rtol=0, atol=1e-9)
+
+
+def test_swapping_controllers_keeps_the_arm_safe_in_between(graph, tmp_path):
+    out = tmp_path / 'swap.npz'
+    graph.start('strain_torque_estimator', f'scenario:={SCENARIO}')
+    graph.start('trajectory_server', f'scenario:={SCENARIO}')
+    first = graph.start('robust_controller', f'scenario:={SCENARIO}')
+    plant = graph.start('plant_sim', f'scenario:={SCENARIO}', f'record_path:={out}',
+                        'mode:=realtime', 'duration:=12.0', 'watchdog_timeout:=0.05')
+    time.sleep(5.0)
+    first.send_signal(signal.SIGINT)          # stop one controller ...
+    first.wait(10)
+    time.sleep(1.5)
+    graph.start('pid_controller', f'scenario:={SCENARIO}')     # ... start another
+    plant.wait(90)
+    rec = np.load(out)
+    cmd, t = rec['command'], rec['t']
+    assert int(rec['guard_watchdog']) > 0
+    gap = np.nonzero(cmd == 0.0)[0]
+    assert len(gap) > 0.5 / 0.002                                # zero volts in between
+    after = cmd[gap[-1] + 1:]
+    assert len(after) > 100 and np.count_nonzero(after) > 0.9 * len(after)   # taken over
+    assert np.all(np.abs(cmd) <= 2.0)
+    del t
+
+
 def test_param_set_is_refused_with_the_bound_and_applied_when_valid(graph, ros_env):
     graph.start('robust_controller', f'scenario:={SCENARIO}')
 
@@ -129,6 +160,60 @@ def test_params_files_in_the_ros2_form_are_applied(graph, ros_env):
                          capture_output=True, text=True, timeout=60)
     assert got.returncode == 0, got.stderr
     assert float(got.stdout) == 0.07447
+
+
+def test_payload_change_mid_run_is_estimated_again_and_the_gains_follow(graph, ros_env):
+    from std_msgs.msg import Float64, String
+    from std_srvs.srv import Trigger
+    sc = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')
+    graph.start('strain_torque_estimator', f'scenario:={sc}')
+    graph.start('payload_estimator', f'scenario:={sc}')
+    graph.start('trajectory_server', f'scenario:={sc}')
+    graph.start('adaptive_controller', f'scenario:={sc}')
+    plant = graph.start('plant_sim', f'scenario:={sc}', 'mode:=realtime', 'duration:=14.0',
+                        'wait_for_subscribers:=3', 'watchdog_timeout:=0.1')
+    rclpy.init()
+    node = rclpy.create_node('payload_change_test', namespace='/flexarm')
+    payloads, status = [], []
+    node.create_subscription(Float64, 'payload', lambda m: payloads.append(m.data), 10)
+    node.create_subscription(String, 'adaptive_controller/status',
+                             lambda m: status.append(m.data), 10)
+    goal = node.create_publisher(Float64, 'goal', 10)
+    reset = node.create_client(Trigger, 'payload_estimator/reset')
+
+    def spin_for(seconds, until=None):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end and plant.poll() is None:
+            rclpy.spin_once(node, timeout_sec=0.05)
+            if until is not None and until():
+                return
+
+    try:
+        spin_for(30, until=lambda: len(payloads) >= 1)
+        assert payloads and abs(payloads[0] / 0.06082 - 1) < 0.25
+        cli = subprocess.run([sys.executable, '-m', 'flexarm_ros.cli', 'param', 'set',
+                              '/flexarm/plant_sim', 'payload', '0.15023', '--timeout', '20'],
+                             env=ros_env, capture_output=True, text=True, timeout=60)
+        assert cli.returncode == 0, cli.stderr
+        assert reset.wait_for_service(timeout_sec=10)
+        fut = reset.call_async(Trigger.Request())
+        rclpy.spin_until_future_complete(node, fut, timeout_sec=10)
+        assert fut.result().success
+        msg = Float64()
+        msg.data = 0.0                                   # move back: new motion to estimate
+        goal.publish(msg)
+        spin_for(30, until=lambda: len(payloads) >= 2)
+        spin_for(5, until=lambda: len(status) >= 2)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    assert len(payloads) >= 2
+    assert abs(payloads[-1] / 0.15023 - 1) < 0.25
+    # the controller's gains followed the new estimate (Table 5.6 interpolation)
+    from flexarm_core.control.adaptive import interpolate_gains
+    import json
+    kp_expected = float(interpolate_gains(payloads[-1])[0])
+    assert status and json.loads(status[-1])['kp'] == pytest.approx(kp_expected, abs=1e-12)
 
 
 def test_nan_commands_are_counted_and_never_applied(graph, ros_env, tmp_path):

@@ -12,6 +12,7 @@ be in (0, 1)``).
 from __future__ import annotations
 
 import copy
+import json
 from typing import Any
 
 from geometry_msgs.msg import WrenchStamped
@@ -110,7 +111,7 @@ class ControllerNode(Node):
     def _on_payload(self, msg: Float64) -> None:
         self.ctrl.set_payload(float(msg.data))
         st = String()
-        st.data = str(self.ctrl.status())
+        st.data = json.dumps(self.ctrl.status())
         self.pub_status.publish(st)
 
     def _on_js(self, msg: JointState) -> None:
