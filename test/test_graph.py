@@ -83,10 +83,11 @@ def graph(ros_env):
 def _lockstep_run(graph, out, controller='robust_controller', scenario=SCENARIO,
                   extra=(), timeout=120):
     graph.start('strain_torque_estimator', f'scenario:={scenario}')
+    graph.start('payload_estimator', f'scenario:={scenario}')
     graph.start('trajectory_server', f'scenario:={scenario}')
     graph.start(controller, f'scenario:={scenario}')
     plant = graph.start('plant_sim', f'scenario:={scenario}', f'record_path:={out}',
-                        'wait_for_subscribers:=2', *extra)
+                        'wait_for_subscribers:=3', *extra)
     plant.wait(timeout)
     graph.stop()
     return np.load(out)

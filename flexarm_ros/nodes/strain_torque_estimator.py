@@ -5,12 +5,14 @@ Subscribes ``strain_gauge/raw`` (WrenchStamped, torque.z in V) and ``joint_state
 ``tip/joint_states`` (joint ``tip``: theta_te = theta_m - G/c (2.68)).  Calibration
 ``gain`` (V per N m) and ``offset`` (V) default to the platform's gauge; the ``~/tare``
 service (std_srvs/Trigger) sets the offset to the mean of the last ``tare_samples`` raw
-readings, taken at rest.
+readings, taken at rest.  ``lowpass_cutoff`` (rad/s) adds a first-order low-pass
+(exact discretisation) on the torque; 0 = off (the default, and what flexarm simulate does).
 """
 
 from __future__ import annotations
 
 from collections import deque
+import math
 from typing import Any
 
 from geometry_msgs.msg import WrenchStamped
@@ -40,6 +42,10 @@ class StrainTorqueEstimator(Node):
                                        'beam stiffness c for (2.68) (N m/rad)', 1e-9, 1e9)
         self.tare_n = declare_value(self, 'tare_samples', 100, 'samples averaged by ~/tare',
                                     1, 100000)
+        self.lowpass = declare_value(self, 'lowpass_cutoff', 0.0, 'first-order low-pass on '
+                                     'the torque (rad/s); 0 = off', 0.0, 1e5)
+        self.dt = float(sc.sample_time)
+        self._lp: float | None = None
         self.cal = StrainCalibration(gain, offset)
         self.add_on_set_parameters_callback(self._on_set)
         rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
@@ -61,6 +67,10 @@ class StrainTorqueEstimator(Node):
                 gain = float(p.value)
             elif p.name == 'offset':
                 offset = float(p.value)
+            elif p.name == 'lowpass_cutoff':
+                if p.value < 0:
+                    return refuse(f'lowpass_cutoff must be >= 0 rad/s, got {p.value}')
+                self.lowpass = float(p.value)
             elif p.name == 'stiffness':
                 if not p.value > 0:
                     return refuse(f'stiffness must be > 0 N m/rad, got {p.value}')
@@ -83,6 +93,10 @@ class StrainTorqueEstimator(Node):
         raw = float(msg.wrench.torque.z)
         self._raw.append(raw)
         g = float(self.cal.torque(raw))
+        if self.lowpass > 0:
+            e = math.exp(-self.lowpass * self.dt)
+            self._lp = g if self._lp is None else e * self._lp + (1 - e) * g
+            g = self._lp
         out = WrenchStamped()
         out.header = msg.header
         out.header.frame_id = 'beam_root'

@@ -8,7 +8,8 @@ initial reference is the scenario's.  A goal (std_msgs/Float64 target angle on `
 replans from the current reference at the current time with the parameters ``t_f``,
 ``alpha``, ``delta`` (rad/s^2, rad/s^4; 0 = use ``rule``) and ``rule``; an infeasible goal
 is refused: logged, reported on ``reference/status`` (std_msgs/String) and the old reference
-kept.
+kept.  With ``inversion`` = beam | system the message also carries joint ``motor``: the
+inverted motor reference (3.6)/(3.8) for the scenario's payload and ``a``.
 """
 
 from __future__ import annotations
@@ -70,6 +71,10 @@ class TrajectoryServer(Node):
         self.rule = declare_value(self, 'rule', 'max-accel', f'design rule: {", ".join(RULES)}')
         self.vt = declare_value(self, 'vt', 0.0, 'command budget (V); 0 = 60 %% of range', 0.0,
                                 1e3)
+        self.inversion = declare_value(self, 'inversion', 'none', 'none | beam | system: also '
+                                       'publish the inverted motor reference (joint motor)')
+        self.a = declare_value(self, 'a', 0.02, 'motor-loop time constant of (3.8) (s)', 1e-5,
+                               1.0)
         self.reference = self.scenario.build_reference()
         rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
         self.pub = self.create_publisher(JointState, 'reference', rel)
@@ -81,7 +86,17 @@ class TrajectoryServer(Node):
     def _on_clock(self, msg: Clock) -> None:
         t = stamp_ns(msg.clock) * NS
         self._now = t
-        self.pub.publish(reference_message(self.reference.derivatives(t), t))
+        d = self.reference.derivatives(t)
+        msg = reference_message(d, t)
+        inv = self.get_parameter('inversion').value
+        if inv != 'none':
+            from flexarm_core.inversion import invert
+            w0 = self.scenario.platform.omega0(self.scenario.payload)
+            msg.name.append('motor')
+            msg.position.append(float(invert(d, inv, w0, self.get_parameter('a').value)))
+            msg.velocity.append(0.0)
+            msg.effort.append(0.0)
+        self.pub.publish(msg)
 
     def _on_goal(self, msg: Float64) -> None:
         now = self._now
