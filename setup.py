@@ -17,6 +17,7 @@ NODES = [
     ('robust_controller', 'flexarm_ros.nodes.controller:robust_main'),
     ('adaptive_controller', 'flexarm_ros.nodes.controller:adaptive_main'),
     ('wave_controller', 'flexarm_ros.nodes.controller:wave_main'),
+    ('recorder', 'flexarm_ros.nodes.recorder:main'),
 ]
 
 

@@ -24,6 +24,7 @@ NODES = {
     'robust_controller': 'flexarm_ros.nodes.controller:robust_main',
     'adaptive_controller': 'flexarm_ros.nodes.controller:adaptive_main',
     'wave_controller': 'flexarm_ros.nodes.controller:wave_main',
+    'recorder': 'flexarm_ros.nodes.recorder:main',
 }
 
 
@@ -96,7 +97,9 @@ def _launch_single(specs: list[dict[str, Any]], ns: str) -> int:
     from flexarm_ros.common import make_executor
     from flexarm_ros.nodes import controller, payload_estimator, plant_sim, \
         strain_torque_estimator, trajectory_server
-    classes = {'plant_sim': plant_sim.PlantSim,
+    from flexarm_ros.nodes import recorder
+    classes = {'recorder': recorder.Recorder,
+               'plant_sim': plant_sim.PlantSim,
                'strain_torque_estimator': strain_torque_estimator.StrainTorqueEstimator,
                'payload_estimator': payload_estimator.PayloadEstimatorNode,
                'trajectory_server': trajectory_server.TrajectoryServer}

@@ -59,8 +59,10 @@ class PlantSim(Node):
         self.record = declare_value(self, 'record_path', '', 'write the run (npz) here at '
                                     'the end; empty = no file')
         self.wait_for = declare_value(self, 'wait_for_subscribers', 1,
-                                      'lockstep: subscribers of joint_states to wait for', 0,
-                                      100)
+                                      'subscribers of joint_states to wait for', 0, 100)
+        self.wait_cmd_subs = declare_value(self, 'wait_for_command_subscribers', 1,
+                                           'subscribers of motor_command to wait for (2 '
+                                           'with a recorder)', 1, 100)
         self.add_on_set_parameters_callback(self._on_set)
         self._build()
         rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
@@ -201,9 +203,12 @@ def _run(node: PlantSim, executor: Any) -> None:
     # handshake (both modes): a command publisher and the sensor subscribers must be there,
     # or the first samples would be lost; in realtime the watchdog covers later gaps
     while rclpy.ok() and (node.count_publishers(node.sub_cmd.topic_name) < 1
-                          or node.pub_js.get_subscription_count() < node.wait_for):
+                          or node.pub_js.get_subscription_count() < node.wait_for
+                          or node.count_subscribers(node.sub_cmd.topic_name)
+                          < node.wait_cmd_subs):
         executor.spin_once(timeout_sec=0.05)
-    time.sleep(0.2)
+    # every other pair of participants needs its own discovery round
+    time.sleep(0.2 if node.wait_cmd_subs <= 1 else 1.0)
     if node.mode == 'lockstep':
         while rclpy.ok() and (n_steps is None or node.k < n_steps):
             node._cmd = None

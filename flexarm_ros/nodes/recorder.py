@@ -1,0 +1,99 @@
+"""recorder: writes the flexarm topics to a rosbag2 bag with the rosbags library.
+
+Subscribes (raw CDR, no decode/re-encode) to ``topics`` (default: every flexarm topic of
+its namespace and ``/clock``) and writes them to ``bag_path`` (MCAP by default, metadata
+version 9 as rosbag2 on Jazzy; ``storage: sqlite3`` on request).  The bag is closed, complete
+and readable when the node stops, by Ctrl-C (SIGINT) or SIGTERM.  On a real ROS install
+``ros2 bag record`` works as well.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+import time
+from typing import Any
+
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import get_typestore, Stores
+
+from flexarm_ros.common import declare_value, spin_node
+
+TOPICS = {
+    'joint_states': 'sensor_msgs/msg/JointState',
+    'strain_gauge/raw': 'geometry_msgs/msg/WrenchStamped',
+    'ground_truth/joint_states': 'sensor_msgs/msg/JointState',
+    'coupling_torque': 'geometry_msgs/msg/WrenchStamped',
+    'tip/joint_states': 'sensor_msgs/msg/JointState',
+    'reference': 'sensor_msgs/msg/JointState',
+    'motor_command': 'std_msgs/msg/Float64',
+    'motor_command/applied': 'std_msgs/msg/Float64',
+    'payload': 'std_msgs/msg/Float64',
+    'payload/std': 'std_msgs/msg/Float64',
+    '/clock': 'rosgraph_msgs/msg/Clock',
+}
+"""Default topics (relative to the namespace) and their types."""
+
+PY_TYPES = {
+    'sensor_msgs/msg/JointState': ('sensor_msgs.msg', 'JointState'),
+    'geometry_msgs/msg/WrenchStamped': ('geometry_msgs.msg', 'WrenchStamped'),
+    'std_msgs/msg/Float64': ('std_msgs.msg', 'Float64'),
+    'rosgraph_msgs/msg/Clock': ('rosgraph_msgs.msg', 'Clock'),
+    'std_msgs/msg/String': ('std_msgs.msg', 'String'),
+}
+
+
+class Recorder(Node):
+    """rosbag2 writer node."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('recorder', **kwargs)
+        self.path = Path(declare_value(self, 'bag_path', 'flexarm_bag', 'bag directory '
+                                       '(must not exist)', read_only=True))
+        storage = declare_value(self, 'storage', 'mcap', 'mcap | sqlite3', read_only=True)
+        topics = declare_value(self, 'topics', list(TOPICS), 'topics to record (relative '
+                               'names resolve in the namespace)', read_only=True)
+        scenario = declare_value(self, 'scenario', '', 'scenario YAML, noted in the bag '
+                                 'metadata for flexarm analyze', read_only=True)
+        if storage not in ('mcap', 'sqlite3'):
+            raise ValueError(f"storage must be 'mcap' or 'sqlite3', got {storage!r}")
+        plugin = StoragePlugin.MCAP if storage == 'mcap' else StoragePlugin.SQLITE3
+        self.writer = Writer(self.path, version=9, storage_plugin=plugin)
+        if scenario:
+            self.writer.set_custom_data('flexarm.scenario', str(Path(scenario).resolve()))
+        self.writer.open()
+        self.typestore = get_typestore(Stores.ROS2_JAZZY)
+        self.counts: dict[str, int] = {}
+        rel = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        import importlib
+        for topic in topics:
+            msgtype = TOPICS.get(topic) or TOPICS.get(topic.lstrip('/'))
+            if msgtype is None:
+                self.get_logger().error(f'unknown type for topic {topic!r}: skipped')
+                continue
+            mod, cls = PY_TYPES[msgtype]
+            pytype = getattr(importlib.import_module(mod), cls)
+            name = self.resolve_topic_name(topic)
+            conn = self.writer.add_connection(name, msgtype, typestore=self.typestore)
+            self.create_subscription(pytype, topic, self._make_cb(conn, name), rel, raw=True)
+            self.counts[name] = 0
+
+    def _make_cb(self, conn: Any, name: str) -> Any:
+        def cb(raw: bytes) -> None:
+            self.writer.write(conn, time.time_ns(), raw)
+            self.counts[name] += 1
+        return cb
+
+    def close(self) -> None:
+        """Close the bag (metadata written)."""
+        if self.writer is not None:
+            self.writer.close()
+            self.writer = None
+            self.get_logger().info(f'bag {self.path} closed: '
+                                   + ', '.join(f'{k} {v}' for k, v in self.counts.items()))
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``recorder``."""
+    return spin_node(Recorder, args)
