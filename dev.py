@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Create the environment (once) and run the main job or the tests.
 
-    python3 dev.py demo     # .venv, then the main job on the default scenario
+    python3 dev.py demo     # .venv, then the main job: flexarm demo (node graph, bags, report)
     python3 dev.py test     # .venv, then the whole test suite (pytest)
 
 The environment is ``.venv`` beside this file, with ``pip install -e .[ros,test]``; it is
@@ -63,7 +63,7 @@ def main(argv: list) -> int:
             return 1
         return rc
     flexarm = VENV / 'bin' / 'flexarm'
-    args = rest or ['simulate', '--plot', 'demo-output/default.png']
+    args = rest or ['demo']
     return subprocess.run([str(flexarm), *args], cwd=ROOT, env=env).returncode
 
 

@@ -13,5 +13,6 @@ controller:
   a: 0.02
   compensate_coupling: true
   km: thesis
+  tau: 0.05                 # s, derivative filter on the noisy tip estimate
   estimator: {model: single_mass, wf: 10.0}
 noise: {strain_variance: 1.0e-5, seed: 2}

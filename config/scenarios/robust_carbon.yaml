@@ -10,4 +10,4 @@ sample_time: 0.002
 duration: 3.0
 reference: {type: polynomial, target: 1.0, tf: 1.5, alpha: 4.0, delta: 800.0, t0: 0.1}
 controller: {type: robust, a: 0.03, beta: 0.04, mu: 0.85, compensate_coupling: true, km: thesis}
-noise: {strain_std: 0.001, seed: 3}
+noise: {strain_std: 0.0002, seed: 3}

@@ -208,7 +208,7 @@ def _run(node: PlantSim, executor: Any) -> None:
                           < node.wait_cmd_subs):
         executor.spin_once(timeout_sec=0.05)
     # every other pair of participants needs its own discovery round
-    time.sleep(0.2 if node.wait_cmd_subs <= 1 else 1.0)
+    time.sleep(0.2 if node.wait_cmd_subs <= 1 else 2.0)
     if node.mode == 'lockstep':
         while rclpy.ok() and (n_steps is None or node.k < n_steps):
             node._cmd = None

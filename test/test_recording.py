@@ -1,0 +1,135 @@
+"""Recording and analysis: real rosbag2 bags written by the recorder node, read back."""
+
+import json
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+pytest.importorskip('rclpy')
+from rosbags.rosbag2 import Reader  # noqa: E402
+
+from flexarm_core.metrics import to_jsonable  # noqa: E402
+from flexarm_core.scenario import load_scenario  # noqa: E402
+from flexarm_ros.cli import main  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
+
+
+@pytest.fixture()
+def env():
+    e = dict(os.environ)
+    e['ROS_DOMAIN_ID'] = str(200 + os.getpid() % 30)
+    e['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    return e
+
+
+def _start(env, node, *params):
+    cmd = [sys.executable, '-m', 'flexarm_ros.cli', 'run', node, '--ros-args', '-r',
+           '__ns:=/flexarm']
+    for p in params:
+        cmd += ['-p', p]
+    return subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def _recorded_run(env, bag, storage='mcap', stop_recorder_at=None, plant_extra=()):
+    sc = f'scenario:={SCENARIO}'
+    procs = [_start(env, 'recorder', f'bag_path:={bag}', f'storage:={storage}', sc)]
+    time.sleep(1.0)
+    procs += [_start(env, n, sc) for n in ('strain_torque_estimator', 'payload_estimator',
+                                           'trajectory_server', 'robust_controller')]
+    plant = _start(env, 'plant_sim', sc, 'wait_for_subscribers:=4',
+                   'wait_for_command_subscribers:=2', *plant_extra)
+    try:
+        if stop_recorder_at is not None:
+            time.sleep(stop_recorder_at)
+            procs[0].send_signal(signal.SIGTERM)
+            procs[0].wait(20)
+        plant.wait(120)
+        time.sleep(0.5)
+    finally:
+        for p in procs + [plant]:
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in procs + [plant]:
+            try:
+                p.wait(15)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+    return bag
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_every_published_message_reaches_the_bag_and_metrics_match(env, tmp_path, storage):
+    bag = _recorded_run(env, tmp_path / 'bag', storage)
+    res, sim = load_scenario(SCENARIO).run()
+    n = len(res.t)
+    with Reader(bag) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    for topic in ('joint_states', 'strain_gauge/raw', 'ground_truth/joint_states',
+                  'coupling_torque', 'tip/joint_states', 'reference', 'motor_command',
+                  'motor_command/applied'):
+        assert counts[f'/flexarm/{topic}'] == n, topic
+    assert counts['/clock'] == n
+    from flexarm_ros.cli_bag import analyze
+    metrics, _ = analyze(bag)
+    for key, value in to_jsonable(sim).items():
+        if value is None:
+            assert metrics[key] is None
+        else:
+            assert metrics[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+
+
+def test_sigterm_mid_run_leaves_a_readable_bag(env, tmp_path):
+    # realtime for 12 s, the recorder is stopped by SIGTERM in the middle of it
+    bag = _recorded_run(env, tmp_path / 'bag', stop_recorder_at=9.0,
+                        plant_extra=('mode:=realtime', 'duration:=12.0'))
+    with Reader(bag) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        n = sum(1 for _ in reader.messages())
+    assert n == sum(counts.values()) > 0
+    assert 0 < counts['/flexarm/joint_states'] < 12.0 / 0.002
+
+
+def test_analyze_names_a_missing_topic_and_refuses_a_corrupt_file(env, tmp_path, capsys):
+    bag = tmp_path / 'partial'
+    proc = _start(env, 'recorder', f'bag_path:={bag}', 'topics:=[joint_states]')
+    time.sleep(2.0)
+    proc.send_signal(signal.SIGINT)
+    proc.wait(20)
+    assert main(['analyze', str(bag), '--json']) == 0
+    cap = capsys.readouterr()
+    assert 'ground_truth/joint_states missing' in cap.err
+    assert json.loads(cap.out)['missing_topics']
+    bad = tmp_path / 'corrupt'
+    bad.mkdir()
+    (bad / 'metadata.yaml').write_text('rosbag2_bagfile_information: [garbage')
+    assert main(['analyze', str(bad)]) == 2
+    assert 'not a readable' in capsys.readouterr().err
+
+
+def test_bag_info_lists_counts_and_rates(env, tmp_path, capsys):
+    bag = _recorded_run(env, tmp_path / 'bag')
+    assert main(['bag', 'info', str(bag), '--json']) == 0
+    info = json.loads(capsys.readouterr().out)
+    js = [t for t in info['topics'] if t['topic'] == '/flexarm/joint_states'][0]
+    assert js['count'] == 1501 and js['rate_hz'] > 0
+
+
+def test_flexarm_demo_writes_its_files(env, tmp_path):
+    out = tmp_path / 'demo'
+    res = subprocess.run([sys.executable, '-m', 'flexarm_ros.cli', 'demo', '--out', str(out),
+                          '--domain', env['ROS_DOMAIN_ID']], env=env, capture_output=True,
+                         text=True, timeout=600)
+    assert res.returncode == 0, res.stderr[-2000:]
+    report = json.loads((out / 'metrics.json').read_text())
+    assert set(report) == {'part1_robust', 'part2_adaptive'}
+    assert report['part2_adaptive']['payload_estimate'] == pytest.approx(0.15023, rel=0.25)
+    assert len(list(out.glob('*.png'))) >= 3
+    assert (out / 'part1_robust_bag' / 'metadata.yaml').exists()
