@@ -98,7 +98,8 @@ def chapter3(out: Path) -> str:
 
 def chapter4(out: Path) -> str:
     """Robust vs PD vs PID across payloads (Figs. 4.7-4.9)."""
-    from flexarm_core.control.pid import tune_closest
+    from flexarm_core.control.pid import (max_real, pd_characteristic, pid_characteristic,
+                                          tune_closest)
     from flexarm_core.control.robust import closed_loop_poles, dominant_poles
     from flexarm_core.platforms import load_platform
     from flexarm_core.scenario import scenario_from_dict
@@ -116,6 +117,15 @@ def chapter4(out: Path) -> str:
     plt = _plt()
     fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
     spreads = {}
+
+    def stable(name: str, m: float) -> bool:
+        w0 = p.omega0(m)
+        if name == 'PD':
+            return max_real(pd_characteristic(kp, kv, a, w0)) < 0
+        if name == 'PID':
+            return max_real(pid_characteristic(*kpi, a, w0)) < 0
+        return float(np.max(closed_loop_poles(a, a, 0.029, 0.89, a, w0, 1.0, 1e-4).real)) < 0
+
     for ax, (name, ctrl) in zip(axes, ctrls.items()):
         tips = []
         for m in (1.0, 2.0, 3.0, 4.0, 5.0):
@@ -130,7 +140,7 @@ def chapter4(out: Path) -> str:
                 res, _ = sc.run()
             th = res.theta_t[0]
             ax.plot(res.t, np.clip(th, -1, 5), label=f'{m:g} kg')
-            if np.all(np.isfinite(th)) and np.max(np.abs(th)) < 10:
+            if stable(name, m):          # closed-loop poles, not the look of 3 s
                 tips.append(th)
         ax.plot(res.t, res.reference[:, 0], 'k--', lw=1)
         ax.set_title(name)

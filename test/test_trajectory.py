@@ -175,3 +175,10 @@ def test_cli_refuses_infeasible_requests_without_partial_output(tmp_path, capsys
                  '--json']) == 2
     cap = capsys.readouterr()
     assert cap.out == '' and '(3.27) command budget' in cap.err
+
+
+def test_flexarm_reproduce_writes_the_chapter_3_tables_and_figures(tmp_path, capsys):
+    assert main(['reproduce', '--chapter', '3', '--out', str(tmp_path)]) == 0
+    text = (tmp_path / 'chapter3.md').read_text()
+    assert '| deltaM min at alphaM = 9 | 1296 | 1296 |' in text
+    assert (tmp_path / 'ch3_feasibility_region.png').stat().st_size > 10_000
