@@ -1,8 +1,9 @@
 """recorder: writes the flexarm topics to a rosbag2 bag with the rosbags library.
 
 Subscribes (raw CDR, no decode/re-encode) to ``topics`` (default: every flexarm topic of
-its namespace and ``/clock``) and writes them to ``bag_path`` (MCAP by default, metadata
-version 9 as rosbag2 on Jazzy; ``storage: sqlite3`` on request).  The bag is closed, complete
+its namespace and ``/clock``) and writes them to ``bag_path`` (MCAP by default, with zstd
+chunk compression; metadata version 9 as rosbag2 on Jazzy; ``storage: sqlite3`` on
+request).  The bag is closed, complete
 and readable when the node stops, by Ctrl-C (SIGINT) or SIGTERM.  On a real ROS install
 ``ros2 bag record`` works as well.
 """
@@ -59,7 +60,12 @@ class Recorder(Node):
         if storage not in ('mcap', 'sqlite3'):
             raise ValueError(f"storage must be 'mcap' or 'sqlite3', got {storage!r}")
         plugin = StoragePlugin.MCAP if storage == 'mcap' else StoragePlugin.SQLITE3
+        compression = declare_value(self, 'compression', 'zstd' if storage == 'mcap' else 'none',
+                                    'MCAP chunk compression: zstd | none', read_only=True)
         self.writer = Writer(self.path, version=9, storage_plugin=plugin)
+        if compression == 'zstd' and storage == 'mcap':
+            from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
+            self.writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         if scenario:
             self.writer.set_custom_data('flexarm.scenario', str(Path(scenario).resolve()))
         self.writer.open()
