@@ -92,11 +92,13 @@ def run_demo(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ, ROS_DOMAIN_ID=str(args.domain),
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    extra = {'platform': args.platform} if args.platform else {}
     parts = [
         ('part1_robust', _scenario_file(out, 'part1_robust', 'robust_carbon.yaml',
-                                        {'payload': args.payload}), 'robust_controller'),
+                                        {'payload': args.payload, **extra}),
+         'robust_controller'),
         ('part2_adaptive', _scenario_file(out, 'part2_adaptive', 'adaptive_carbon.yaml',
-                                          {'payload': args.new_payload}),
+                                          {'payload': args.new_payload, **extra}),
          f'{args.controller}_controller'),
     ]
     report: dict[str, Any] = {}
@@ -128,5 +130,7 @@ def register(sub: Any) -> None:
                    choices=('adaptive', 'robust', 'pid', 'wave', 'open_loop'),
                    help='controller of part 2')
     p.add_argument('--realtime', action='store_true', help='500 Hz realtime loop')
+    p.add_argument('--platform', help='platform instead of carbon_fibre (the gains of the '
+                   'demo scenarios, and Table 5.6, are for the carbon rig)')
     p.add_argument('--domain', type=int, default=42, help='ROS_DOMAIN_ID to use')
     p.set_defaults(func=run_demo)
