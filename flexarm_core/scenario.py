@@ -23,12 +23,11 @@ Keys (all SI)::
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 import math
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import yaml
 
 from flexarm_core.control import build_controller
@@ -79,7 +78,6 @@ class Scenario:
     initial_deflection: float
     source: str | None = None
     name: str = ''
-    extra: dict[str, Any] = field(default_factory=dict)
     batch_payloads: tuple[float, ...] = ()
 
     @property
@@ -299,8 +297,3 @@ def load_scenario(path: str | Path | None = None, overrides: list[str] | None = 
             p = cand
     data = load_yaml(p)
     return scenario_from_dict(data, str(p), overrides)
-
-
-def summary_arrays(metrics: dict[str, Any]) -> dict[str, Any]:
-    """Mean over the batch of each metric (for a compact report)."""
-    return {k: float(np.mean(v)) for k, v in metrics.items()}

@@ -27,7 +27,7 @@ the loop and the reference filter F = (1 + beta s)^2/(1 + beta' s)^2.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 import math
 from typing import Any
 
@@ -252,14 +252,13 @@ def motor_time_constants(jm: float, nu: float, km: float, kpm: float, kvm: float
                          ) -> tuple[complex, complex]:
     """(a1, a2) of M1(s) = 1/((1 + a1 s)(1 + a2 s)) for the PD gains and friction nu."""
     # Jm/(Kpm Km) s^2 + (nu + Kvm Km)/(Kpm Km) s + 1 = (1 + a1 s)(1 + a2 s)
-    p = a1a2 = jm / (kpm * km)
-    s = (nu + kvm * km) / (kpm * km)
-    disc = s ** 2 - 4 * p
+    prod = jm / (kpm * km)
+    total = (nu + kvm * km) / (kpm * km)
+    disc = total ** 2 - 4 * prod
     root = np.sqrt(complex(disc))
-    a1, a2 = (s + root) / 2, (s - root) / 2
+    a1, a2 = (total + root) / 2, (total - root) / 2
     if disc >= 0:
         return complex(a1.real), complex(a2.real)
-    del a1a2
     return a1, a2
 
 
@@ -364,8 +363,3 @@ def design_robust(a: float, omega_range: tuple[float, float], c_error: float,
             return RobustDesign(beta, mu, a, margins)
     assert last is not None
     raise last
-
-
-def with_gains(cfg: RobustConfig, **changes: Any) -> RobustConfig:
-    """Copy with new gains, validated (raises ConfigError naming the bound)."""
-    return replace(cfg, **changes)

@@ -22,9 +22,10 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
+from flexarm_core.control import build_controller
 from flexarm_core.control.base import Measurement
 from flexarm_core.errors import FlexarmError
-from flexarm_core.scenario import load_scenario
+from flexarm_core.scenario import ControllerContext, load_scenario
 from flexarm_ros.common import accept, declare_value, refuse, spin_node, stamp_ns
 from flexarm_ros.nodes.trajectory_server import derivatives_from_message
 
@@ -76,15 +77,12 @@ class ControllerNode(Node):
         self.samples = 0
 
     def _build(self, cfg: dict[str, Any]) -> Any:
+        """A core controller for ``cfg`` (raises FlexarmError naming the bad key)."""
         sc = self.scenario
         plant = sc.build_plant()
-        ctrl = sc.build_controller(plant) if cfg is sc.data['controller'] else None
-        if ctrl is None:
-            from flexarm_core.control import build_controller
-            from flexarm_core.scenario import ControllerContext
-            ctx = ControllerContext(sc.platform, sc.payload, sc.sample_time, plant,
-                                    sc.build_reference(), sc.source)
-            ctrl = build_controller(copy.deepcopy(cfg), ctx, sc.source)
+        ctx = ControllerContext(sc.platform, sc.payload, sc.sample_time, plant,
+                                sc.build_reference(), sc.source)
+        ctrl = build_controller(copy.deepcopy(cfg), ctx, sc.source)
         ctrl.reset(1)
         return ctrl
 
