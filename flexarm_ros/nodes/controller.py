@@ -34,7 +34,7 @@ DEFAULTS = {
                   'compensate_coupling': True, 'km': 'thesis'},
     'pid': {'type': 'pid', 'a': 0.02, 'kp': -0.7963, 'kv': 0.07447, 'ki': 0.0,
             'compensate_coupling': True, 'km': 'thesis'},
-    'robust': {'type': 'robust', 'a': 0.02, 'beta': 0.03, 'mu': 0.85,
+    'robust': {'type': 'robust', 'a': 0.02, 'beta': 0.026, 'mu': 0.6,
                'compensate_coupling': True, 'km': 'thesis'},
     'adaptive': {'type': 'adaptive', 'a': 0.02, 'compensate_coupling': True, 'km': 'thesis'},
     'wave': {'type': 'wave', 'mode': 'force', 'a': 0.02, 'compensate_coupling': True,
