@@ -111,6 +111,23 @@ def test_lockstep_graph_with_the_wave_controller_reproduces_simulate(graph, tmp_
     np.testing.assert_allclose(rec['theta_t'], res.theta_t[0], rtol=0, atol=1e-9)
 
 
+def test_lockstep_graph_with_the_adaptive_controller_reproduces_simulate(graph, tmp_path):
+    sc = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')
+    graph.start('strain_torque_estimator', f'scenario:={sc}')
+    graph.start('trajectory_server', f'scenario:={sc}')
+    graph.start('adaptive_controller', f'scenario:={sc}', 'estimator_source:=internal')
+    out = tmp_path / 'ad.npz'
+    plant = graph.start('plant_sim', f'scenario:={sc}', f'record_path:={out}',
+                        'wait_for_subscribers:=2')
+    plant.wait(120)
+    graph.stop()
+    rec = np.load(out)
+    res, _ = load_scenario(sc).run()
+    np.testing.assert_allclose(rec['theta_t'], res.theta_t[0], rtol=0, atol=1e-9)
+    # the estimator accepted and the gains switched inside the run
+    assert np.isfinite(res.logs['payload'][0, -1])
+
+
 def test_swapping_controllers_keeps_the_arm_safe_in_between(graph, tmp_path):
     out = tmp_path / 'swap.npz'
     graph.start('strain_torque_estimator', f'scenario:={SCENARIO}')

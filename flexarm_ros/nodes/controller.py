@@ -54,8 +54,14 @@ class ControllerNode(Node):
         cfg = dict(self.scenario.data['controller'])
         if cfg.get('type') != kind:
             cfg = dict(DEFAULTS[kind])
+        self.estimator_source = 'topic'
         if kind == 'adaptive':
-            cfg['estimator'] = None            # the payload comes from payload_estimator
+            self.estimator_source = declare_value(
+                self, 'estimator_source', 'topic', "'topic': the payload comes from "
+                "payload_estimator; 'internal': the scenario's estimator runs in this node "
+                '(what flexarm simulate does, sample for sample)', read_only=True)
+            if self.estimator_source != 'internal':
+                cfg['estimator'] = None
         self.cfg = cfg
         for key, value in cfg.items():
             if key in ('type', 'estimator', 'table') or value is None:
@@ -69,7 +75,7 @@ class ControllerNode(Node):
         self.create_subscription(JointState, 'joint_states', self._on_js, rel)
         self.create_subscription(WrenchStamped, 'coupling_torque', self._on_g, rel)
         self.create_subscription(JointState, 'reference', self._on_ref, rel)
-        if kind == 'adaptive':
+        if kind == 'adaptive' and self.estimator_source != 'internal':
             self.create_subscription(Float64, 'payload', self._on_payload, 10)
         self._m: dict[int, float] = {}
         self._g: dict[int, float] = {}

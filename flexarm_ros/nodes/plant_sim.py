@@ -63,6 +63,8 @@ class PlantSim(Node):
         self.wait_cmd_subs = declare_value(self, 'wait_for_command_subscribers', 1,
                                            'subscribers of motor_command to wait for (2 '
                                            'with a recorder)', 1, 100)
+        self.settle = declare_value(self, 'settle_time', 1.0, 'after the handshake, time for '
+                                    'the other nodes to discover each other (s)', 0.0, 60.0)
         self.add_on_set_parameters_callback(self._on_set)
         self._build()
         rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
@@ -207,8 +209,11 @@ def _run(node: PlantSim, executor: Any) -> None:
                           or node.count_subscribers(node.sub_cmd.topic_name)
                           < node.wait_cmd_subs):
         executor.spin_once(timeout_sec=0.05)
-    # every other pair of participants needs its own discovery round
-    time.sleep(0.2 if node.wait_cmd_subs <= 1 else 2.0)
+    # every other pair of participants (controller - trajectory_server, ...) needs its own
+    # discovery round, which this node cannot observe
+    end = time.monotonic() + (node.settle if node.wait_cmd_subs <= 1 else max(node.settle, 2.0))
+    while rclpy.ok() and time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
     if node.mode == 'lockstep':
         while rclpy.ok() and (n_steps is None or node.k < n_steps):
             node._cmd = None
