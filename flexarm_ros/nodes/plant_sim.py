@@ -155,8 +155,9 @@ class PlantSim(Node):
 
     def advance(self, command: float | None) -> float:
         """Apply the guarded command over one sample; returns the applied voltage."""
-        pubs = self.get_publishers_info_by_topic(self.sub_cmd.topic_name)
-        if len(pubs) > 1:
+        # the cheap count every sample; the names only when there is more than one
+        if self.count_publishers(self.sub_cmd.topic_name) > 1:
+            pubs = self.get_publishers_info_by_topic(self.sub_cmd.topic_name)
             names = sorted({f'{p.node_namespace.rstrip("/")}/{p.node_name}' for p in pubs})
             self.guard.refuse_multiple(names)
             self.get_logger().error(f'{len(pubs)} nodes publish motor_command ({", ".join(names)})'
