@@ -63,7 +63,7 @@ class PlantSim(Node):
         self.wait_cmd_subs = declare_value(self, 'wait_for_command_subscribers', 1,
                                            'subscribers of motor_command to wait for (2 '
                                            'with a recorder)', 1, 100)
-        self.settle = declare_value(self, 'settle_time', 1.0, 'after the handshake, time for '
+        self.settle = declare_value(self, 'settle_time', 2.0, 'after the handshake, time for '
                                     'the other nodes to discover each other (s)', 0.0, 60.0)
         self.add_on_set_parameters_callback(self._on_set)
         self._build()
@@ -212,7 +212,7 @@ def _run(node: PlantSim, executor: Any) -> None:
         executor.spin_once(timeout_sec=0.05)
     # every other pair of participants (controller - trajectory_server, ...) needs its own
     # discovery round, which this node cannot observe
-    end = time.monotonic() + (node.settle if node.wait_cmd_subs <= 1 else max(node.settle, 2.0))
+    end = time.monotonic() + (node.settle if node.wait_cmd_subs <= 1 else max(node.settle, 3.0))
     while rclpy.ok() and time.monotonic() < end:
         executor.spin_once(timeout_sec=0.05)
     if node.mode == 'lockstep':
