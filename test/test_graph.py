@@ -277,8 +277,8 @@ def test_watchdog_zeroes_the_command_when_the_controller_dies(graph, tmp_path):
     graph.start('trajectory_server', f'scenario:={SCENARIO}')
     ctrl = graph.start('robust_controller', f'scenario:={SCENARIO}')
     plant = graph.start('plant_sim', f'scenario:={SCENARIO}', f'record_path:={out}',
-                        'mode:=realtime', 'duration:=4.0', 'watchdog_timeout:=0.05')
-    time.sleep(4.0)                  # discovery, then the manoeuvre is running
+                        'mode:=realtime', 'duration:=8.0', 'watchdog_timeout:=0.05')
+    time.sleep(6.0)                  # discovery and settling, then the manoeuvre is running
     ctrl.kill()                      # the controller dies mid-manoeuvre (SIGKILL)
     ctrl.wait()
     _shm_clean(graph.env)
