@@ -9,7 +9,16 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
 from flexarm_core.validate import positive
+
+
+def safe_command(v: ArrayLike, v_max: float) -> NDArray[np.float64]:
+    """Batched plant-side rule: non-finite -> 0 V, the rest saturated to +-v_max."""
+    arr = np.asarray(v, dtype=float)
+    return np.clip(np.where(np.isfinite(arr), arr, 0.0), -v_max, v_max)
 
 
 class CommandGuard:
@@ -37,8 +46,7 @@ class CommandGuard:
             self.fault = ''           # commands resumed
         if abs(command) > self.v_max:
             self.saturated += 1
-            return math.copysign(self.v_max, command)
-        return float(command)
+        return float(safe_command(command, self.v_max))
 
     def watchdog_fault(self, timeout: float) -> None:
         """Record a missing command."""

@@ -26,6 +26,7 @@ from flexarm_core.errors import ConfigError
 from flexarm_core.models.base import LinearModel, PlantModel
 from flexarm_core.models.nonlinear import NonlinearModel
 from flexarm_core.reference import Reference
+from flexarm_core.safety import safe_command
 from flexarm_core.sensors import Encoder, StrainCalibration, StrainGauge
 
 Array = NDArray[np.float64]
@@ -299,6 +300,18 @@ class SensorSetup:
     calibration: StrainCalibration
     seed: int | None = 0
 
+    def sample(self, y: Array, i_g: int, rng: np.random.Generator
+               ) -> tuple[Array, Array, Array | None]:
+        """One sample of the sensors from plant outputs ``y`` (B, n_y).
+
+        Returns the encoder angle (rad), the raw gauge reading (V) and the gauge noise drawn
+        (N m, None when noise-free): one draw of ``rng.standard_normal(B)`` per sample, so
+        :func:`simulate` and plant_sim give the same noise for the same seed.
+        """
+        std = self.gauge.noise_std
+        noise = rng.standard_normal(y.shape[0]) * std if std > 0 else None
+        return self.encoder.measure(y[:, 0]), self.gauge.raw(y[:, i_g], noise), noise
+
 
 def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
              reference: Reference, duration: float, dt: float, sensors: SensorSetup,
@@ -404,15 +417,13 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
     controller.reset(batch)
     u = np.zeros((batch, 3 if inner_loop == 'analog' else 2))
     i_g, i_w = names.index('g_coup'), names.index('omega_m')
-    noise_std = sensors.gauge.noise_std
     for k in range(n):
         u[:, 0] = 0.0
         if coulomb_torque:
             u[:, 1] = -coulomb_torque * np.sign(x_omega(bp, x, u, i_w))
         y = bp.output(x, u)
-        noise = rng.standard_normal(batch) * noise_std if noise_std > 0 else None
-        raw = sensors.gauge.raw(y[:, i_g], noise)
-        meas = Measurement(t=float(t[k]), theta_m=sensors.encoder.measure(y[:, 0]),
+        theta_m, raw, noise = sensors.sample(y, i_g, rng)
+        meas = Measurement(t=float(t[k]), theta_m=theta_m,
                            g_coup=sensors.calibration.torque(raw), theta_t=y[:, 1])
         ref_k = refs[k]
         if inner_loop == 'analog':
@@ -426,7 +437,7 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
         else:
             v_req = controller.command(meas, ref_k)
             theta_rm = getattr(controller, 'last_theta_rm', None)
-            v = np.clip(np.where(np.isfinite(v_req), v_req, 0.0), -v_max, v_max)
+            v = safe_command(v_req, v_max)
             u[:, 0] = v
             yv = y
         yall[k] = yv[:, keep] if not full else yv

@@ -112,3 +112,35 @@ def spin_node(node_factory: Callable[[], Node], args: Sequence[str] | None = Non
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def joint_position(msg: Any, joint: str) -> float | None:
+    """Position of ``joint`` in a sensor_msgs/JointState, None if absent."""
+    if joint not in msg.name:
+        return None
+    return float(msg.position[msg.name.index(joint)])
+
+
+class StampJoin:
+    """Pairs the samples of several stamped inputs: a controller combines samples of the
+    same stamp.
+
+    ``add(name, stamp_ns, value)`` returns ``{name: value}`` for every input once all of them
+    have arrived for that stamp (and forgets older, incomplete stamps), else None.
+    """
+
+    def __init__(self, names: Sequence[str]) -> None:
+        self.names = tuple(names)
+        self._pending: dict[int, dict[str, Any]] = {}
+
+    def add(self, name: str, key: int, value: Any) -> dict[str, Any] | None:
+        """Store one input of sample ``key``; the complete sample when it is complete."""
+        slot = self._pending.setdefault(key, {})
+        slot[name] = value
+        if len(slot) < len(self.names):
+            if len(self._pending) > 200:          # a sample that never completed
+                self._pending.pop(min(self._pending))
+            return None
+        for old in [k for k in self._pending if k <= key]:
+            del self._pending[old]
+        return slot

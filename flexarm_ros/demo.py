@@ -16,15 +16,14 @@ import copy
 import json
 import os
 from pathlib import Path
-import signal
 import subprocess
-import sys
 import time
 from typing import Any
 
 import yaml
 
 from flexarm_core.paths import config_dir
+from flexarm_ros.processes import start_node, stop_all
 
 
 def _scenario_file(out: Path, name: str, base: str, overrides: dict[str, Any]) -> Path:
@@ -44,15 +43,9 @@ def _part(out: Path, name: str, scenario: Path, controller: str, realtime: bool,
     if bag.exists():
         import shutil
         shutil.rmtree(bag)
-    ns = '/flexarm'
 
     def start(node: str, *params: str) -> subprocess.Popen:
-        cmd = [sys.executable, '-m', 'flexarm_ros.cli', 'run', node, '--ros-args', '-r',
-               f'__ns:={ns}']
-        for p in params:
-            cmd += ['-p', p]
-        return subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.DEVNULL)
+        return start_node(env, node, params)
 
     sc = f'scenario:={scenario}'
     procs = [start('recorder', f'bag_path:={bag}', sc)]
@@ -71,15 +64,7 @@ def _part(out: Path, name: str, scenario: Path, controller: str, realtime: bool,
                 raise RuntimeError(f'{name}: the plant did not finish in 300 s')
     finally:
         time.sleep(0.5)
-        for p in procs + [plant]:
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-        for p in procs + [plant]:
-            try:
-                p.wait(15)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+        stop_all(procs + [plant])
     return bag
 
 

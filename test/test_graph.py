@@ -13,6 +13,7 @@ import pytest
 rclpy = pytest.importorskip('rclpy')
 
 from flexarm_core.scenario import load_scenario  # noqa: E402
+from flexarm_ros.processes import start_node, stop_all  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
@@ -49,27 +50,12 @@ class Graph:
         self.procs = []
 
     def start(self, node, *params, ns='/flexarm', params_file=None):
-        cmd = [sys.executable, '-m', 'flexarm_ros.cli', 'run', node, '--ros-args',
-               '-r', f'__ns:={ns}']
-        if params_file:
-            cmd += ['--params-file', str(params_file)]
-        for p in params:
-            cmd += ['-p', p]
-        proc = subprocess.Popen(cmd, env=self.env, stdout=subprocess.PIPE,
-                                stderr=subprocess.STDOUT, text=True)
+        proc = start_node(self.env, node, params, ns, params_file)
         self.procs.append(proc)
         return proc
 
     def stop(self):
-        for p in self.procs:
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-        for p in self.procs:
-            try:
-                p.wait(10)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+        stop_all(self.procs, timeout=10)
         self.procs = []
 
 

@@ -16,6 +16,7 @@ from rosbags.rosbag2 import Reader  # noqa: E402
 from flexarm_core.metrics import to_jsonable  # noqa: E402
 from flexarm_core.scenario import load_scenario  # noqa: E402
 from flexarm_ros.cli import main  # noqa: E402
+from flexarm_ros.processes import start_node, stop_all  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
@@ -30,11 +31,7 @@ def env():
 
 
 def _start(env, node, *params):
-    cmd = [sys.executable, '-m', 'flexarm_ros.cli', 'run', node, '--ros-args', '-r',
-           '__ns:=/flexarm']
-    for p in params:
-        cmd += ['-p', p]
-    return subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return start_node(env, node, params)
 
 
 def _recorded_run(env, bag, storage='mcap', stop_recorder_at=None, plant_extra=()):
@@ -53,15 +50,7 @@ def _recorded_run(env, bag, storage='mcap', stop_recorder_at=None, plant_extra=(
         plant.wait(120)
         time.sleep(0.5)
     finally:
-        for p in procs + [plant]:
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-        for p in procs + [plant]:
-            try:
-                p.wait(15)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+        stop_all(procs + [plant])
     return bag
 
 

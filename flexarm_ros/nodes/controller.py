@@ -26,7 +26,8 @@ from flexarm_core.control import build_controller
 from flexarm_core.control.base import Measurement
 from flexarm_core.errors import FlexarmError
 from flexarm_core.scenario import ControllerContext, load_scenario
-from flexarm_ros.common import accept, declare_value, refuse, spin_node, stamp_ns
+from flexarm_ros.common import (accept, declare_value, joint_position, refuse, spin_node,
+                                stamp_ns, StampJoin)
 from flexarm_ros.nodes.trajectory_server import derivatives_from_message
 
 DEFAULTS = {
@@ -77,9 +78,7 @@ class ControllerNode(Node):
         self.create_subscription(JointState, 'reference', self._on_ref, rel)
         if kind == 'adaptive' and self.estimator_source != 'internal':
             self.create_subscription(Float64, 'payload', self._on_payload, 10)
-        self._m: dict[int, float] = {}
-        self._g: dict[int, float] = {}
-        self._r: dict[int, list[float]] = {}
+        self.join = StampJoin(('m', 'g', 'r'))
         self.samples = 0
 
     def _build(self, cfg: dict[str, Any]) -> Any:
@@ -119,35 +118,26 @@ class ControllerNode(Node):
         self.pub_status.publish(st)
 
     def _on_js(self, msg: JointState) -> None:
-        if 'motor' in msg.name:
-            self._try(stamp_ns(msg.header.stamp), m=float(msg.position[msg.name.index('motor')]))
+        m = joint_position(msg, 'motor')
+        if m is not None:
+            self._try(stamp_ns(msg.header.stamp), 'm', m)
 
     def _on_g(self, msg: WrenchStamped) -> None:
-        self._try(stamp_ns(msg.header.stamp), g=float(msg.wrench.torque.z))
+        self._try(stamp_ns(msg.header.stamp), 'g', float(msg.wrench.torque.z))
 
     def _on_ref(self, msg: JointState) -> None:
-        self._try(stamp_ns(msg.header.stamp), r=derivatives_from_message(msg))
+        self._try(stamp_ns(msg.header.stamp), 'r', derivatives_from_message(msg))
 
-    def _try(self, key: int, m: float | None = None, g: float | None = None,
-             r: list[float] | None = None) -> None:
-        if m is not None:
-            self._m[key] = m
-        if g is not None:
-            self._g[key] = g
-        if r is not None:
-            self._r[key] = r
-        if key in self._m and key in self._g and key in self._r:
-            meas = Measurement(t=key * 1e-9, theta_m=np.array([self._m.pop(key)]),
-                               g_coup=np.array([self._g.pop(key)]))
-            ref = np.asarray(self._r.pop(key))
-            v = float(self.ctrl.command(meas, ref)[0])
-            out = Float64()
-            out.data = v
-            self.pub.publish(out)
-            self.samples += 1
-            for d in (self._m, self._g, self._r):
-                for old in [k for k in d if k < key]:
-                    del d[old]
+    def _try(self, key: int, name: str, value: Any) -> None:
+        sample = self.join.add(name, key, value)
+        if sample is None:
+            return
+        meas = Measurement(t=key * 1e-9, theta_m=np.array([sample['m']]),
+                           g_coup=np.array([sample['g']]))
+        out = Float64()
+        out.data = float(self.ctrl.command(meas, np.asarray(sample['r']))[0])
+        self.pub.publish(out)
+        self.samples += 1
 
 
 def make_main(kind: str) -> Any:

@@ -22,7 +22,8 @@ from std_srvs.srv import Trigger
 from flexarm_core.errors import FlexarmError
 from flexarm_core.estimation import estimator_from_config
 from flexarm_core.scenario import load_scenario
-from flexarm_ros.common import accept, declare_value, refuse, spin_node, stamp_ns
+from flexarm_ros.common import (accept, declare_value, joint_position, refuse, spin_node,
+                                stamp_ns, StampJoin)
 
 
 class PayloadEstimatorNode(Node):
@@ -52,8 +53,7 @@ class PayloadEstimatorNode(Node):
         self.create_subscription(JointState, 'joint_states', self._on_js, rel)
         self.create_subscription(WrenchStamped, 'coupling_torque', self._on_g, rel)
         self.create_service(Trigger, '~/reset', self._on_reset)
-        self._m: dict[int, float] = {}
-        self._g: dict[int, float] = {}
+        self.join = StampJoin(('m', 'g'))
         self._published = False
 
     def _build(self, cfg: dict[str, Any]) -> Any:
@@ -82,21 +82,18 @@ class PayloadEstimatorNode(Node):
         return resp
 
     def _on_js(self, msg: JointState) -> None:
-        if 'motor' in msg.name:
-            key = stamp_ns(msg.header.stamp)
-            self._m[key] = float(msg.position[msg.name.index('motor')])
-            self._try(key)
+        m = joint_position(msg, 'motor')
+        if m is not None:
+            self._try(stamp_ns(msg.header.stamp), 'm', m)
 
     def _on_g(self, msg: WrenchStamped) -> None:
-        key = stamp_ns(msg.header.stamp)
-        self._g[key] = float(msg.wrench.torque.z)
-        self._try(key)
+        self._try(stamp_ns(msg.header.stamp), 'g', float(msg.wrench.torque.z))
 
-    def _try(self, key: int) -> None:
-        if key not in self._m or key not in self._g:
+    def _try(self, key: int, name: str, value: float) -> None:
+        sample = self.join.add(name, key, value)
+        if sample is None:
             return
-        st = self.est.update(np.array([self._m.pop(key)]), np.array([self._g.pop(key)]),
-                             key * 1e-9)
+        st = self.est.update(np.array([sample['m']]), np.array([sample['g']]), key * 1e-9)
         std = Float64()
         std.data = float(st.std[0])
         self.pub_std.publish(std)
@@ -107,9 +104,6 @@ class PayloadEstimatorNode(Node):
             self._published = True
             self.get_logger().info(f'payload {out.data:.5f} kg accepted at '
                                    f'{st.time_accepted[0]:.3f} s')
-        for d in (self._m, self._g):
-            for old in [k for k in d if k < key]:
-                del d[old]
 
 
 def main(args: list[str] | None = None) -> int:

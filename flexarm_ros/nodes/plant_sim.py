@@ -15,6 +15,7 @@ while more than one node publishes ``motor_command``.
 
 from __future__ import annotations
 
+from dataclasses import replace
 import time
 from typing import Any
 
@@ -88,8 +89,7 @@ class PlantSim(Node):
         self.plant = sc.build_plant(self.payload)
         self.batch_plant = BatchPlant([self.plant], 1, self.dt)   # the simulator's stepper
         sens = sc.sensors()
-        self.encoder = sens.encoder
-        self.gauge = type(sens.gauge)(sens.gauge.gain, sens.gauge.offset, self.noise_std)
+        self.sensors = replace(sens, gauge=replace(sens.gauge, noise_std=self.noise_std))
         self.rng = np.random.default_rng(self.seed)
         act = sc.platform.actuator
         self.guard = CommandGuard(act.v_max)
@@ -131,12 +131,12 @@ class PlantSim(Node):
         clock = Clock()
         clock.clock.sec, clock.clock.nanosec = to_stamp(t)
         self.pub_clock.publish(clock)
-        noise = self.rng.standard_normal(1) * self.noise_std if self.noise_std > 0 else None
-        raw = float(self.gauge.raw(y[:, 2], noise)[0])
+        theta_m, raw_v, _ = self.sensors.sample(y, 2, self.rng)   # as flexarm simulate does
+        raw = float(raw_v[0])
         js = JointState()
         set_stamp(js.header, t)
         js.name = ['motor']
-        js.position = [float(self.encoder.measure(y[:, 0])[0])]
+        js.position = [float(theta_m[0])]
         self.pub_js.publish(js)
         w = WrenchStamped()
         set_stamp(w.header, t)

@@ -21,9 +21,11 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from flexarm_core.estimation import tip_estimate
 from flexarm_core.scenario import load_scenario
 from flexarm_core.sensors import StrainCalibration
-from flexarm_ros.common import accept, declare_value, refuse, spin_node, stamp_ns
+from flexarm_ros.common import (accept, declare_value, joint_position, refuse, spin_node,
+                                stamp_ns, StampJoin)
 
 
 class StrainTorqueEstimator(Node):
@@ -55,8 +57,7 @@ class StrainTorqueEstimator(Node):
         self.create_subscription(JointState, 'joint_states', self._on_js, rel)
         self.create_service(Trigger, '~/tare', self._on_tare)
         self._raw: deque[float] = deque(maxlen=self.tare_n)
-        self._g: dict[int, float] = {}
-        self._m: dict[int, float] = {}
+        self.join = StampJoin(('m', 'g'))
 
     def _on_set(self, params: list[Any]) -> Any:
         gain, offset = self.cal.gain, self.cal.offset
@@ -102,27 +103,21 @@ class StrainTorqueEstimator(Node):
         out.header.frame_id = 'beam_root'
         out.wrench.torque.z = g
         self.pub_g.publish(out)
-        key = stamp_ns(msg.header.stamp)
-        self._g[key] = g
-        self._tip(key, msg.header)
+        self._tip(stamp_ns(msg.header.stamp), 'g', g, msg.header)
 
     def _on_js(self, msg: JointState) -> None:
-        if 'motor' not in msg.name:
-            return
-        key = stamp_ns(msg.header.stamp)
-        self._m[key] = float(msg.position[msg.name.index('motor')])
-        self._tip(key, msg.header)
+        m = joint_position(msg, 'motor')
+        if m is not None:
+            self._tip(stamp_ns(msg.header.stamp), 'm', m, msg.header)
 
-    def _tip(self, key: int, header: Any) -> None:
-        if key in self._g and key in self._m:
+    def _tip(self, key: int, name: str, value: float, header: Any) -> None:
+        sample = self.join.add(name, key, value)
+        if sample is not None:
             tip = JointState()
             tip.header = header
             tip.name = ['tip']
-            tip.position = [self._m.pop(key) - self._g.pop(key) / self.stiffness]
+            tip.position = [float(tip_estimate(sample['m'], sample['g'], self.stiffness))]
             self.pub_tip.publish(tip)
-        for d in (self._g, self._m):
-            while len(d) > 200:
-                d.pop(next(iter(d)))
 
 
 def rclpy_param(name: str, value: float) -> Any:

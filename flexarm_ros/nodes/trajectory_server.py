@@ -23,6 +23,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
 from flexarm_core.errors import FlexarmError
+from flexarm_core.inversion import invert
 from flexarm_core.reference import Step
 from flexarm_core.scenario import load_scenario
 from flexarm_core.trajectory import ArmLimits, design, PolynomialTrajectory, RULES
@@ -90,7 +91,6 @@ class TrajectoryServer(Node):
         msg = reference_message(d, t)
         inv = self.get_parameter('inversion').value
         if inv != 'none':
-            from flexarm_core.inversion import invert
             w0 = self.scenario.platform.omega0(self.scenario.payload)
             msg.name.append('motor')
             msg.position.append(float(invert(d, inv, w0, self.get_parameter('a').value)))
