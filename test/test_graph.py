@@ -130,9 +130,13 @@ def test_swapping_controllers_keeps_the_arm_safe_in_between(graph, tmp_path):
     rec = np.load(out)
     cmd, t = rec['command'], rec['t']
     assert int(rec['guard_watchdog']) > 0
-    gap = np.nonzero(cmd == 0.0)[0]
-    assert len(gap) > 0.5 / 0.002                                # zero volts in between
-    after = cmd[gap[-1] + 1:]
+    # the longest run of 0 V is the swap (a loaded machine may add short watchdog blips)
+    zero = np.concatenate([[0], (cmd == 0.0).astype(int), [0]])
+    edges = np.diff(zero)
+    starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]
+    longest = int(np.argmax(ends - starts))
+    assert ends[longest] - starts[longest] > 0.5 / 0.002           # zero volts in between
+    after = cmd[ends[longest]:]
     assert len(after) > 100 and np.count_nonzero(after) > 0.9 * len(after)   # taken over
     assert np.all(np.abs(cmd) <= 2.0)
     del t
