@@ -10,8 +10,16 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 NS_PER_S = 1_000_000_000
+
+#: QoS of ``payload``: reliable and transient-local (latched), so a node that joins late
+#: (a controller started after the estimate, a recorder, a test) still gets the current
+#: estimate.  Publisher and every subscriber must use it (transient-local subscribers do not
+#: match volatile publishers).
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def to_stamp(t: float) -> tuple[int, int]:

@@ -14,6 +14,7 @@ rclpy = pytest.importorskip('rclpy')
 
 from flexarm_core.scenario import load_scenario  # noqa: E402
 from flexarm_ros.processes import start_node, stop_all  # noqa: E402
+from rosprobe import nonzero_count, Probe  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
@@ -66,6 +67,13 @@ def graph(ros_env):
     g.stop()
 
 
+@pytest.fixture()
+def probe(ros_env):
+    p = Probe()
+    yield p
+    p.close()
+
+
 def _lockstep_run(graph, out, controller='robust_controller', scenario=SCENARIO,
                   extra=(), timeout=120):
     graph.start('strain_torque_estimator', f'scenario:={scenario}')
@@ -114,21 +122,28 @@ def test_lockstep_graph_with_the_adaptive_controller_reproduces_simulate(graph, 
     assert np.isfinite(res.logs['payload'][0, -1])
 
 
-def test_swapping_controllers_keeps_the_arm_safe_in_between(graph, tmp_path):
+def test_swapping_controllers_keeps_the_arm_safe_in_between(graph, probe, tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from std_msgs.msg import Float64
     out = tmp_path / 'swap.npz'
+    applied = probe.collect(Float64, 'motor_command/applied')
+    diags = probe.collect(DiagnosticArray, '/diagnostics', field=None)
     graph.start('strain_torque_estimator', f'scenario:={SCENARIO}')
     graph.start('trajectory_server', f'scenario:={SCENARIO}')
     first = graph.start('robust_controller', f'scenario:={SCENARIO}')
     plant = graph.start('plant_sim', f'scenario:={SCENARIO}', f'record_path:={out}',
-                        'mode:=realtime', 'duration:=12.0', 'watchdog_timeout:=0.05')
-    time.sleep(5.0)
-    first.send_signal(signal.SIGINT)          # stop one controller ...
+                        'mode:=realtime', 'duration:=90.0', 'watchdog_timeout:=0.05')
+    # the first controller drives the arm for 0.5 s of samples ...
+    assert probe.spin_until(lambda: nonzero_count(applied) >= 250, 60, [plant])
+    first.send_signal(signal.SIGINT)          # ... is stopped ...
     first.wait(10)
-    time.sleep(1.5)
-    graph.start('pid_controller', f'scenario:={SCENARIO}')     # ... start another
-    plant.wait(90)
+    graph.start('pid_controller', f'scenario:={SCENARIO}')     # ... another one starts
+    before = len(applied)
+    assert probe.spin_until(lambda: nonzero_count(applied[before:]) >= 500, 60, [plant])
+    plant.send_signal(signal.SIGINT)          # the plant writes its record and ends
+    plant.wait(30)
     rec = np.load(out)
-    cmd, t = rec['command'], rec['t']
+    cmd = rec['command']
     assert int(rec['guard_watchdog']) > 0
     # the longest run of 0 V is the swap (a loaded machine may add short watchdog blips)
     zero = np.concatenate([[0], (cmd == 0.0).astype(int), [0]])
@@ -137,9 +152,14 @@ def test_swapping_controllers_keeps_the_arm_safe_in_between(graph, tmp_path):
     longest = int(np.argmax(ends - starts))
     assert ends[longest] - starts[longest] > 0.5 / 0.002           # zero volts in between
     after = cmd[ends[longest]:]
-    assert len(after) > 100 and np.count_nonzero(after) > 0.9 * len(after)   # taken over
+    # taken over: the second controller's commands are applied (on a loaded machine the
+    # realtime watchdog may still blank a few late samples, each one counted)
+    assert np.count_nonzero(after) > 300 and np.count_nonzero(after) > 0.6 * len(after)
     assert np.all(np.abs(cmd) <= 2.0)
-    del t
+    # the watchdog fault was reported, and cleared once the new controller's commands came
+    levels = [lv for lv, _ in _plant_levels(diags)]
+    first_error = levels.index(DiagnosticStatus.ERROR)
+    assert DiagnosticStatus.OK in levels[first_error:]
 
 
 def test_param_set_is_refused_with_the_bound_and_applied_when_valid(graph, ros_env):
@@ -160,6 +180,43 @@ def test_param_set_is_refused_with_the_bound_and_applied_when_valid(graph, ros_e
     assert low.returncode == 1 and 'beta' in low.stderr and '>= a' in low.stderr
 
 
+def test_a_mu_change_is_used_from_the_next_samples_of_a_running_loop(
+        graph, probe, ros_env, tmp_path):
+    import json
+    from std_msgs.msg import Float64, String
+    from flexarm_ros.common import LATCHED
+    out = tmp_path / 'mu.npz'
+    applied = probe.collect(Float64, 'motor_command/applied')
+    status = probe.collect(String, 'robust_controller/status', LATCHED)
+    for node in ('strain_torque_estimator', 'payload_estimator', 'trajectory_server',
+                 'robust_controller'):
+        graph.start(node, f'scenario:={SCENARIO}')
+    plant = graph.start('plant_sim', f'scenario:={SCENARIO}', f'record_path:={out}',
+                        'wait_for_subscribers:=3', 'duration:=30.0')       # lockstep
+    assert probe.spin_until(lambda: len(applied) >= 600, 120, [plant])
+    k_before = len(applied)                   # the plant is at least this far
+    cli = subprocess.Popen([sys.executable, '-m', 'flexarm_ros.cli', 'param', 'set',
+                            '/flexarm/robust_controller', 'mu', '0.85', '--timeout', '20'],
+                           env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                           text=True)
+    graph.procs.append(cli)
+    assert probe.spin_until(lambda: cli.poll() is not None, 60)     # keep counting meanwhile
+    assert cli.returncode == 0, cli.stderr.read()
+    assert probe.spin_until(lambda: status and json.loads(status[-1])['mu'] == 0.85, 20)
+    k_after = len(applied)                    # the change was accepted before this sample
+    assert probe.spin_until(lambda: len(applied) >= k_after + 1000, 120, [plant])
+    plant.send_signal(signal.SIGINT)
+    plant.wait(30)
+    rec = np.load(out)
+    res, _ = load_scenario(SCENARIO, ['duration=30.0']).run()
+    n = len(rec['command'])
+    diff = np.abs(rec['command'] - res.command[0, :n])
+    changed = np.nonzero(diff > 1e-9)[0]
+    # mu = 0.6 (the scenario's) up to the change, a different command from then on
+    assert len(changed) and k_before <= changed[0] <= k_after + 100     # the probe lags a little
+    assert diff[changed[0]:].max() > 1e-6
+
+
 def test_params_files_in_the_ros2_form_are_applied(graph, ros_env):
     pf = ROOT / 'config' / 'params' / 'pid_controller.yaml'
     graph.start('pid_controller', params_file=pf, ns='/arm2')
@@ -170,58 +227,44 @@ def test_params_files_in_the_ros2_form_are_applied(graph, ros_env):
     assert float(got.stdout) == 0.07447
 
 
-def test_payload_change_mid_run_is_estimated_again_and_the_gains_follow(graph, ros_env):
+def test_payload_change_mid_run_is_estimated_again_and_the_gains_follow(graph, probe, ros_env):
+    import json
     from std_msgs.msg import Float64, String
     from std_srvs.srv import Trigger
+    from flexarm_core.control.adaptive import interpolate_gains
+    from flexarm_ros.common import LATCHED
     sc = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')
+    payloads = probe.collect(Float64, 'payload', LATCHED)
+    status = probe.collect(String, 'adaptive_controller/status', LATCHED)
+    goal = probe.node.create_publisher(Float64, 'goal', 10)
+    reset = probe.node.create_client(Trigger, 'payload_estimator/reset')
     graph.start('strain_torque_estimator', f'scenario:={sc}')
     graph.start('payload_estimator', f'scenario:={sc}')
     graph.start('trajectory_server', f'scenario:={sc}')
     graph.start('adaptive_controller', f'scenario:={sc}')
-    plant = graph.start('plant_sim', f'scenario:={sc}', 'mode:=realtime', 'duration:=14.0',
+    plant = graph.start('plant_sim', f'scenario:={sc}', 'mode:=realtime', 'duration:=90.0',
                         'wait_for_subscribers:=3', 'watchdog_timeout:=0.1')
-    rclpy.init()
-    node = rclpy.create_node('payload_change_test', namespace='/flexarm')
-    payloads, status = [], []
-    node.create_subscription(Float64, 'payload', lambda m: payloads.append(m.data), 10)
-    node.create_subscription(String, 'adaptive_controller/status',
-                             lambda m: status.append(m.data), 10)
-    goal = node.create_publisher(Float64, 'goal', 10)
-    reset = node.create_client(Trigger, 'payload_estimator/reset')
-
-    def spin_for(seconds, until=None):
-        end = time.monotonic() + seconds
-        while time.monotonic() < end and plant.poll() is None:
-            rclpy.spin_once(node, timeout_sec=0.05)
-            if until is not None and until():
-                return
-
-    try:
-        spin_for(30, until=lambda: len(payloads) >= 1)
-        assert payloads and abs(payloads[0] / 0.06082 - 1) < 0.25
-        cli = subprocess.run([sys.executable, '-m', 'flexarm_ros.cli', 'param', 'set',
-                              '/flexarm/plant_sim', 'payload', '0.15023', '--timeout', '20'],
-                             env=ros_env, capture_output=True, text=True, timeout=60)
-        assert cli.returncode == 0, cli.stderr
-        assert reset.wait_for_service(timeout_sec=10)
-        fut = reset.call_async(Trigger.Request())
-        rclpy.spin_until_future_complete(node, fut, timeout_sec=10)
-        assert fut.result().success
-        msg = Float64()
-        msg.data = 0.0                                   # move back: new motion to estimate
-        goal.publish(msg)
-        spin_for(30, until=lambda: len(payloads) >= 2)
-        spin_for(5, until=lambda: len(status) >= 2)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    assert len(payloads) >= 2
-    assert abs(payloads[-1] / 0.15023 - 1) < 0.25
-    # the controller's gains followed the new estimate (Table 5.6 interpolation)
-    from flexarm_core.control.adaptive import interpolate_gains
-    import json
+    # the first manoeuvre (1 rad) gives the first estimate
+    assert probe.spin_until(lambda: len(payloads) >= 1, 60, [plant])
+    assert abs(payloads[0] / 0.06082 - 1) < 0.25
+    cli = subprocess.run([sys.executable, '-m', 'flexarm_ros.cli', 'param', 'set',
+                          '/flexarm/plant_sim', 'payload', '0.15023', '--timeout', '20'],
+                         env=ros_env, capture_output=True, text=True, timeout=60)
+    assert cli.returncode == 0, cli.stderr
+    assert reset.wait_for_service(timeout_sec=20)
+    fut = reset.call_async(Trigger.Request())
+    rclpy.spin_until_future_complete(probe.node, fut, timeout_sec=20)
+    assert fut.result().success
+    msg = Float64()
+    msg.data = 0.0                                   # move back: new motion to estimate
+    goal.publish(msg)
+    assert probe.spin_until(lambda: len(payloads) >= 2, 60, [plant])
+    # the controller's gains follow the new estimate (Table 5.6 interpolation)
     kp_expected = float(interpolate_gains(payloads[-1])[0])
-    assert status and json.loads(status[-1])['kp'] == pytest.approx(kp_expected, abs=1e-12)
+    assert probe.spin_until(
+        lambda: status and json.loads(status[-1])['kp'] == pytest.approx(kp_expected, abs=1e-12),
+        20, [plant])
+    assert abs(payloads[-1] / 0.15023 - 1) < 0.25
 
 
 def test_nan_commands_are_counted_and_never_applied(graph, ros_env, tmp_path):
@@ -261,20 +304,37 @@ def test_two_controllers_at_once_are_refused(graph, tmp_path):
     assert int(rec['guard_refused_multiple_publishers']) == len(rec['t'])
 
 
-def test_watchdog_zeroes_the_command_when_the_controller_dies(graph, tmp_path):
+def _plant_levels(diags):
+    """(level, message) of the plant's statuses in a list of DiagnosticArray messages."""
+    return [(st.level, st.message) for arr in diags for st in arr.status
+            if st.name.endswith('plant_sim')]
+
+
+def test_watchdog_zeroes_the_command_when_the_controller_dies(graph, probe, tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from std_msgs.msg import Float64
     out = tmp_path / 'wd.npz'
+    applied = probe.collect(Float64, 'motor_command/applied')
+    diags = probe.collect(DiagnosticArray, '/diagnostics', field=None)
     graph.start('strain_torque_estimator', f'scenario:={SCENARIO}')
     graph.start('trajectory_server', f'scenario:={SCENARIO}')
     ctrl = graph.start('robust_controller', f'scenario:={SCENARIO}')
     plant = graph.start('plant_sim', f'scenario:={SCENARIO}', f'record_path:={out}',
-                        'mode:=realtime', 'duration:=8.0', 'watchdog_timeout:=0.05')
-    time.sleep(6.0)                  # discovery and settling, then the manoeuvre is running
-    ctrl.kill()                      # the controller dies mid-manoeuvre (SIGKILL)
+                        'mode:=realtime', 'duration:=90.0', 'watchdog_timeout:=0.05')
+    # the manoeuvre is running (0.5 s of samples driven by the controller) ...
+    assert probe.spin_until(lambda: nonzero_count(applied) >= 250, 60, [plant])
+    ctrl.kill()                      # ... when the controller dies (SIGKILL)
     ctrl.wait()
     _shm_clean(graph.env)
-    plant.wait(60)
+    before = len(applied)
+    assert probe.spin_until(lambda: len(applied) - before >= 500, 30, [plant])
+    plant.send_signal(signal.SIGINT)
+    plant.wait(30)
     rec = np.load(out)
     assert int(rec['guard_watchdog']) > 0
     # the last half second: nothing but 0 V applied
     tail = rec['command'][rec['t'] > rec['t'][-1] - 0.5]
     assert len(tail) > 100 and np.all(tail == 0.0)
+    # and the fault is reported on /diagnostics, naming the watchdog
+    levels = _plant_levels(diags)
+    assert any(lv == DiagnosticStatus.ERROR and msg.startswith('watchdog') for lv, msg in levels)

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from flexarm_core.control.adaptive import design_pd, interpolate_gains, TABLE_5_6
+from flexarm_core.control.adaptive import (design_pd, DESIGN_POLE, interpolate_gains,
+                                           recover_design, TABLE_5_6)
 from flexarm_core.control.pid import pd_characteristic
 from flexarm_core.errors import ConfigError
 from flexarm_core.estimation import (EstimatorConfig, EstimatorModel, PayloadEstimator,
@@ -108,21 +109,72 @@ def test_nan_samples_are_skipped_and_counted_never_output(carbon):
     assert st.skipped['small_denominator'][0] > 0   # the start of the ramp: no acceleration
 
 
-def test_table_5_6_gains_give_no_overshoot_for_every_payload_and_the_design_is_close(carbon):
+def test_table_5_6_gains_give_no_overshoot_for_every_payload(carbon):
     from scipy import signal
     t = np.linspace(0, 6, 6001)
     for m, kp, kv in TABLE_5_6:
-        w0 = carbon.omega0(m)
-        den = pd_characteristic(kp, kv, 0.02, w0)
+        den = pd_characteristic(kp, kv, 0.02, carbon.omega0(m))
         _, y = signal.step(([1 + kp], den), T=t)
-        assert y.max() < 1 + 1e-4
-        kp_d, kv_d = design_pd(0.02, w0)
-        # the double-pole rule reproduces Table 5.6 within 4 % (1 % not reached, see docs)
-        assert kp_d == pytest.approx(kp, rel=0.04)
-        assert kv_d == pytest.approx(kv, rel=0.04)
+        assert y.max() < 1 + 1e-4                       # Mp = 0 (to 0.01 %)
     kp, kv = interpolate_gains(0.08)
     assert kp == pytest.approx(-0.7963 + (0.08 - 0.06082) / (0.09982 - 0.06082)
                                * (-0.6697 + 0.7963))
+
+
+def test_every_row_of_table_5_6_is_a_double_pole_at_ln_50_the_2_percent_one_second_rule():
+    assert DESIGN_POLE == pytest.approx(np.log(50.0), rel=1e-12)
+    for _, kp, kv in TABLE_5_6:
+        w0, sigma = recover_design(kp, kv, 0.02)
+        # the table's gains, rounded to 4 digits, agree with sigma = ln(1/0.02)/1 s to 0.05 %
+        assert sigma == pytest.approx(np.log(50.0), rel=5e-4)
+        # and design_pd (Mp = 0, ts = 1 s) at that frequency gives the row within 1 %
+        kp_d, kv_d = design_pd(0.02, w0, ts=1.0)
+        assert kp_d == pytest.approx(kp, rel=1e-2)
+        assert kv_d == pytest.approx(kv, rel=1e-2)
+
+
+def test_design_pd_at_the_listed_payloads_and_the_masses_table_5_6_was_computed_for(carbon):
+    kp, kv = design_pd(0.02, carbon.omega0(0.02134))          # the light row: as listed
+    assert kp == pytest.approx(-0.9227, rel=1e-3) and kv == pytest.approx(0.003248, rel=1e-2)
+    # the other rows were computed for other masses (docs/chapter5.md): within 4 % as listed
+    masses = []
+    for m, kp, kv in TABLE_5_6:
+        kp_d, kv_d = design_pd(0.02, carbon.omega0(m))
+        assert kp_d == pytest.approx(kp, rel=0.04) and kv_d == pytest.approx(kv, rel=0.04)
+        w0, _ = recover_design(kp, kv, 0.02)
+        masses.append(carbon.link.stiffness / (w0 * carbon.link.length) ** 2)
+    np.testing.assert_allclose(masses, [0.02135, 0.05926, 0.09722, 0.15471, 0.20202],
+                               rtol=1e-3)
+    # vectorised over payloads, and the bad inputs named
+    kps, kvs = design_pd(0.02, np.array([carbon.omega0(0.05), carbon.omega0(0.1)]))
+    assert kps.shape == (2,) and np.all(np.diff(kvs) > 0)
+    with pytest.raises(ValueError, match='omega0'):
+        design_pd(0.02, -1.0)
+    with pytest.raises(ValueError, match='tol'):
+        design_pd(0.02, 5.0, tol=1.5)
+
+
+def _design_scenario(gains):
+    return scenario_from_dict(dict(
+        platform='carbon_fibre', km='thesis', payload=0.3, model={'type': 'single_mass'},
+        sample_time=0.002, duration=4.0, v_max=20.0, reference=dict(type='step', target=1.0),
+        controller=dict(type='adaptive', a=0.02, compensate_coupling=True, gains=gains,
+                        estimator=dict(model='single_mass', wf=10.0))))
+
+
+def test_adaptive_gains_by_design_follow_the_estimate_beyond_the_table():
+    sc = _design_scenario('design')
+    res, _ = sc.run()
+    m = res.logs['payload'][0, -1]
+    assert m == pytest.approx(0.3, rel=0.05)              # 300 g: outside Table 5.6
+    kp, kv = design_pd(0.02, np.sqrt(sc.platform.link.stiffness
+                                     / (m * sc.platform.link.length ** 2)))
+    assert res.logs['kp'][0, -1] == pytest.approx(kp, rel=1e-9)
+    assert res.logs['kv'][0, -1] == pytest.approx(kv, rel=1e-9)
+    # the designed loop does not overshoot (Mp = 0 up to the estimation transient)
+    assert res.theta_t[0].max() < 1.01
+    with pytest.raises(ValueError, match='controller.gains'):
+        _design_scenario('fancy')
 
 
 def _closed_loop(seeds, adapt=True, rule='relative', window=100):

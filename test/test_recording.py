@@ -17,34 +17,44 @@ from flexarm_core.metrics import to_jsonable  # noqa: E402
 from flexarm_core.scenario import load_scenario  # noqa: E402
 from flexarm_ros.cli import main  # noqa: E402
 from flexarm_ros.processes import start_node, stop_all  # noqa: E402
+from rosprobe import Probe  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
 
 
 @pytest.fixture()
-def env():
+def env(monkeypatch):
     e = dict(os.environ)
     e['ROS_DOMAIN_ID'] = str(200 + os.getpid() % 30)
     e['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE'):   # the test's own probe
+        monkeypatch.setenv(key, e[key])
     return e
+
+
+@pytest.fixture()
+def probe(env):
+    p = Probe()
+    yield p
+    p.close()
 
 
 def _start(env, node, *params):
     return start_node(env, node, params)
 
 
-def _recorded_run(env, bag, storage='mcap', stop_recorder_at=None, plant_extra=()):
+def _recorded_run(env, bag, storage='mcap', stop_recorder=None, plant_extra=(), subscribers=4):
     sc = f'scenario:={SCENARIO}'
     procs = [_start(env, 'recorder', f'bag_path:={bag}', f'storage:={storage}', sc)]
     time.sleep(1.0)
     procs += [_start(env, n, sc) for n in ('strain_torque_estimator', 'payload_estimator',
                                            'trajectory_server', 'robust_controller')]
-    plant = _start(env, 'plant_sim', sc, 'wait_for_subscribers:=4',
+    plant = _start(env, 'plant_sim', sc, f'wait_for_subscribers:={subscribers}',
                    'wait_for_command_subscribers:=2', *plant_extra)
     try:
-        if stop_recorder_at is not None:
-            time.sleep(stop_recorder_at)
+        if stop_recorder is not None:
+            stop_recorder(plant)                 # returns when the recorder should stop
             procs[0].send_signal(signal.SIGTERM)
             procs[0].wait(20)
         plant.wait(120)
@@ -75,10 +85,15 @@ def test_every_published_message_reaches_the_bag_and_metrics_match(env, tmp_path
             assert metrics[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
 
 
-def test_sigterm_mid_run_leaves_a_readable_bag(env, tmp_path):
-    # realtime for 12 s, the recorder is stopped by SIGTERM in the middle of it
-    bag = _recorded_run(env, tmp_path / 'bag', stop_recorder_at=9.0,
-                        plant_extra=('mode:=realtime', 'duration:=12.0'))
+def test_sigterm_mid_run_leaves_a_readable_bag(env, probe, tmp_path):
+    # realtime for 12 s, the recorder is stopped by SIGTERM once 2 s of it have run
+    from sensor_msgs.msg import JointState
+    seen = probe.collect(JointState, 'joint_states', field=None)
+
+    def two_seconds_in(plant):
+        assert probe.spin_until(lambda: len(seen) >= 1000, 60, [plant])
+    bag = _recorded_run(env, tmp_path / 'bag', stop_recorder=two_seconds_in,
+                        plant_extra=('mode:=realtime', 'duration:=12.0'), subscribers=5)
     with Reader(bag) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
         n = sum(1 for _ in reader.messages())
@@ -86,10 +101,12 @@ def test_sigterm_mid_run_leaves_a_readable_bag(env, tmp_path):
     assert 0 < counts['/flexarm/joint_states'] < 12.0 / 0.002
 
 
-def test_analyze_names_a_missing_topic_and_refuses_a_corrupt_file(env, tmp_path, capsys):
+def test_analyze_names_a_missing_topic_and_refuses_a_corrupt_file(env, probe, tmp_path,
+                                                                  capsys):
     bag = tmp_path / 'partial'
     proc = _start(env, 'recorder', f'bag_path:={bag}', 'topics:=[joint_states]')
-    time.sleep(2.0)
+    # the recorder is up (its subscription is in the graph), then it is interrupted
+    assert probe.spin_until(lambda: probe.subscribers('joint_states') >= 1, 60, [proc])
     proc.send_signal(signal.SIGINT)
     proc.wait(20)
     assert main(['analyze', str(bag), '--json']) == 0

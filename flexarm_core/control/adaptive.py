@@ -7,12 +7,13 @@ The outer loop is the tip-error PD of :mod:`flexarm_core.control.pid` (the readi
 
 It starts on the gains of the nominal payload and, once the payload estimator of
 :mod:`flexarm_core.estimation` accepts an estimate, switches to the gains for that payload,
-linearly interpolated in Table 5.6 (clamped at its ends).  :func:`design_pd` computes gains
-for any payload.
+linearly interpolated in Table 5.6 (clamped at its ends), or (``gains: design``) designed
+for the estimate by :func:`design_pd` (Mp = 0, ts = 1 s: the rule behind Table 5.6).
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -20,10 +21,9 @@ import numpy as np
 from flexarm_core.control.base import Array, Controller, Measurement, register
 from flexarm_core.control.linear import combine, tf_block
 from flexarm_core.control.motor import MOTOR_KEYS, motor_pd_from_config, MotorPD
-from flexarm_core.control.pid import _base_poly
-from flexarm_core.errors import ConfigError
+from flexarm_core.errors import ConfigError, InfeasibleError
 from flexarm_core.estimation import estimator_from_config, PayloadEstimator
-from flexarm_core.validate import check_keys, positive
+from flexarm_core.validate import as_float, check_keys, positive
 
 TABLE_5_6 = ((0.02134, -0.9227, 0.003248), (0.06082, -0.7963, 0.07447),
              (0.09982, -0.6697, 0.1458), (0.15023, -0.4780, 0.2538),
@@ -41,26 +41,112 @@ def interpolate_gains(payload: Array | float, table: tuple[tuple[float, float, f
     return np.interp(m, tab[:, 0], tab[:, 1]), np.interp(m, tab[:, 0], tab[:, 2])
 
 
-DESIGN_POLE = 3.9
-"""Double dominant pole (rad/s) of :func:`design_pd`, fitted to Table 5.6 (see docs)."""
+def settling_pole(ts: float = 1.0, tol: float = 0.02) -> float:
+    """Real part sigma (rad/s) whose envelope e^(-sigma t) falls to ``tol`` at ``ts``.
 
-
-def design_pd(a: float, omega0: float, sigma: float = DESIGN_POLE) -> tuple[float, float]:
-    """(Kpe, Kve) putting a double closed-loop pole at s = -sigma (no overshoot).
-
-    The loop polynomial is (s^2 + w0^2)(1 + a s)^2 + w0^2 (Kpe + Kve s); P(-sigma) = 0 and
-    P'(-sigma) = 0 are linear in the gains.  sigma = 3.9 rad/s reproduces Table 5.6 within
-    4 % (the thesis names the specification, Mp = 0 and ts = 1 s, not its procedure).
+    sigma = ln(1/tol) / ts: the usual 2 % settling-time rule (ts ~ 4/sigma) in its exact form;
+    ts = 1 s gives ln 50 = 3.912 rad/s, the double pole of every row of Table 5.6.
     """
-    b = _base_poly(positive(a, 'a'), positive(omega0, 'omega0'))
-    s = -positive(sigma, 'sigma')
-    kv = -float(np.polyval(np.polyder(b), s))
-    kp = -float(np.polyval(b, s)) - kv * s
+    ts = positive(ts, 'ts')
+    tol = positive(tol, 'tol')
+    if tol >= 1.0:
+        raise ConfigError(f'must be in (0, 1), got {tol!r}', None, 'tol')
+    return float(np.log(1.0 / tol) / ts)
+
+
+DESIGN_POLE = settling_pole(1.0, 0.02)
+"""ln 50 = 3.912 rad/s: the double pole of Table 5.6 (Mp = 0, ts = 1 s at 2 %)."""
+
+
+def design_pd(a: float, omega0: Array | float, sigma: float | None = None, ts: float = 1.0,
+              tol: float = 0.02) -> tuple[Any, Any]:
+    """(Kpe, Kve) for Mp = 0 and settling time ``ts``: a double closed-loop pole at -sigma.
+
+    The loop of the reconstructed PD on the single-mass arm has the polynomial
+
+        P(s) = (s^2/w0^2 + 1)(1 + a s)^2 + Kpe + Kve s
+
+    (ideal inner loop (3.3), tip estimate (2.68)).  A double real pole is the fastest
+    non-oscillating pair (Mp = 0); its real part comes from the settling time,
+    sigma = ln(1/tol)/ts (:func:`settling_pole`).  P(-sigma) = P'(-sigma) = 0 are linear in
+    the gains:
+
+        Kve = 2 sigma q / w0^2 - (sigma^2/w0^2 + 1) q',   Kpe = Kve sigma - (sigma^2/w0^2 + 1) q
+
+    with q = (1 - a sigma)^2, q' = 2 a (1 - a sigma).  With a = 0.02 s, ts = 1 s and the
+    frequencies Table 5.6 was computed for, this gives the table's ten gains to 0.1 %; at
+    the payloads the table lists, four of its rows were computed for other masses (see
+    docs/chapter5.md and :func:`recover_design`).
+
+    Parameters
+    ----------
+    a : float
+        Inner-loop time constant (s).
+    omega0 : float or ndarray
+        Natural frequency sqrt(c/(m l^2)) of the arm with the payload (rad/s), any shape.
+    sigma : float, optional
+        Double pole (rad/s); by default from ``ts`` and ``tol``.
+    ts, tol : float
+        Settling time (s) and band (fraction) of the specification.
+
+    Returns
+    -------
+    (Kpe, Kve) : floats, or ndarrays of the shape of ``omega0``
+        Kpe dimensionless, Kve in s.
+    """
+    a = positive(a, 'a')
+    s = settling_pole(ts, tol) if sigma is None else positive(sigma, 'sigma')
+    w = np.asarray(omega0, dtype=float)
+    if not np.all(np.isfinite(w) & (w > 0)):
+        raise ConfigError('must be finite and > 0', None, 'omega0')
+    q = (1.0 - a * s) ** 2
+    dq = 2.0 * a * (1.0 - a * s)
+    r = s * s / (w * w) + 1.0
+    kv = 2.0 * s * q / (w * w) - r * dq
+    kp = kv * s - r * q
+    if np.ndim(w) == 0:
+        return float(kp), float(kv)
     return kp, kv
 
 
+def recover_design(kpe: float, kve: float, a: float) -> tuple[float, float]:
+    """(omega0, sigma) for which gains (Kpe, Kve) put a double pole at -sigma: the inverse
+    of :func:`design_pd`.
+
+    P(-sigma) = 0 gives 1/w0^2 in closed form for each sigma; P'(-sigma) = 0 is then one
+    equation in sigma, solved on (0, 1/a) by bracketing.
+
+    Raises
+    ------
+    InfeasibleError
+        If no double real pole is consistent with the gains.
+    """
+    from scipy.optimize import brentq
+    a = positive(a, 'a')
+
+    def inv_w2(s: float) -> float:
+        q = (1.0 - a * s) ** 2
+        return -(q + kpe - kve * s) / (s * s * q)
+
+    def slope(s: float) -> float:
+        q = (1.0 - a * s) ** 2
+        dq = 2.0 * a * (1.0 - a * s)
+        u = inv_w2(s)
+        return -2.0 * s * q * u + (s * s * u + 1.0) * dq + kve
+
+    grid = np.linspace(1e-3, (1.0 - 1e-6) / a, 4001)
+    vals = np.array([slope(s) if inv_w2(s) > 0 else np.nan for s in grid])
+    for i in range(len(grid) - 1):
+        if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] < 0:
+            s = brentq(slope, grid[i], grid[i + 1], xtol=1e-14)
+            return float(1.0 / np.sqrt(inv_w2(s))), float(s)
+    raise InfeasibleError('double real pole', f'no double real pole in (0, 1/a) for '
+                          f'Kpe = {kpe:g}, Kve = {kve:g}, a = {a:g}')
+
+
 ADAPTIVE_KEYS = MOTOR_KEYS | {'type', 'nominal_payload', 'tau', 'estimator', 'adapt',
-                              'table', 'c_e'}
+                              'table', 'c_e', 'gains', 'ts'}
+GAIN_RULES = ('table', 'design')
 
 
 @register('adaptive')
@@ -69,8 +155,17 @@ class AdaptiveController(Controller):
 
     def __init__(self, inner: MotorPD, c_e: float, nominal_payload: float, tau: float,
                  estimator: PayloadEstimator | None, adapt: bool = True,
-                 table: tuple[tuple[float, float, float], ...] = TABLE_5_6) -> None:
+                 table: tuple[tuple[float, float, float], ...] = TABLE_5_6,
+                 gains: str = 'table', design: tuple[float, float, float] | None = None
+                 ) -> None:
         super().__init__(inner)
+        if gains not in GAIN_RULES:
+            raise ConfigError(f'must be one of {", ".join(GAIN_RULES)}, got {gains!r}', None,
+                              'controller.gains')
+        if gains == 'design' and design is None:
+            raise ConfigError("'design' needs (a, c/l^2, ts)", None, 'controller.gains')
+        self.gains = gains
+        self.design = design
         self.c_e = positive(c_e, 'controller.c_e')
         self.nominal_payload = positive(nominal_payload, 'controller.nominal_payload')
         self.tau = positive(tau, 'controller.tau')
@@ -86,7 +181,7 @@ class AdaptiveController(Controller):
     def reset(self, batch: int = 1) -> None:
         """Back to the nominal gains, estimator and filter cleared."""
         super().reset(batch)
-        kp, kv = interpolate_gains(self.nominal_payload, self.table)
+        kp, kv = self.gains_for(self.nominal_payload)
         self.kp = np.full(batch, float(kp))
         self.kv = np.full(batch, float(kv))
         self.payload = np.full(batch, np.nan)
@@ -95,11 +190,18 @@ class AdaptiveController(Controller):
             self.estimator.reset(batch)
         self._last_state = None
 
+    def gains_for(self, payload: Array | float) -> tuple[Array, Array]:
+        """(Kpe, Kve) for ``payload`` (kg, > 0): Table 5.6 interpolation or design_pd."""
+        if self.gains == 'table':
+            return interpolate_gains(payload, self.table)
+        a, c_l2, ts = self.design
+        return design_pd(a, np.sqrt(c_l2 / np.asarray(payload, dtype=float)), ts=ts)
+
     def set_payload(self, payload: Array | float) -> None:
         """Switch to the gains for ``payload`` (kg), e.g. from the payload topic."""
         m = np.broadcast_to(np.asarray(payload, dtype=float), (self.batch,))
         good = np.isfinite(m) & (m > 0)
-        kp, kv = interpolate_gains(np.where(good, m, self.nominal_payload), self.table)
+        kp, kv = self.gains_for(np.where(good, m, self.nominal_payload))
         self.kp = np.where(good, kp, self.kp)
         self.kv = np.where(good, kv, self.kv)
         self.payload = np.where(good, m, self.payload)
@@ -137,7 +239,8 @@ class AdaptiveController(Controller):
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any], context: Any) -> 'AdaptiveController':
-        """Keys: motor PD keys, nominal_payload (kg), tau (s), estimator (mapping), adapt."""
+        """Keys: motor PD keys, nominal_payload (kg), tau (s), estimator (mapping), adapt,
+        gains ('table' | 'design'), ts (s, settling time of the design), table."""
         check_keys(cfg, ADAPTIVE_KEYS, set(), 'controller', context.source)
         pd = motor_pd_from_config(cfg, context.platform.actuator, context.dt, context.source,
                                   context.platform.link.stiffness)
@@ -148,7 +251,12 @@ class AdaptiveController(Controller):
         est = None if est_cfg is None else estimator_from_config(est_cfg, context.platform,
                                                                  context.dt)
         table = tuple(tuple(float(v) for v in row) for row in cfg.get('table', TABLE_5_6))
-        return cls(MotorPD(pd), float(cfg.get('c_e', context.platform.link.stiffness)),
+        link = context.platform.link
+        # the inner loop's time constant: a, or the one its gains imply (3.3)-(3.4)
+        a = math.sqrt(context.platform.actuator.jm / (pd.kpm * pd.km))
+        ts = positive(as_float(cfg.get('ts', 1.0), 'controller.ts'), 'controller.ts')
+        return cls(MotorPD(pd), float(cfg.get('c_e', link.stiffness)),
                    float(cfg.get('nominal_payload', context.platform.payload.nominal)),
                    float(cfg.get('tau', context.dt)), est, bool(cfg.get('adapt', True)),
-                   table)
+                   table, str(cfg.get('gains', 'table')),
+                   (a, link.stiffness / link.length ** 2, ts))

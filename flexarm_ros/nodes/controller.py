@@ -26,8 +26,8 @@ from flexarm_core.control import build_controller
 from flexarm_core.control.base import Measurement
 from flexarm_core.errors import FlexarmError
 from flexarm_core.scenario import ControllerContext, load_scenario
-from flexarm_ros.common import (accept, declare_value, joint_position, refuse, spin_node,
-                                stamp_ns, StampJoin)
+from flexarm_ros.common import (accept, declare_value, joint_position, LATCHED, refuse,
+                                spin_node, stamp_ns, StampJoin)
 from flexarm_ros.nodes.trajectory_server import derivatives_from_message
 
 DEFAULTS = {
@@ -56,7 +56,10 @@ class ControllerNode(Node):
         if cfg.get('type') != kind:
             cfg = dict(DEFAULTS[kind])
         self.estimator_source = 'topic'
+        self.payload: float | None = None          # last payload estimate received
         if kind == 'adaptive':
+            cfg.setdefault('gains', 'table')
+            cfg.setdefault('ts', 1.0)
             self.estimator_source = declare_value(
                 self, 'estimator_source', 'topic', "'topic': the payload comes from "
                 "payload_estimator; 'internal': the scenario's estimator runs in this node "
@@ -71,15 +74,28 @@ class ControllerNode(Node):
         self.ctrl = self._build(cfg)
         self.add_on_set_parameters_callback(self._on_set)
         rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-        self.pub = self.create_publisher(Float64, 'motor_command', rel)
-        self.pub_status = self.create_publisher(String, '~/status', 10)
-        self.create_subscription(JointState, 'joint_states', self._on_js, rel)
-        self.create_subscription(WrenchStamped, 'coupling_torque', self._on_g, rel)
-        self.create_subscription(JointState, 'reference', self._on_ref, rel)
+        self._rel = rel
+        # motor_command is offered only once every input is matched (DDS endpoint matching,
+        # not just discovery): a plant that sees the publisher knows this controller can
+        # answer its next sample (the lockstep start handshake)
+        self.pub: Any = None
+        self.pub_status = self.create_publisher(String, '~/status', LATCHED)
+        self.inputs = [
+            self.create_subscription(JointState, 'joint_states', self._on_js, rel),
+            self.create_subscription(WrenchStamped, 'coupling_torque', self._on_g, rel),
+            self.create_subscription(JointState, 'reference', self._on_ref, rel)]
+        self._ready_timer = self.create_timer(0.02, self._check_inputs)
         if kind == 'adaptive' and self.estimator_source != 'internal':
-            self.create_subscription(Float64, 'payload', self._on_payload, 10)
+            self.create_subscription(Float64, 'payload', self._on_payload, LATCHED)
         self.join = StampJoin(('m', 'g', 'r'))
         self.samples = 0
+
+    def _check_inputs(self) -> None:
+        if all(sub.get_publisher_count() >= 1 for sub in self.inputs):
+            self.pub = self.create_publisher(Float64, 'motor_command', self._rel)
+            self._ready_timer.cancel()
+            self.destroy_timer(self._ready_timer)
+            self.get_logger().info('inputs matched: publishing motor_command')
 
     def _build(self, cfg: dict[str, Any]) -> Any:
         """A core controller for ``cfg`` (raises FlexarmError naming the bad key)."""
@@ -107,15 +123,22 @@ class ControllerNode(Node):
             self.ctrl.configure(fresh.config)
             self.ctrl.inner.configure(fresh.inner.config)
         else:
+            if self.payload is not None and hasattr(fresh, 'set_payload'):
+                fresh.set_payload(self.payload)     # keep the estimate across a rebuild
             self.ctrl = fresh
         self.cfg = new
+        self._publish_status()
         return accept()
 
-    def _on_payload(self, msg: Float64) -> None:
-        self.ctrl.set_payload(float(msg.data))
+    def _publish_status(self) -> None:
         st = String()
         st.data = json.dumps(self.ctrl.status())
         self.pub_status.publish(st)
+
+    def _on_payload(self, msg: Float64) -> None:
+        self.payload = float(msg.data)
+        self.ctrl.set_payload(self.payload)
+        self._publish_status()
 
     def _on_js(self, msg: JointState) -> None:
         m = joint_position(msg, 'motor')
@@ -130,7 +153,7 @@ class ControllerNode(Node):
 
     def _try(self, key: int, name: str, value: Any) -> None:
         sample = self.join.add(name, key, value)
-        if sample is None:
+        if sample is None or self.pub is None:
             return
         meas = Measurement(t=key * 1e-9, theta_m=np.array([sample['m']]),
                            g_coup=np.array([sample['g']]))

@@ -1,10 +1,10 @@
 """payload_estimator: the chapter 5 estimator on ``joint_states`` + ``coupling_torque``.
 
-Publishes ``payload`` (std_msgs/Float64, kg) once per accepted estimate and ``payload/std``
-(kg) every sample (the window's standard deviation); ``~/reset`` (std_srvs/Trigger) starts a
-new estimation (e.g. after a payload change).  Parameters: ``wf`` (rad/s, 0 = no filter),
-``window``, ``rule`` (relative | printed), ``rel_tol``, ``sigma_m`` (kg),
-``beam_correction``.
+Publishes ``payload`` (std_msgs/Float64, kg, latched: ``common.LATCHED``) once per accepted
+estimate and ``payload/std`` (kg) every sample (the window's standard deviation);
+``~/reset`` (std_srvs/Trigger) starts a new estimation (e.g. after a payload change).
+Parameters: ``wf`` (rad/s, 0 = no filter), ``window``, ``rule`` (relative | printed),
+``rel_tol``, ``sigma_m`` (kg), ``beam_correction``.
 """
 
 from __future__ import annotations
@@ -22,8 +22,8 @@ from std_srvs.srv import Trigger
 from flexarm_core.errors import FlexarmError
 from flexarm_core.estimation import estimator_from_config
 from flexarm_core.scenario import load_scenario
-from flexarm_ros.common import (accept, declare_value, joint_position, refuse, spin_node,
-                                stamp_ns, StampJoin)
+from flexarm_ros.common import (accept, declare_value, joint_position, LATCHED, refuse,
+                                spin_node, stamp_ns, StampJoin)
 
 
 class PayloadEstimatorNode(Node):
@@ -48,7 +48,7 @@ class PayloadEstimatorNode(Node):
         self.est = self._build(self.cfg)
         self.add_on_set_parameters_callback(self._on_set)
         rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-        self.pub = self.create_publisher(Float64, 'payload', 10)
+        self.pub = self.create_publisher(Float64, 'payload', LATCHED)
         self.pub_std = self.create_publisher(Float64, 'payload/std', 10)
         self.create_subscription(JointState, 'joint_states', self._on_js, rel)
         self.create_subscription(WrenchStamped, 'coupling_torque', self._on_g, rel)

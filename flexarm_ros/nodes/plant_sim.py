@@ -194,6 +194,23 @@ class PlantSim(Node):
         arr.status = [st]
         self.pub_diag.publish(arr)
 
+    def start_conditions(self) -> list[str]:
+        """What the start still waits for (empty: go)."""
+        out = []
+        cmd_topic = self.sub_cmd.topic_name
+        if self.sub_cmd.get_publisher_count() < 1:
+            out.append(f'a matched publisher of {cmd_topic}')
+        if self.pub_js.get_subscription_count() < self.wait_for:
+            out.append(f'{self.wait_for} subscribers of {self.pub_js.topic_name} '
+                       f'({self.pub_js.get_subscription_count()} matched)')
+        if self.count_subscribers(cmd_topic) < self.wait_cmd_subs:
+            out.append(f'{self.wait_cmd_subs} subscribers of {cmd_topic}')
+        for pub in (self.pub_js, self.pub_raw, self.pub_gt, self.pub_clock, self.pub_applied):
+            known, matched = self.count_subscribers(pub.topic_name), pub.get_subscription_count()
+            if matched < known:
+                out.append(f'{pub.topic_name}: {matched} of {known} subscribers matched')
+        return out
+
     def close(self) -> None:
         """Write the record file, if asked."""
         if self.record:
@@ -203,15 +220,21 @@ class PlantSim(Node):
 
 def _run(node: PlantSim, executor: Any) -> None:
     n_steps = int(round(node.duration / node.dt)) + 1 if node.duration > 0 else None
-    # handshake (both modes): a command publisher and the sensor subscribers must be there,
-    # or the first samples would be lost; in realtime the watchdog covers later gaps
-    while rclpy.ok() and (node.count_publishers(node.sub_cmd.topic_name) < 1
-                          or node.pub_js.get_subscription_count() < node.wait_for
-                          or node.count_subscribers(node.sub_cmd.topic_name)
-                          < node.wait_cmd_subs):
+    # handshake (both modes): a command publisher (a controller offers one only once its
+    # inputs are matched), the sensor subscribers asked for, and every subscriber the graph
+    # knows of matched to this node's writers; otherwise the first samples would be lost
+    # (in realtime the watchdog covers later gaps)
+    last_note = time.monotonic()
+    while rclpy.ok():
+        waiting = node.start_conditions()
+        if not waiting:
+            break
+        if time.monotonic() - last_note > 5.0:
+            node.get_logger().info('waiting for ' + '; '.join(waiting))
+            last_note = time.monotonic()
         executor.spin_once(timeout_sec=0.05)
-    # every other pair of participants (controller - trajectory_server, ...) needs its own
-    # discovery round, which this node cannot observe
+    # other pairs of participants (controller - trajectory_server, ...) match on their own;
+    # a short settle covers the writer side of those matches
     end = time.monotonic() + (node.settle if node.wait_cmd_subs <= 1 else max(node.settle, 3.0))
     while rclpy.ok() and time.monotonic() < end:
         executor.spin_once(timeout_sec=0.05)

@@ -19,7 +19,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 
-from flexarm_ros.common import declare_value, spin_node
+from flexarm_ros.common import declare_value, LATCHED, spin_node
 
 TOPICS = {
     'joint_states': 'sensor_msgs/msg/JointState',
@@ -82,7 +82,8 @@ class Recorder(Node):
             pytype = getattr(importlib.import_module(mod), cls)
             name = self.resolve_topic_name(topic)
             conn = self.writer.add_connection(name, msgtype, typestore=self.typestore)
-            self.create_subscription(pytype, topic, self._make_cb(conn, name), rel, raw=True)
+            qos = LATCHED if name.endswith('/payload') else rel
+            self.create_subscription(pytype, topic, self._make_cb(conn, name), qos, raw=True)
             self.counts[name] = 0
 
     def _make_cb(self, conn: Any, name: str) -> Any:
