@@ -185,6 +185,8 @@ class PayloadEstimator:
         self._e = math.exp(-cfg.wf * cfg.dt) if cfg.wf is not None else 0.0
         self._filt = None                 # (r, 2, B) cascade states for theta_m, G
         self._hist = np.zeros((self._order + self._order // 2 + 1, 2, b))
+        self._w_num = self._weights(self.model.a_m, self.model.a_g)
+        self._w_den = self._weights(self.model.b_m, self.model.b_g)
         self._n_hist = 0
         self._dmax = np.zeros(b)
         self._win = np.full((cfg.window, b), np.nan)
@@ -209,21 +211,38 @@ class PayloadEstimator:
             y = self._filt[i]
         return y
 
-    def _combine(self, coeffs_m: tuple[float, ...], coeffs_g: tuple[float, ...]) -> Array:
-        """sum_j coef_j D^j x delayed to the lag of the highest order."""
-        hist = self._hist          # hist[i] = filtered (theta_m, G) i samples ago
+    def _weights(self, coeffs_m: tuple[float, ...], coeffs_g: tuple[float, ...]
+                 ) -> list[tuple[int, float, float]]:
+        """(history index, weight on theta_m, weight on G) of sum_j coef_j D^j x.
+
+        D^j is the j-th backward difference / dt^j, delayed by (jmax - j)//2 samples to the
+        lag of the highest order (centred differences of (5.30)/(5.33), THESIS-NOTES).
+        """
         jmax = self._order
-        out = np.zeros(self.batch)
         dt = self.config.dt
+        acc: dict[int, list[float]] = {}
         for j in range(jmax + 1):
             cm = coeffs_m[j] if j < len(coeffs_m) else 0.0
             cg = coeffs_g[j] if j < len(coeffs_g) else 0.0
             if cm == 0.0 and cg == 0.0:
                 continue
             delay = (jmax - j) // 2
-            binom = [(-1) ** i * math.comb(j, i) for i in range(j + 1)]
-            diff = sum(w * hist[delay + i] for i, w in enumerate(binom)) / dt ** j
-            out = out + cm * diff[0] + cg * diff[1]
+            for i in range(j + 1):
+                w = (-1) ** i * math.comb(j, i) / dt ** j
+                a = acc.setdefault(delay + i, [0.0, 0.0])
+                a[0] += cm * w
+                a[1] += cg * w
+        return [(i, wm, wg) for i, (wm, wg) in sorted(acc.items())]
+
+    def _combine(self, weights: list[tuple[int, float, float]]) -> Array:
+        """The weighted sum of the filtered history (see :meth:`_weights`)."""
+        hist = self._hist          # hist[i] = filtered (theta_m, G) i samples ago
+        out = np.zeros(self.batch)
+        for i, wm, wg in weights:
+            if wm:
+                out += wm * hist[i, 0]
+            if wg:
+                out += wg * hist[i, 1]
         return out
 
     def update(self, theta_m: ArrayLike, g_coup: ArrayLike, t: float | None = None
@@ -244,13 +263,13 @@ class PayloadEstimator:
             th = np.where(finite, th, 0.0)
             g = np.where(finite, g, 0.0)
         xf = self._filter(np.stack([th, g]))
-        self._hist = np.roll(self._hist, 1, axis=0)
+        self._hist[1:] = self._hist[:-1]          # shift the history by one sample
         self._hist[0] = xf
         self._n_hist += 1
         est = np.full(self.batch, np.nan)
         if self._n_hist >= self._hist.shape[0]:
-            num = self._combine(self.model.a_m, self.model.a_g)
-            den = self._combine(self.model.b_m, self.model.b_g)
+            num = self._combine(self._w_num)
+            den = self._combine(self._w_den)
             self._dmax = np.maximum(self._dmax, np.abs(den))
             ok = finite & (np.abs(den) > cfg.den_fraction * self._dmax) & (self._dmax > 0)
             self._skipped['small_denominator'] += finite & ~ok

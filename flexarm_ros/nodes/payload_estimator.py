@@ -94,9 +94,10 @@ class PayloadEstimatorNode(Node):
         if sample is None:
             return
         st = self.est.update(np.array([sample['m']]), np.array([sample['g']]), key * 1e-9)
-        std = Float64()
-        std.data = float(st.std[0])
-        self.pub_std.publish(std)
+        if self.pub_std.get_subscription_count():
+            std = Float64()
+            std.data = float(st.std[0])
+            self.pub_std.publish(std)
         if st.accepted[0] and not self._published:
             out = Float64()
             out.data = float(st.payload[0])

@@ -128,21 +128,23 @@ class PlantSim(Node):
         y = self.batch_plant.output(self.x, u0)
         self._y = y
         self._pub_wall = time.monotonic()
+        theta_m, raw_v, _ = self.sensors.sample(y, 2, self.rng)   # as flexarm simulate does
+        # the longest chain first: raw gauge -> strain estimator -> controller
+        w = WrenchStamped()
+        set_stamp(w.header, t)
+        w.header.frame_id = 'strain_gauge'
+        w.wrench.torque.z = float(raw_v[0])
+        self.pub_raw.publish(w)
         clock = Clock()
         clock.clock.sec, clock.clock.nanosec = to_stamp(t)
-        self.pub_clock.publish(clock)
-        theta_m, raw_v, _ = self.sensors.sample(y, 2, self.rng)   # as flexarm simulate does
-        raw = float(raw_v[0])
+        self.pub_clock.publish(clock)               # -> trajectory_server -> controller
         js = JointState()
         set_stamp(js.header, t)
         js.name = ['motor']
         js.position = [float(theta_m[0])]
         self.pub_js.publish(js)
-        w = WrenchStamped()
-        set_stamp(w.header, t)
-        w.header.frame_id = 'strain_gauge'
-        w.wrench.torque.z = raw
-        self.pub_raw.publish(w)
+        if self.pub_gt.get_subscription_count() == 0:
+            return                     # ground truth only for those who listen
         gt = JointState()
         set_stamp(gt.header, t)
         gt.name = ['motor', 'tip'] + (['tip_radius'] if y.shape[1] > 5 and
@@ -175,9 +177,10 @@ class PlantSim(Node):
         for key, val in (('t', t), ('theta_m', self._y[0, 0]), ('theta_t', self._y[0, 1]),
                          ('g_coup', self._y[0, 2]), ('command', v), ('latency', lat)):
             self.log[key].append(float(val))
-        applied = Float64()
-        applied.data = v
-        self.pub_applied.publish(applied)
+        if self.pub_applied.get_subscription_count():
+            applied = Float64()
+            applied.data = v
+            self.pub_applied.publish(applied)
         self.k += 1
         return v
 

@@ -111,6 +111,8 @@ class StrainTorqueEstimator(Node):
             self._tip(stamp_ns(msg.header.stamp), 'm', m, msg.header)
 
     def _tip(self, key: int, name: str, value: float, header: Any) -> None:
+        if self.pub_tip.get_subscription_count() == 0:
+            return                     # nobody listens: no tip estimate to build
         sample = self.join.add(name, key, value)
         if sample is not None:
             tip = JointState()
