@@ -9,6 +9,7 @@ package_name = 'flexarm_ros'
 
 NODES = [
     ('plant_sim', 'flexarm_ros.nodes.plant_sim:main'),
+    ('hardware_bridge', 'flexarm_ros.nodes.hardware_bridge:main'),
     ('strain_torque_estimator', 'flexarm_ros.nodes.strain_torque_estimator:main'),
     ('payload_estimator', 'flexarm_ros.nodes.payload_estimator:main'),
     ('trajectory_server', 'flexarm_ros.nodes.trajectory_server:main'),

@@ -1,0 +1,293 @@
+"""The rig's byte protocol and a rig emulator (no ROS): what ``hardware_bridge`` talks to.
+
+Frames, little-endian, on any byte stream (serial line, pty, TCP)::
+
+    0xF1 0xA5 | type u8 | length u8 | payload (length bytes) | CRC-16/CCITT-FALSE u16
+
+The CRC covers type, length and payload.  Types:
+
+``SAMPLE`` (0x01, rig -> host, 13 bytes)
+    seq u32 (sample index k, time k T), encoder i32 (counts of ``encoder_resolution`` rad,
+    link side), gauge i32 (strain amplifier output, microvolts), flags u8
+    (bit 0: the rig's own watchdog has zeroed the motor, bit 1: command saturated).
+``COMMAND`` (0x02, host -> rig, 8 bytes)
+    seq u32 (the sample this command answers), volts f32.
+
+:class:`FrameDecoder` is a streaming parser: it accepts arbitrary chunks, resynchronises on
+the sync word after garbage, and counts CRC errors, dropped bytes and unknown types instead
+of raising.  :class:`RigEmulator` is the arm behind the protocol: the scenario's plant
+stepped at the sample time, its encoder and strain gauge quantised into frames, and the
+firmware's own safety (saturation, non-finite refusal, command watchdog).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+import select
+import socket
+import struct
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+from flexarm_core.errors import ConfigError
+from flexarm_core.safety import CommandGuard
+from flexarm_core.validate import positive
+
+SYNC = b'\xf1\xa5'
+SAMPLE = 0x01
+COMMAND = 0x02
+_SAMPLE = struct.Struct('<IiiB')
+_COMMAND = struct.Struct('<If')
+_LENGTHS = {SAMPLE: _SAMPLE.size, COMMAND: _COMMAND.size}
+FLAG_WATCHDOG = 0x01
+FLAG_SATURATED = 0x02
+MICROVOLT = 1e-6
+
+
+def crc16(data: bytes) -> int:
+    """CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF); ``crc16(b'123456789') == 0x29B1``."""
+    crc = 0xFFFF
+    for byte in data:
+        crc ^= byte << 8
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x1021) & 0xFFFF if crc & 0x8000 else (crc << 1) & 0xFFFF
+    return crc
+
+
+def _frame(kind: int, payload: bytes) -> bytes:
+    body = bytes((kind, len(payload))) + payload
+    return SYNC + body + struct.pack('<H', crc16(body))
+
+
+@dataclass(frozen=True)
+class Sample:
+    """A decoded SAMPLE frame (raw units: counts, microvolts)."""
+
+    seq: int
+    encoder: int
+    gauge_uv: int
+    flags: int = 0
+
+
+@dataclass(frozen=True)
+class Command:
+    """A decoded COMMAND frame."""
+
+    seq: int
+    volts: float
+
+
+def encode_sample(s: Sample) -> bytes:
+    """The bytes of a SAMPLE frame."""
+    return _frame(SAMPLE, _SAMPLE.pack(s.seq & 0xFFFFFFFF, s.encoder, s.gauge_uv, s.flags))
+
+
+def encode_command(seq: int, volts: float) -> bytes:
+    """The bytes of a COMMAND frame (``volts`` must be finite: the host refuses NaN first)."""
+    if not math.isfinite(volts):
+        raise ConfigError(f'must be finite, got {volts!r}', None, 'command.volts')
+    return _frame(COMMAND, _COMMAND.pack(seq & 0xFFFFFFFF, volts))
+
+
+class FrameDecoder:
+    """Streaming decoder: ``feed(chunk) -> [Sample | Command, ...]``.
+
+    Attributes
+    ----------
+    crc_errors, dropped_bytes, unknown_types : int
+        Counts of what was discarded (a frame whose CRC fails is skipped from its sync word
+        on, so a frame hidden behind corrupted bytes is still found).
+    """
+
+    def __init__(self) -> None:
+        self.buf = bytearray()
+        self.crc_errors = 0
+        self.dropped_bytes = 0
+        self.unknown_types = 0
+
+    def feed(self, chunk: bytes) -> list[Any]:
+        """Add bytes; return the complete, valid frames they finish."""
+        self.buf += chunk
+        out: list[Any] = []
+        buf = self.buf
+        while True:
+            i = buf.find(SYNC)
+            if i < 0:
+                keep = 1 if buf[-1:] == SYNC[:1] else 0
+                self.dropped_bytes += len(buf) - keep
+                del buf[:len(buf) - keep]
+                break
+            if i:
+                self.dropped_bytes += i
+                del buf[:i]
+            if len(buf) < 4:
+                break
+            kind, length = buf[2], buf[3]
+            if _LENGTHS.get(kind) != length:
+                self.unknown_types += 1
+                self.dropped_bytes += 2
+                del buf[:2]
+                continue
+            end = 4 + length + 2
+            if len(buf) < end:
+                break
+            body = bytes(buf[2:4 + length])
+            (crc,) = struct.unpack_from('<H', buf, 4 + length)
+            if crc != crc16(body):
+                self.crc_errors += 1
+                self.dropped_bytes += 2
+                del buf[:2]
+                continue
+            payload = body[2:]
+            if kind == SAMPLE:
+                out.append(Sample(*_SAMPLE.unpack(payload)))
+            else:
+                out.append(Command(*_COMMAND.unpack(payload)))
+            del buf[:end]
+        return out
+
+    def counters(self) -> dict[str, int]:
+        """What was discarded so far."""
+        return {'crc_errors': self.crc_errors, 'dropped_bytes': self.dropped_bytes,
+                'unknown_types': self.unknown_types}
+
+
+class RigEmulator:
+    """The arm of a scenario behind the byte protocol.
+
+    Parameters
+    ----------
+    scenario : flexarm_core.scenario.Scenario
+        Platform, model, payload, sample time, noise and seed.
+    watchdog : float
+        Firmware watchdog (s): no valid command for this long -> 0 V (flag bit 0).
+    """
+
+    def __init__(self, scenario: Any, watchdog: float = 0.05) -> None:
+        from flexarm_core.simulation import BatchPlant
+        self.scenario = scenario
+        self.dt = float(scenario.sample_time)
+        self.watchdog = positive(watchdog, 'watchdog')
+        self.plant = scenario.build_plant()
+        self.stepper = BatchPlant([self.plant], 1, self.dt)
+        self.sensors = scenario.sensors()
+        self.resolution = float(scenario.platform.sensors.encoder_resolution)
+        if not self.resolution > 0:
+            raise ConfigError('must be > 0 for a rig (counts)', scenario.source,
+                              'sensors.encoder_resolution')
+        self.rng = np.random.default_rng(scenario.seed)
+        self.guard = CommandGuard(scenario.platform.actuator.v_max)
+        ref = scenario.build_reference()
+        self.x = self.plant.initial_state(ref.start)[None, :]
+        self.k = 0
+        self.command: float | None = None
+        self.last_command_wall = -math.inf
+        self.log: dict[str, list[float]] = {'t': [], 'theta_m': [], 'theta_t': [],
+                                            'g_coup': [], 'command': []}
+
+    def sample_frame(self, now: float | None = None) -> bytes:
+        """The SAMPLE frame of sample k (the state at wall time ``now``, monotonic s)."""
+        y = self.stepper.output(self.x, np.zeros((1, 2)))
+        self._y = y
+        theta_m, raw, _ = self.sensors.sample(y, 2, self.rng)
+        counts = int(round(float(theta_m[0]) / self.resolution))
+        flags = FLAG_WATCHDOG if self._stale(now) else 0
+        return encode_sample(Sample(self.k, counts, int(round(float(raw[0]) / MICROVOLT)),
+                                    flags))
+
+    def receive(self, frames: list[Any], now: float) -> None:
+        """Take the newest COMMAND among ``frames`` (others ignored)."""
+        for f in frames:
+            if isinstance(f, Command):
+                self.command = f.volts
+                self.last_command_wall = now
+
+    def _stale(self, now: float | None = None) -> bool:
+        now = time.monotonic() if now is None else now
+        return now - self.last_command_wall > self.watchdog
+
+    def step(self, now: float | None = None) -> float:
+        """Advance one sample with the command in force; returns the applied volts."""
+        if self._stale(now):
+            if self.command is not None:
+                self.guard.watchdog_fault(self.watchdog)
+            v = 0.0
+        else:
+            v = self.guard.apply(self.command)
+        self.x = self.stepper.step(self.x, np.array([[v, 0.0]]))
+        y = self._y
+        for key, val in (('t', self.k * self.dt), ('theta_m', y[0, 0]), ('theta_t', y[0, 1]),
+                         ('g_coup', y[0, 2]), ('command', v)):
+            self.log[key].append(float(val))
+        self.k += 1
+        return v
+
+    def save(self, path: str) -> None:
+        """Write the emulator's ground truth (npz) and its safety counters."""
+        np.savez(path, **{k: np.asarray(v) for k, v in self.log.items()},
+                 **{f'guard_{k}': v for k, v in self.guard.counters().items()})
+
+
+def serve(emulator: RigEmulator, conn: Any, duration: float,
+          should_stop: Callable[[], bool] = lambda: False) -> dict[str, int]:
+    """Run ``emulator`` in real time on a connected byte stream until ``duration`` (s, 0 =
+    until the peer closes or ``should_stop()``); returns the decoder's counters.
+
+    ``conn`` is a socket or a file descriptor (int) of a tty/pty.
+    """
+    decoder = FrameDecoder()
+    is_sock = isinstance(conn, socket.socket)
+    fd = conn.fileno() if is_sock else int(conn)
+
+    def write(data: bytes) -> None:
+        if is_sock:
+            conn.sendall(data)
+        else:
+            import os
+            view = memoryview(data)
+            while view:
+                n = os.write(fd, view)
+                view = view[n:]
+
+    def read() -> bytes:
+        if is_sock:
+            return conn.recv(4096)
+        import os
+        return os.read(fd, 4096)
+
+    n_steps = int(round(duration / emulator.dt)) if duration > 0 else None
+    nxt = time.monotonic()
+    gone = False                    # the host went away: the firmware keeps the motor at 0 V
+    while (n_steps is None or emulator.k < n_steps) and not should_stop():
+        if not gone:
+            try:
+                write(emulator.sample_frame())
+            except OSError:
+                gone = True
+        if gone:
+            if duration <= 0:
+                break
+            emulator.sample_frame()
+        nxt += emulator.dt
+        while True:
+            left = nxt - time.monotonic()
+            if left <= 0:
+                break
+            if gone:
+                time.sleep(left)
+                continue
+            ready, _, _ = select.select([fd], [], [], left)
+            if ready:
+                try:
+                    chunk = read()
+                except OSError:
+                    chunk = b''
+                if not chunk:
+                    gone = True
+                    continue
+                emulator.receive(decoder.feed(chunk), time.monotonic())
+        emulator.step(time.monotonic())
+    return decoder.counters()

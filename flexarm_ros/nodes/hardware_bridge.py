@@ -1,0 +1,221 @@
+"""hardware_bridge: the real rig (or ``flexarm rig-emulator``) behind the flexarm topics.
+
+Reads SAMPLE frames of :mod:`flexarm_core.rig` from a byte stream (``port``: a serial device
+path such as ``/dev/ttyUSB0``, a pty, or ``tcp://host:port``) and publishes, stamped with the
+rig's sample time k T, ``joint_states`` (joint ``motor``, counts x ``encoder_resolution``),
+``strain_gauge/raw`` (torque.z = amplifier volts) and ``/clock``; ``motor_command`` (V) is
+answered with a COMMAND frame for the newest sample.  Safety as in ``plant_sim``
+(:class:`flexarm_core.safety.CommandGuard`): saturation, non-finite commands never sent
+(0 V, counted), 0 V while two nodes publish ``motor_command``, and a watchdog that sends 0 V
+when no command came within ``watchdog_timeout``; faults and link errors on
+``/diagnostics``.  The rig's physical constants are read-only parameters.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import threading
+import time
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import WrenchStamped
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+from flexarm_core.errors import ConfigError
+from flexarm_core.rig import encode_command, FrameDecoder, MICROVOLT, Sample
+from flexarm_core.safety import CommandGuard
+from flexarm_core.scenario import load_scenario
+from flexarm_ros.common import declare_value, set_stamp, spin_node, to_stamp
+
+
+def open_stream(port: str, baud: int) -> Any:
+    """A connected socket for ``tcp://host:port``, else a raw tty file descriptor."""
+    if port.startswith('tcp://'):
+        host, _, num = port[len('tcp://'):].rpartition(':')
+        if not num.isdigit():
+            raise ConfigError(f'expected tcp://host:port, got {port!r}', None, 'port')
+        conn = socket.create_connection((host or '127.0.0.1', int(num)), timeout=10.0)
+        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        conn.settimeout(None)
+        return conn
+    import termios
+    import tty
+    fd = os.open(port, os.O_RDWR | os.O_NOCTTY)
+    tty.setraw(fd)
+    speed = getattr(termios, f'B{baud}', None)
+    if speed is None:
+        os.close(fd)
+        raise ConfigError(f'unsupported baud rate {baud}', None, 'baud')
+    attrs = termios.tcgetattr(fd)
+    attrs[4] = attrs[5] = speed
+    termios.tcsetattr(fd, termios.TCSANOW, attrs)
+    return fd
+
+
+class HardwareBridge(Node):
+    """The rig behind topics; its safety is the plant's."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('hardware_bridge', **kwargs)
+        path = declare_value(self, 'scenario', '', 'scenario YAML: the rig platform '
+                             '(encoder, gauge, command range, sample time)', read_only=True)
+        sc = load_scenario(path or None)
+        plat = sc.platform
+        self.port = declare_value(self, 'port', 'tcp://127.0.0.1:5600', 'serial device path, '
+                                  'pty or tcp://host:port of the rig', read_only=True)
+        self.baud = declare_value(self, 'baud', 921600, 'serial baud rate', 9600, 4000000,
+                                  read_only=True)
+        self.dt = declare_value(self, 'sample_time', float(sc.sample_time),
+                                'rig sample time (s)', 1e-4, 1.0, read_only=True)
+        self.resolution = declare_value(self, 'encoder_resolution',
+                                        float(plat.sensors.encoder_resolution),
+                                        'rad per encoder count (link side)', 1e-9, 1.0,
+                                        read_only=True)
+        self.v_max = declare_value(self, 'v_max', float(plat.actuator.v_max),
+                                   'motor command range +-v_max (V)', 1e-3, 1e3,
+                                   read_only=True)
+        self.timeout = declare_value(self, 'watchdog_timeout', 0.05,
+                                     'wall time without a command before 0 V (s)', 1e-3, 60.0)
+        self.add_on_set_parameters_callback(self._on_set)
+        self.guard = CommandGuard(self.v_max)
+        self.decoder = FrameDecoder()
+        rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub_js = self.create_publisher(JointState, 'joint_states', rel)
+        self.pub_raw = self.create_publisher(WrenchStamped, 'strain_gauge/raw', rel)
+        self.pub_clock = self.create_publisher(Clock, '/clock', rel)
+        self.pub_applied = self.create_publisher(Float64, 'motor_command/applied', rel)
+        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.sub_cmd = self.create_subscription(Float64, 'motor_command', self._on_cmd, rel)
+        self.lock = threading.Lock()
+        self.seq = 0
+        self.samples = 0
+        self.link_fault = ''
+        self.last_cmd_wall = time.monotonic()
+        self.stream = open_stream(self.port, self.baud)
+        self.running = True
+        # the reader thread and the executor share the GIL: hand it over within 0.5 ms
+        # (the default 5 ms is 2.5 samples), or commands queue behind rig frames
+        import sys
+        sys.setswitchinterval(5e-4)
+        self.reader = threading.Thread(target=self._read_loop, daemon=True)
+        self.reader.start()
+        self.create_timer(self.timeout / 2.0, self._watchdog)
+        self.create_timer(0.5, self._diagnose)
+        self.get_logger().info(f'rig on {self.port}')
+
+    def _on_set(self, params: list[Any]) -> Any:
+        from flexarm_ros.common import accept
+        for p in params:
+            if p.name == 'watchdog_timeout':
+                self.timeout = float(p.value)
+        return accept()
+
+    # --- rig -> topics ----------------------------------------------------------------
+    def _read_loop(self) -> None:
+        is_sock = isinstance(self.stream, socket.socket)
+        while self.running:
+            try:
+                chunk = self.stream.recv(4096) if is_sock else os.read(self.stream, 4096)
+            except OSError as exc:
+                self.link_fault = f'link error: {exc}'
+                break
+            if not chunk:
+                self.link_fault = 'rig closed the link'
+                break
+            for frame in self.decoder.feed(chunk):
+                if isinstance(frame, Sample):
+                    self._publish(frame)
+        self.running = False
+
+    def _publish(self, s: Sample) -> None:
+        t = s.seq * self.dt
+        with self.lock:
+            self.seq = s.seq
+        self.samples += 1
+        w = WrenchStamped()
+        set_stamp(w.header, t)
+        w.header.frame_id = 'strain_gauge'
+        w.wrench.torque.z = s.gauge_uv * MICROVOLT
+        self.pub_raw.publish(w)
+        clock = Clock()
+        clock.clock.sec, clock.clock.nanosec = to_stamp(t)
+        self.pub_clock.publish(clock)
+        js = JointState()
+        set_stamp(js.header, t)
+        js.name = ['motor']
+        js.position = [s.encoder * self.resolution]
+        self.pub_js.publish(js)
+
+    # --- topics -> rig ----------------------------------------------------------------
+    def _send(self, volts: float) -> None:
+        with self.lock:
+            frame = encode_command(self.seq, volts)
+            try:
+                if isinstance(self.stream, socket.socket):
+                    self.stream.sendall(frame)
+                else:
+                    os.write(self.stream, frame)
+            except OSError as exc:
+                self.link_fault = f'link error: {exc}'
+        if self.pub_applied.get_subscription_count():
+            msg = Float64()
+            msg.data = volts
+            self.pub_applied.publish(msg)
+
+    def _on_cmd(self, msg: Float64) -> None:
+        self.last_cmd_wall = time.monotonic()
+        if self.count_publishers(self.sub_cmd.topic_name) > 1:
+            pubs = self.get_publishers_info_by_topic(self.sub_cmd.topic_name)
+            names = sorted({f'{p.node_namespace.rstrip("/")}/{p.node_name}' for p in pubs})
+            self.guard.refuse_multiple(names)
+            self.get_logger().error(f'{len(names)} nodes publish motor_command '
+                                    f'({", ".join(names)}): sending 0 V',
+                                    throttle_duration_sec=1.0)
+            self._send(0.0)
+            return
+        self._send(self.guard.apply(float(msg.data)))
+
+    def _watchdog(self) -> None:
+        if time.monotonic() - self.last_cmd_wall > self.timeout and self.samples:
+            self.guard.watchdog_fault(self.timeout)
+            self.get_logger().warn(f'no command within {self.timeout:g} s: sending 0 V',
+                                   throttle_duration_sec=1.0)
+            self._send(0.0)
+
+    def _diagnose(self) -> None:
+        arr = DiagnosticArray()
+        st = DiagnosticStatus()
+        st.name = f'{self.get_namespace().rstrip("/")}/hardware_bridge'
+        st.hardware_id = self.port
+        fault = self.link_fault or self.guard.fault
+        st.level = DiagnosticStatus.ERROR if fault else DiagnosticStatus.OK
+        st.message = fault or 'ok'
+        values = {**self.guard.counters(), **self.decoder.counters(), 'samples': self.samples}
+        st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        arr.status = [st]
+        self.pub_diag.publish(arr)
+
+    def close(self) -> None:
+        """Send 0 V and close the link."""
+        if self.samples:
+            self._send(0.0)
+        self.running = False
+        try:
+            if isinstance(self.stream, socket.socket):
+                self.stream.shutdown(socket.SHUT_RDWR)
+                self.stream.close()
+            else:
+                os.close(self.stream)
+        except OSError:
+            pass
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``hardware_bridge``."""
+    return spin_node(HardwareBridge, args)

@@ -1,0 +1,173 @@
+"""The rig protocol, the rig emulator, and hardware_bridge over a real byte stream."""
+
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from flexarm_core.rig import (Command, crc16, encode_command, encode_sample, FLAG_WATCHDOG,
+                              FrameDecoder, RigEmulator, Sample)
+from flexarm_core.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
+# the loop through the bridge: the chapter 5 PD (ts = 1 s) tolerates the realtime latency
+LOOP = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')
+
+
+def test_the_crc_is_ccitt_false_and_frames_round_trip():
+    assert crc16(b'123456789') == 0x29B1              # the CRC-16/CCITT-FALSE check value
+    s = Sample(7, -12345, 678901, FLAG_WATCHDOG)
+    dec = FrameDecoder()
+    assert dec.feed(encode_sample(s) + encode_command(7, -1.25)) == [s, Command(7, -1.25)]
+    assert dec.counters() == {'crc_errors': 0, 'dropped_bytes': 0, 'unknown_types': 0}
+
+
+def test_the_decoder_survives_split_frames_garbage_and_corruption():
+    frames = [Sample(k, k * 3, -k, 0) for k in range(50)]
+    stream = b''.join(encode_sample(f) for f in frames)
+    bad = bytearray(encode_sample(Sample(999, 1, 1, 0)))
+    bad[8] ^= 0x40                                       # one flipped bit in a payload
+    data = b'\x00\xf1garbage' + stream[:200] + bytes(bad) + stream[200:]
+    dec = FrameDecoder()
+    got = []
+    for i in range(0, len(data), 7):                     # arbitrary chunking
+        got += dec.feed(data[i:i + 7])
+    # the frame cut by the corrupted one is lost, every other frame is found, once
+    assert got[0] == frames[0] and got[-1] == frames[-1]
+    assert Sample(999, 1, 1, 0) not in got
+    assert len(got) >= len(frames) - 1 and len(set(got)) == len(got)
+    assert dec.crc_errors >= 1 and dec.dropped_bytes > 0
+
+
+def test_non_finite_commands_cannot_be_encoded():
+    with pytest.raises(ValueError, match='command.volts'):
+        encode_command(1, float('nan'))
+
+
+def test_the_emulator_is_the_scenario_plant_and_its_firmware_watchdog_zeroes_the_motor():
+    sc = load_scenario(SCENARIO)
+    emu = RigEmulator(sc, watchdog=0.05)
+    dec = FrameDecoder()
+    t = 100.0
+    emu.receive([Command(0, 1.0)], t)
+    for k in range(10):                                # 1 V held: the motor turns
+        assert dec.feed(emu.sample_frame(t + k * 0.002))[0].flags == 0
+        assert emu.step(t + k * 0.002) == 1.0
+    frame = dec.feed(emu.sample_frame(t + 1.0))[0]
+    assert frame.flags & FLAG_WATCHDOG                  # 1 s without a command: flagged ...
+    assert emu.step(t + 1.0) == 0.0                    # ... and 0 V
+    assert emu.guard.watchdog == 1
+    # encoder counts are the link-side motor angle in units of the platform's resolution
+    res = sc.platform.sensors.encoder_resolution
+    assert abs(frame.encoder * res - emu.log['theta_m'][-1]) <= res / 2 + 1e-12
+    assert emu.log['theta_m'][-1] > 0
+    emu.receive([Command(12, float('inf'))], t + 1.0)
+    emu.sample_frame(t + 1.001)
+    assert emu.step(t + 1.001) == 0.0 and emu.guard.non_finite == 1
+
+
+rclpy = pytest.importorskip('rclpy')
+from flexarm_ros.processes import start_node, stop_all  # noqa: E402
+from rosprobe import nonzero_count, Probe  # noqa: E402
+
+
+@pytest.fixture()
+def env(monkeypatch):
+    e = dict(os.environ)
+    e['ROS_DOMAIN_ID'] = str(40 + os.getpid() % 50)
+    e['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE'):
+        monkeypatch.setenv(key, e[key])
+    return e
+
+
+@pytest.fixture()
+def probe(env):
+    p = Probe()
+    yield p
+    p.close()
+
+
+def _emulator(env, tmp_path, *extra, scenario=SCENARIO):
+    port_file = tmp_path / 'port'
+    proc = subprocess.Popen([sys.executable, '-m', 'flexarm_ros.cli', 'rig-emulator', scenario,
+                             '--port-file', str(port_file), '--record',
+                             str(tmp_path / 'rig.npz'), *extra], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    while not port_file.exists() and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    assert port_file.exists(), 'the emulator did not announce its port'
+    return proc, port_file.read_text().strip()
+
+
+@pytest.mark.parametrize('link', ['tcp', 'pty'])
+def test_the_graph_drives_the_emulated_rig_through_the_bridge(env, probe, tmp_path, link):
+    from std_msgs.msg import Float64
+    procs = []
+    try:
+        emu, port = _emulator(env, tmp_path, *(['--pty'] if link == 'pty' else []),
+                              scenario=LOOP)
+        procs.append(emu)
+        applied = probe.collect(Float64, 'motor_command/applied')
+        goal = probe.node.create_publisher(Float64, 'goal', 10)
+        sc = f'scenario:={LOOP}'
+        for node in ('strain_torque_estimator', 'trajectory_server', 'adaptive_controller'):
+            procs.append(start_node(env, node, [sc]))
+        bridge = start_node(env, 'hardware_bridge', [sc, f'port:={port}'])
+        procs.append(bridge)
+        # the loop closes (the controller's commands reach the rig) ...
+        assert probe.spin_until(lambda: nonzero_count(applied) >= 500, 90, [emu, bridge])
+        assert probe.spin_until(lambda: goal.get_subscription_count() >= 1, 30)
+        msg = Float64()
+        msg.data = 0.5
+        goal.publish(msg)                  # ... then a new goal: 1 rad -> 0.5 rad in 1 s
+        n0 = len(applied)
+        assert probe.spin_until(lambda: len(applied) >= n0 + 2500, 60, [emu, bridge])
+        emu.send_signal(signal.SIGINT)
+        emu.wait(30)
+    finally:
+        stop_all(procs)
+    rec = np.load(tmp_path / 'rig.npz')
+    tail = rec['theta_t'][-250:]                      # the last 0.5 s of rig time
+    assert np.all(np.abs(tail - 0.5) < 0.02)           # the tip settled on the new goal
+    assert np.max(np.abs(rec['command'])) <= 2.0        # within the platform's range
+    assert int(rec['guard_non_finite']) == 0
+
+
+def test_the_bridge_never_sends_nan_and_the_rig_stops_when_the_bridge_dies(env, probe,
+                                                                           tmp_path):
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    procs = []
+    try:
+        emu, port = _emulator(env, tmp_path, '--duration', '60')   # runs on without a host
+        procs.append(emu)
+        bridge = start_node(env, 'hardware_bridge', [f'scenario:={SCENARIO}', f'port:={port}'])
+        procs.append(bridge)
+        cmd = probe.node.create_publisher(Float64, 'motor_command', 50)
+        seen = probe.collect(JointState, 'joint_states', field=None)
+
+        def nan_answer(_msg):
+            m = Float64()
+            m.data = float('nan')
+            cmd.publish(m)
+        probe.node.create_subscription(JointState, 'joint_states', nan_answer, 50)
+        assert probe.spin_until(lambda: len(seen) >= 500, 90, [emu, bridge])
+        bridge.kill()                                  # the host dies: no 0 V from it
+        bridge.wait()
+        time.sleep(1.0)                                # the firmware watchdog takes over
+        emu.send_signal(signal.SIGINT)
+        emu.wait(30)
+    finally:
+        stop_all(procs)
+    rec = np.load(tmp_path / 'rig.npz')
+    assert np.all(rec['command'] == 0.0)              # NaN never reached the motor
+    assert int(rec['guard_non_finite']) == 0          # the bridge refused it, not the rig
+    assert len(rec['t']) > 600                         # and the rig ran on, at 0 V
