@@ -1,6 +1,5 @@
 """The rig protocol, the rig emulator, and hardware_bridge over a real byte stream."""
 
-import os
 from pathlib import Path
 import signal
 import subprocess
@@ -74,17 +73,12 @@ def test_the_emulator_is_the_scenario_plant_and_its_firmware_watchdog_zeroes_the
 
 rclpy = pytest.importorskip('rclpy')
 from flexarm_ros.processes import start_node, stop_all  # noqa: E402
-from rosprobe import nonzero_count, Probe  # noqa: E402
+from rosprobe import isolated_env, nonzero_count, Probe  # noqa: E402
 
 
 @pytest.fixture()
 def env(monkeypatch):
-    e = dict(os.environ)
-    e['ROS_DOMAIN_ID'] = str(40 + os.getpid() % 50)
-    e['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE'):
-        monkeypatch.setenv(key, e[key])
-    return e
+    return isolated_env(monkeypatch, 40)
 
 
 @pytest.fixture()

@@ -1,7 +1,6 @@
 """Recording and analysis: real rosbag2 bags written by the recorder node, read back."""
 
 import json
-import os
 from pathlib import Path
 import signal
 import subprocess
@@ -17,7 +16,7 @@ from flexarm_core.metrics import to_jsonable  # noqa: E402
 from flexarm_core.scenario import load_scenario  # noqa: E402
 from flexarm_ros.cli import main  # noqa: E402
 from flexarm_ros.processes import start_node, stop_all  # noqa: E402
-from rosprobe import Probe  # noqa: E402
+from rosprobe import isolated_env, Probe  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
@@ -25,12 +24,7 @@ SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
 
 @pytest.fixture()
 def env(monkeypatch):
-    e = dict(os.environ)
-    e['ROS_DOMAIN_ID'] = str(200 + os.getpid() % 30)
-    e['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE'):   # the test's own probe
-        monkeypatch.setenv(key, e[key])
-    return e
+    return isolated_env(monkeypatch, 200)
 
 
 @pytest.fixture()
