@@ -109,6 +109,39 @@ def test_nan_samples_are_skipped_and_counted_never_output(carbon):
     assert st.skipped['small_denominator'][0] > 0   # the start of the ramp: no acceleration
 
 
+@pytest.mark.parametrize('wf', [None, 10.0])
+@pytest.mark.parametrize('model_name', ['single_mass', 'two_mass'])
+def test_the_batch_of_one_path_equals_the_batched_estimator_column_by_column(
+        carbon, wf, model_name):
+    models = {'single_mass': EstimatorModel.single_mass(carbon.link.length,
+                                                        carbon.link.stiffness),
+              'two_mass': EstimatorModel.two_mass(carbon.link.youngs_modulus * carbon.link.iz,
+                                                  carbon.link.length, carbon.link.mass / 2)}
+    model = models[model_name]
+    res = _open_loop_ramp(0.09982)
+    rng = np.random.default_rng(4)
+    n = len(res.t)
+    th = res.measured_theta_m[0][:, None] + 1e-9 * rng.standard_normal((n, 3))
+    g = res.measured_g_coup[0][:, None] + 1e-8 * rng.standard_normal((n, 3))
+    th[7::13, 1] = np.nan                           # NaN samples in one column
+    cfg = EstimatorConfig(0.002, wf=wf, window=40)
+    batched = PayloadEstimator(model, cfg, batch=3)
+    ones = [PayloadEstimator(model, cfg) for _ in range(3)]
+    for k in range(n):
+        b = batched.update(th[k], g[k], res.t[k])
+        for j, est in enumerate(ones):
+            o = est.update(th[k, j:j + 1], g[k, j:j + 1], res.t[k])
+            for key in ('estimate', 'mean', 'std', 'payload', 'time_accepted'):
+                np.testing.assert_allclose(getattr(o, key)[0], getattr(b, key)[j],
+                                           rtol=1e-12, atol=1e-15, equal_nan=True,
+                                           err_msg=f'{key} at sample {k}, column {j}')
+            assert o.accepted[0] == b.accepted[j]
+            assert {kk: v[0] for kk, v in o.skipped.items()} == \
+                {kk: v[j] for kk, v in b.skipped.items()}
+    if model_name == 'single_mass':              # the acceptance path is exercised too
+        assert b.accepted[[0, 2]].all()       # (held NaN samples spoil column 1)
+
+
 def test_table_5_6_gains_give_no_overshoot_for_every_payload(carbon):
     from scipy import signal
     t = np.linspace(0, 6, 6001)
