@@ -26,6 +26,15 @@ def test_segments_join_continuously_up_to_the_jerk(theta_f, start):
     np.testing.assert_allclose(tr.derivatives(tr.end_time + 1.0)[:4], [start + theta_f, 0, 0, 0])
 
 
+def test_the_one_time_path_equals_the_array_path():
+    tr = PolynomialTrajectory(7.2, 1280.0, -0.8, 1.0, 0.3, 0.1)
+    ts = np.concatenate([np.linspace(-0.5, 1.6, 4001), tr.breakpoints])
+    arr = tr.derivatives(ts)
+    one = np.array([tr.derivatives(float(t)) for t in ts])
+    # jerk ~1e2 and snap 1.6e3: 1e-12 is round-off in the polynomial evaluation order
+    np.testing.assert_allclose(one, arr, rtol=0, atol=1e-12)
+
+
 def test_peak_acceleration_and_snap_are_alpha_and_delta():
     tr = PolynomialTrajectory(9.0, 1600.0, 1.0, 1.0)
     d = tr.derivatives(np.linspace(0, 1, 200001))
