@@ -155,6 +155,29 @@ class FrameDecoder:
                 'unknown_types': self.unknown_types}
 
 
+class SeqTracker:
+    """Counts the SAMPLE frames lost between the ones received (sequence gaps), and the
+    ones that came again or out of order (u32 counters wrap)."""
+
+    def __init__(self) -> None:
+        self.last: int | None = None
+        self.lost = 0
+        self.out_of_order = 0
+
+    def update(self, seq: int) -> int:
+        """Register ``seq``; returns how many frames were lost just before it."""
+        if self.last is None:
+            self.last = seq
+            return 0
+        gap = (seq - self.last) & 0xFFFFFFFF
+        if gap == 0 or gap > 0x7FFFFFFF:
+            self.out_of_order += 1
+            return 0
+        self.last = seq
+        self.lost += gap - 1
+        return gap - 1
+
+
 class RigEmulator:
     """The arm of a scenario behind the byte protocol.
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from flexarm_core.rig import (Command, crc16, encode_command, encode_sample, FLAG_WATCHDOG,
-                              FrameDecoder, RigEmulator, Sample)
+                              FrameDecoder, RigEmulator, Sample, SeqTracker)
 from flexarm_core.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -42,6 +42,16 @@ def test_the_decoder_survives_split_frames_garbage_and_corruption():
     assert Sample(999, 1, 1, 0) not in got
     assert len(got) >= len(frames) - 1 and len(set(got)) == len(got)
     assert dec.crc_errors >= 1 and dec.dropped_bytes > 0
+
+
+def test_lost_and_repeated_rig_samples_are_counted_across_the_u32_wrap():
+    tr = SeqTracker()
+    # 12 and 13 lost; then 14 again and 13 late (out of order, not lost)
+    assert [tr.update(q) for q in (10, 11, 14, 14, 13)] == [0, 0, 2, 0, 0]
+    assert tr.lost == 2 and tr.out_of_order == 2
+    wrap = SeqTracker()
+    assert [wrap.update(q) for q in (0xFFFFFFFE, 0xFFFFFFFF, 0, 3)] == [0, 0, 0, 2]
+    assert wrap.lost == 2 and wrap.out_of_order == 0
 
 
 def test_non_finite_commands_cannot_be_encoded():

@@ -28,7 +28,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from flexarm_core.errors import ConfigError
-from flexarm_core.rig import encode_command, FrameDecoder, MICROVOLT, Sample
+from flexarm_core.rig import encode_command, FrameDecoder, MICROVOLT, Sample, SeqTracker
 from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
 from flexarm_ros.common import declare_value, set_stamp, spin_node, to_stamp
@@ -85,6 +85,7 @@ class HardwareBridge(Node):
         self.add_on_set_parameters_callback(self._on_set)
         self.guard = CommandGuard(self.v_max)
         self.decoder = FrameDecoder()
+        self.seqs = SeqTracker()
         rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
         self.pub_js = self.create_publisher(JointState, 'joint_states', rel)
         self.pub_raw = self.create_publisher(WrenchStamped, 'strain_gauge/raw', rel)
@@ -138,6 +139,9 @@ class HardwareBridge(Node):
         with self.lock:
             self.seq = s.seq
         self.samples += 1
+        if self.seqs.update(s.seq):
+            self.get_logger().warn(f'{self.seqs.lost} rig samples lost so far',
+                                   throttle_duration_sec=1.0)
         w = WrenchStamped()
         set_stamp(w.header, t)
         w.header.frame_id = 'strain_gauge'
@@ -196,7 +200,8 @@ class HardwareBridge(Node):
         fault = self.link_fault or self.guard.fault
         st.level = DiagnosticStatus.ERROR if fault else DiagnosticStatus.OK
         st.message = fault or 'ok'
-        values = {**self.guard.counters(), **self.decoder.counters(), 'samples': self.samples}
+        values = {**self.guard.counters(), **self.decoder.counters(), 'samples': self.samples,
+                  'samples_lost': self.seqs.lost, 'samples_out_of_order': self.seqs.out_of_order}
         st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         arr.status = [st]
         self.pub_diag.publish(arr)
