@@ -53,14 +53,16 @@ def main() -> None:
                      'mean_estimate': float(est.mean()),
                      'mean_error_pct': float((est.mean() / m - 1) * 100),
                      'max_abs_error_pct': float(np.max(np.abs(est / m - 1)) * 100)})
+    import resource
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024   # Linux: KiB
     out = {'runs': sc.runs, 'steps': len(res.t), 'wall_s': wall,
            'run_steps_per_s': sc.runs * len(res.t) / wall, 'target_under_30_s': wall < 30,
-           'rows': rows}
+           'peak_rss_mb': peak_mb, 'rows': rows}
     if args.json:
         print(json.dumps(out, indent=2))
     else:
         print(f"{out['runs']} runs x {out['steps']} steps in {wall:.1f} s "
-              f"({out['run_steps_per_s']:.3g} run-steps/s)")
+              f"({out['run_steps_per_s']:.3g} run-steps/s), peak RSS {peak_mb:.0f} MB")
         for r in rows:
             print('  {payload:.5f} kg: accepted {accepted:.3f}, t {mean_time_s:.3f} s, '
                   'mean {mean_estimate:.5f} kg ({mean_error_pct:+.2f} %), '
