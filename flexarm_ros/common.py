@@ -152,3 +152,34 @@ class StampJoin:
         for old in [k for k in self._pending if k <= key]:
             del self._pending[old]
         return slot
+
+
+def command_publishers_refused(node: Node, topic: str, guard: Any) -> bool:
+    """The plant's and the bridge's rule: True (and the refusal counted in ``guard``, the
+    publishers named in the log) while more than one node publishes ``topic``.
+
+    The count is a cheap graph query every sample; the names are fetched only on refusal.
+    """
+    if node.count_publishers(topic) <= 1:
+        return False
+    pubs = node.get_publishers_info_by_topic(topic)
+    names = sorted({f'{p.node_namespace.rstrip("/")}/{p.node_name}' for p in pubs})
+    guard.refuse_multiple(names)
+    node.get_logger().error(f'{len(names)} nodes publish {topic} ({", ".join(names)}): '
+                            'applying 0 V', throttle_duration_sec=1.0)
+    return True
+
+
+def diagnostic_array(name: str, hardware_id: str, fault: str,
+                     values: dict[str, Any]) -> Any:
+    """A /diagnostics message of one status: ERROR with ``fault``, else OK."""
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    arr = DiagnosticArray()
+    st = DiagnosticStatus()
+    st.name = name
+    st.hardware_id = hardware_id
+    st.level = DiagnosticStatus.ERROR if fault else DiagnosticStatus.OK
+    st.message = fault or 'ok'
+    st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+    arr.status = [st]
+    return arr

@@ -19,7 +19,7 @@ import threading
 import time
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -31,7 +31,8 @@ from flexarm_core.errors import ConfigError
 from flexarm_core.rig import encode_command, FrameDecoder, MICROVOLT, Sample, SeqTracker
 from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
-from flexarm_ros.common import declare_value, set_stamp, spin_node, to_stamp
+from flexarm_ros.common import (accept, command_publishers_refused, declare_value,
+                                diagnostic_array, set_stamp, spin_node, to_stamp)
 
 
 def open_stream(port: str, baud: int) -> Any:
@@ -111,7 +112,6 @@ class HardwareBridge(Node):
         self.get_logger().info(f'rig on {self.port}')
 
     def _on_set(self, params: list[Any]) -> Any:
-        from flexarm_ros.common import accept
         for p in params:
             if p.name == 'watchdog_timeout':
                 self.timeout = float(p.value)
@@ -174,13 +174,7 @@ class HardwareBridge(Node):
 
     def _on_cmd(self, msg: Float64) -> None:
         self.last_cmd_wall = time.monotonic()
-        if self.count_publishers(self.sub_cmd.topic_name) > 1:
-            pubs = self.get_publishers_info_by_topic(self.sub_cmd.topic_name)
-            names = sorted({f'{p.node_namespace.rstrip("/")}/{p.node_name}' for p in pubs})
-            self.guard.refuse_multiple(names)
-            self.get_logger().error(f'{len(names)} nodes publish motor_command '
-                                    f'({", ".join(names)}): sending 0 V',
-                                    throttle_duration_sec=1.0)
+        if command_publishers_refused(self, self.sub_cmd.topic_name, self.guard):
             self._send(0.0)
             return
         self._send(self.guard.apply(float(msg.data)))
@@ -193,18 +187,11 @@ class HardwareBridge(Node):
             self._send(0.0)
 
     def _diagnose(self) -> None:
-        arr = DiagnosticArray()
-        st = DiagnosticStatus()
-        st.name = f'{self.get_namespace().rstrip("/")}/hardware_bridge'
-        st.hardware_id = self.port
-        fault = self.link_fault or self.guard.fault
-        st.level = DiagnosticStatus.ERROR if fault else DiagnosticStatus.OK
-        st.message = fault or 'ok'
         values = {**self.guard.counters(), **self.decoder.counters(), 'samples': self.samples,
                   'samples_lost': self.seqs.lost, 'samples_out_of_order': self.seqs.out_of_order}
-        st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        arr.status = [st]
-        self.pub_diag.publish(arr)
+        self.pub_diag.publish(diagnostic_array(
+            f'{self.get_namespace().rstrip("/")}/hardware_bridge', self.port,
+            self.link_fault or self.guard.fault, values))
 
     def close(self) -> None:
         """Send 0 V and close the link."""

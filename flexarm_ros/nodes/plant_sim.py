@@ -19,7 +19,7 @@ from dataclasses import replace
 import time
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import rclpy
@@ -32,7 +32,8 @@ from std_msgs.msg import Float64
 from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
 from flexarm_core.simulation import BatchPlant
-from flexarm_ros.common import accept, declare_value, refuse, set_stamp, spin_node, to_stamp
+from flexarm_ros.common import (accept, command_publishers_refused, declare_value,
+                                diagnostic_array, refuse, set_stamp, spin_node, to_stamp)
 
 
 class PlantSim(Node):
@@ -157,13 +158,7 @@ class PlantSim(Node):
 
     def advance(self, command: float | None) -> float:
         """Apply the guarded command over one sample; returns the applied voltage."""
-        # the cheap count every sample; the names only when there is more than one
-        if self.count_publishers(self.sub_cmd.topic_name) > 1:
-            pubs = self.get_publishers_info_by_topic(self.sub_cmd.topic_name)
-            names = sorted({f'{p.node_namespace.rstrip("/")}/{p.node_name}' for p in pubs})
-            self.guard.refuse_multiple(names)
-            self.get_logger().error(f'{len(pubs)} nodes publish motor_command ({", ".join(names)})'
-                                    ': applying 0 V', throttle_duration_sec=1.0)
+        if command_publishers_refused(self, self.sub_cmd.topic_name, self.guard):
             v = 0.0
         else:
             v = self.guard.apply(command)
@@ -186,16 +181,9 @@ class PlantSim(Node):
 
     def diagnose(self) -> None:
         """Publish the safety counters on /diagnostics."""
-        arr = DiagnosticArray()
-        st = DiagnosticStatus()
-        st.name = f'{self.get_namespace().rstrip("/")}/plant_sim'
-        st.hardware_id = self.scenario.platform.name
-        g = self.guard
-        st.level = DiagnosticStatus.ERROR if g.fault else DiagnosticStatus.OK
-        st.message = g.fault or 'ok'
-        st.values = [KeyValue(key=k, value=str(v)) for k, v in g.counters().items()]
-        arr.status = [st]
-        self.pub_diag.publish(arr)
+        self.pub_diag.publish(diagnostic_array(
+            f'{self.get_namespace().rstrip("/")}/plant_sim', self.scenario.platform.name,
+            self.guard.fault, self.guard.counters()))
 
     def start_conditions(self) -> list[str]:
         """What the start still waits for (empty: go)."""
