@@ -1,0 +1,67 @@
+"""Every node has a config/params file, and every key in it is a declared parameter of the
+node that takes the file's value (nodes built in this process, parameters read back)."""
+
+from pathlib import Path
+import socket
+
+import pytest
+import yaml
+
+rclpy = pytest.importorskip('rclpy')
+from flexarm_ros.cli_ros import NODES  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+PARAMS = ROOT / 'config' / 'params'
+
+
+def _node_class(name):
+    from flexarm_ros.nodes import (controller, hardware_bridge, payload_estimator, plant_sim,
+                                   recorder, strain_torque_estimator, trajectory_server)
+    if name.endswith('_controller'):
+        return lambda **kw: controller.ControllerNode(name[:-len('_controller')], **kw)
+    return {'plant_sim': plant_sim.PlantSim, 'hardware_bridge': hardware_bridge.HardwareBridge,
+            'strain_torque_estimator': strain_torque_estimator.StrainTorqueEstimator,
+            'payload_estimator': payload_estimator.PayloadEstimatorNode,
+            'trajectory_server': trajectory_server.TrajectoryServer,
+            'recorder': recorder.Recorder}[name]
+
+
+@pytest.fixture()
+def ros(monkeypatch):
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    monkeypatch.setenv('ROS_DOMAIN_ID', '231')
+    rclpy.init()
+    yield
+    rclpy.try_shutdown()
+
+
+@pytest.mark.parametrize('name', sorted(NODES))
+def test_the_params_file_of_each_node_is_declared_and_applied(name, ros, tmp_path):
+    from rclpy.parameter import Parameter
+    path = PARAMS / f'{name}.yaml'
+    assert path.exists(), f'no parameter file for {name}'
+    data = yaml.safe_load(path.read_text())
+    values = data['/**']['ros__parameters']
+    overrides = dict(values)
+    listener = None
+    if name == 'recorder':
+        overrides['bag_path'] = str(tmp_path / 'bag')          # a fresh bag directory
+    if name == 'hardware_bridge':                               # a peer to connect to
+        listener = socket.socket()
+        listener.bind(('127.0.0.1', 0))
+        listener.listen(1)
+        overrides['port'] = f'tcp://127.0.0.1:{listener.getsockname()[1]}'
+    node = _node_class(name)(parameter_overrides=[Parameter(k, value=v)
+                                                  for k, v in overrides.items()])
+    try:
+        for key, value in overrides.items():
+            assert node.has_parameter(key), f'{name}: {key} in {path.name} is not declared'
+            got = node.get_parameter(key).value
+            assert got == pytest.approx(value) if isinstance(value, float) else got == value
+    finally:
+        close = getattr(node, 'close', None)
+        if close is not None:
+            close()
+        node.destroy_node()
+        if listener is not None:
+            listener.close()
