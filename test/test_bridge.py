@@ -175,3 +175,41 @@ def test_the_bridge_never_sends_nan_and_the_rig_stops_when_the_bridge_dies(env, 
     assert np.all(rec['command'] == 0.0)              # NaN never reached the motor
     assert int(rec['guard_non_finite']) == 0          # the bridge refused it, not the rig
     assert len(rec['t']) > 600                         # and the rig ran on, at 0 V
+
+
+def test_two_controllers_on_the_bridge_get_0_v_sent(env, probe, tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    diags = probe.collect(DiagnosticArray, '/diagnostics', field=None)
+
+    def refusals():
+        return [st.message for arr in diags for st in arr.status
+                if st.name.endswith('hardware_bridge') and st.message.startswith('more than')]
+    procs = []
+    try:
+        emu, port = _emulator(env, tmp_path, '--duration', '60', scenario=LOOP)
+        procs.append(emu)
+        applied = probe.collect(Float64, 'motor_command/applied')
+        samples = probe.collect(JointState, 'joint_states', field=None)
+        sc = f'scenario:={LOOP}'
+        for node in ('strain_torque_estimator', 'trajectory_server', 'adaptive_controller',
+                     'pid_controller'):
+            procs.append(start_node(env, node, [sc]))
+        bridge = start_node(env, 'hardware_bridge', [sc, f'port:={port}'])
+        procs.append(bridge)
+        # the bridge names both publishers on /diagnostics ...
+        assert probe.spin_until(lambda: bool(refusals()), 90, [emu, bridge])
+        n0, k0 = len(applied), len(samples)
+        assert probe.spin_until(lambda: len(samples) >= k0 + 1200, 60, [emu, bridge])
+        emu.send_signal(signal.SIGINT)
+        emu.wait(30)
+    finally:
+        stop_all(procs)
+    assert 'adaptive_controller' in refusals()[-1] and 'pid_controller' in refusals()[-1]
+    # ... and from then on neither drives the motor (before the second one is discovered,
+    # the first is a single controller and is obeyed)
+    assert np.count_nonzero(applied[n0:]) == 0
+    cmd = np.load(tmp_path / 'rig.npz')['command']
+    last = np.nonzero(cmd)[0]
+    assert len(cmd) - (last[-1] + 1 if len(last) else 0) >= 1000     # >= 2 s at 0 V
