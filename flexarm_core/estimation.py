@@ -324,19 +324,8 @@ class PayloadEstimator:
         self._n_hist += 1
         est = math.nan
         if self._n_hist >= len(self._h1):
-            h = self._h1
-            num = 0.0
-            for i, wm, wg in self._w_num:
-                if wm:
-                    num += wm * h[i][0]
-                if wg:
-                    num += wg * h[i][1]
-            den = 0.0
-            for i, wm, wg in self._w_den:
-                if wm:
-                    den += wm * h[i][0]
-                if wg:
-                    den += wg * h[i][1]
+            num = _combine_one(self._w_num, self._h1)
+            den = _combine_one(self._w_den, self._h1)
             self._d1 = max(self._d1, abs(den))
             ok = finite and abs(den) > cfg.den_fraction * self._d1 and self._d1 > 0
             if ok:
@@ -385,6 +374,18 @@ class PayloadEstimator:
         return EstimatorState(estimate=est, mean=mean, std=std, accepted=self._accepted.copy(),
                               payload=self._payload.copy(), time_accepted=self._t_acc.copy(),
                               skipped={k: v.copy() for k, v in self._skipped.items()})
+
+
+def _combine_one(weights: list[tuple[int, float, float]], hist: list[tuple[float, float]]
+                 ) -> float:
+    """:meth:`PayloadEstimator._combine` on a float history (same order of operations)."""
+    out = 0.0
+    for i, wm, wg in weights:
+        if wm:
+            out += wm * hist[i][0]
+        if wg:
+            out += wg * hist[i][1]
+    return out
 
 
 def estimator_from_config(cfg: dict[str, Any], platform: Any, dt: float,
