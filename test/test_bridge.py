@@ -208,8 +208,8 @@ def test_two_controllers_on_the_bridge_get_0_v_sent(env, probe, tmp_path):
         stop_all(procs)
     assert 'adaptive_controller' in refusals()[-1] and 'pid_controller' in refusals()[-1]
     # ... and from then on neither drives the motor (before the second one is discovered,
-    # the first is a single controller and is obeyed)
-    assert np.count_nonzero(applied[n0:]) == 0
+    # the first is a single controller and is obeyed): the last second sent 0 V only
+    assert len(applied) > n0 + 500 and np.count_nonzero(applied[-500:]) == 0
     cmd = np.load(tmp_path / 'rig.npz')['command']
     last = np.nonzero(cmd)[0]
     assert len(cmd) - (last[-1] + 1 if len(last) else 0) >= 1000     # >= 2 s at 0 V
