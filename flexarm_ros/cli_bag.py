@@ -71,7 +71,16 @@ def read_bag(path: str | Path) -> tuple[dict[str, dict[str, Any]], dict[str, str
         raise BagError(f'{p}: corrupt bag ({exc})') from None
     finally:
         reader.close()
-    return {k: {f: np.asarray(v) for f, v in d.items()} for k, d in data.items()}, custom
+    out = {k: {f: np.asarray(v) for f, v in d.items()} for k, d in data.items()}
+    for d in out.values():                 # a repeated sample (the lockstep start) counts once
+        if 't' in d:
+            n = len(d['t'])
+            keep = np.sort(np.unique(d['t'], return_index=True)[1])
+            if len(keep) < n:
+                for f, v in d.items():
+                    if len(v) == n:
+                        d[f] = v[keep]
+    return out, custom
 
 
 def analyze(path: str | Path, platform: str | None = None) -> tuple[dict[str, Any], list[str]]:

@@ -295,6 +295,45 @@ def test_nan_commands_are_counted_and_never_applied(graph, ros_env, tmp_path):
     assert int(rec['guard_non_finite']) == len(rec['t'])
 
 
+def test_an_unanswered_sample_0_is_published_again_and_answered_once(graph, probe, tmp_path):
+    from geometry_msgs.msg import WrenchStamped
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    out = tmp_path / 'retry.npz'
+    graph.start('strain_torque_estimator', f'scenario:={SCENARIO}')
+    torques = probe.collect(WrenchStamped, 'coupling_torque', field=None)
+    samples = probe.collect(JointState, 'joint_states', field=None)
+    pub = probe.node.create_publisher(Float64, 'motor_command', 50)
+    lost = []
+
+    def answer(msg):                     # a controller whose first answer gets lost
+        if msg.header.stamp.sec == 0 and msg.header.stamp.nanosec == 0 and not lost:
+            lost.append(msg)
+            return
+        m = Float64()
+        m.data = 0.1
+        pub.publish(m)
+    probe.node.create_subscription(JointState, 'joint_states', answer, 50)
+    plant = graph.start('plant_sim', f'scenario:={SCENARIO}', f'record_path:={out}',
+                        'duration:=0.2', 'wait_for_subscribers:=3')
+    assert probe.spin_until(lambda: plant.poll() is not None, 90)
+    probe.spin_for(0.5)
+    rec = np.load(out)
+    retries = int(rec['start_retries'])
+    assert retries >= 1
+    assert len(rec['t']) == 101 and np.all(rec['command'] == 0.1)   # no sample lost or 0 V
+
+    def at_zero(msgs, value):
+        return [value(m) for m in msgs if m.header.stamp.sec == 0 and m.header.stamp.nanosec == 0]
+    # the plant sent sample 0 again unchanged; the estimator answered every copy it got
+    # (maybe not the first: its endpoints may match late) alike, and each later sample once
+    js0 = at_zero(samples, lambda m: m.position[0])
+    g0 = at_zero(torques, lambda m: m.wrench.torque.z)
+    assert len(js0) == retries + 1 and len(set(js0)) == 1
+    assert 1 <= len(g0) <= retries + 1 and len(set(g0)) == 1
+    assert len(torques) == 100 + len(g0)
+
+
 def test_two_controllers_at_once_are_refused(graph, tmp_path):
     out = tmp_path / 'two.npz'
     graph.start('robust_controller', f'scenario:={SCENARIO}')

@@ -7,6 +7,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 pytest.importorskip('rclpy')
@@ -45,7 +46,7 @@ def _recorded_run(env, bag, storage='mcap', stop_recorder=None, plant_extra=(), 
     procs += [_start(env, n, sc) for n in ('strain_torque_estimator', 'payload_estimator',
                                            'trajectory_server', 'robust_controller')]
     plant = _start(env, 'plant_sim', sc, f'wait_for_subscribers:={subscribers}',
-                   'wait_for_command_subscribers:=2', *plant_extra)
+                   'wait_for_command_subscribers:=2', f'record_path:={bag}.npz', *plant_extra)
     try:
         if stop_recorder is not None:
             stop_recorder(plant)                 # returns when the recorder should stop
@@ -63,13 +64,15 @@ def test_every_published_message_reaches_the_bag_and_metrics_match(env, tmp_path
     bag = _recorded_run(env, tmp_path / 'bag', storage)
     res, sim = load_scenario(SCENARIO).run()
     n = len(res.t)
+    # sample 0 is published again when a node was not matched in time (the plant counts it)
+    extra = int(np.load(f'{bag}.npz')['start_retries'])
     with Reader(bag) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
     for topic in ('joint_states', 'strain_gauge/raw', 'ground_truth/joint_states',
                   'coupling_torque', 'tip/joint_states', 'reference', 'motor_command',
-                  'motor_command/applied'):
-        assert counts[f'/flexarm/{topic}'] == n, topic
-    assert counts['/clock'] == n
+                  'motor_command/applied', '/clock'):
+        name = topic if topic.startswith('/') else f'/flexarm/{topic}'
+        assert n <= counts[name] <= n + extra, topic
     from flexarm_ros.cli_bag import analyze
     metrics, _ = analyze(bag)
     for key, value in to_jsonable(sim).items():

@@ -55,6 +55,7 @@ class PayloadEstimatorNode(Node):
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.join = StampJoin(('m', 'g'))
         self._published = False
+        self._last_key = -1
 
     def _build(self, cfg: dict[str, Any]) -> Any:
         c = dict(cfg)
@@ -90,9 +91,12 @@ class PayloadEstimatorNode(Node):
         self._try(stamp_ns(msg.header.stamp), 'g', float(msg.wrench.torque.z))
 
     def _try(self, key: int, name: str, value: float) -> None:
+        if key <= self._last_key:
+            return                     # a repeated sample (lockstep start): counted once
         sample = self.join.add(name, key, value)
         if sample is None:
             return
+        self._last_key = key
         st = self.est.update(np.array([sample['m']]), np.array([sample['g']]), key * 1e-9)
         if self.pub_std.get_subscription_count():
             std = Float64()

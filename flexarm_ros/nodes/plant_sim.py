@@ -84,6 +84,8 @@ class PlantSim(Node):
                                             'g_coup': [], 'command': [], 'latency': []}
         self._pub_wall = 0.0
         self._cmd_wall = -1.0
+        self._sent: list[tuple[Any, Any]] = []
+        self.retries = 0
 
     def _build(self) -> None:
         sc = self.scenario
@@ -136,14 +138,17 @@ class PlantSim(Node):
         w.header.frame_id = 'strain_gauge'
         w.wrench.torque.z = float(raw_v[0])
         self.pub_raw.publish(w)
+        self._sent = [(self.pub_raw, w)]
         clock = Clock()
         clock.clock.sec, clock.clock.nanosec = to_stamp(t)
         self.pub_clock.publish(clock)               # -> trajectory_server -> controller
+        self._sent.append((self.pub_clock, clock))
         js = JointState()
         set_stamp(js.header, t)
         js.name = ['motor']
         js.position = [float(theta_m[0])]
         self.pub_js.publish(js)
+        self._sent.append((self.pub_js, js))
         if self.pub_gt.get_subscription_count() == 0:
             return                     # ground truth only for those who listen
         gt = JointState()
@@ -155,6 +160,14 @@ class PlantSim(Node):
         gt.velocity = [float(y[0, 3]), float(y[0, 4])] + ([0.0] if len(gt.name) > 2 else [])
         gt.effort = [float(y[0, 2]), 0.0] + ([0.0] if len(gt.name) > 2 else [])
         self.pub_gt.publish(gt)
+        self._sent.append((self.pub_gt, gt))
+
+    def resend(self) -> None:
+        """Publish the same messages of this sample again (the lockstep start: a node whose
+        endpoints had not matched yet gets sample 0; the others answer it idempotently)."""
+        self.retries += 1
+        for pub, msg in self._sent:
+            pub.publish(msg)
 
     def advance(self, command: float | None) -> float:
         """Apply the guarded command over one sample; returns the applied voltage."""
@@ -206,7 +219,16 @@ class PlantSim(Node):
         """Write the record file, if asked."""
         if self.record:
             np.savez(self.record, **{k: np.asarray(v) for k, v in self.log.items()},
-                     **{f'guard_{k}': v for k, v in self.guard.counters().items()})
+                     **{f'guard_{k}': v for k, v in self.guard.counters().items()},
+                     start_retries=self.retries)
+
+
+START_RETRY = 0.5
+"""Lockstep: seconds without an answer to sample 0 before it is published again."""
+START_RETRIES = 20
+"""Lockstep: copies of sample 0 before the watchdog rule (0 V) applies to it too."""
+START_DRAIN = 0.3
+"""Lockstep: after a repeated sample 0 is answered, seconds to let late answers arrive."""
 
 
 def _run(node: PlantSim, executor: Any) -> None:
@@ -234,8 +256,24 @@ def _run(node: PlantSim, executor: Any) -> None:
             node._cmd = None
             node.publish_sample()
             start = time.monotonic()
-            while node._cmd is None and time.monotonic() - start < node.timeout:
-                executor.spin_once(timeout_sec=node.timeout)
+            while node._cmd is None and rclpy.ok():
+                executor.spin_once(timeout_sec=0.01)
+                waited = time.monotonic() - start
+                if node.k == 0 and waited > START_RETRY and node.retries < START_RETRIES:
+                    # no answer to sample 0: some pair of nodes had not matched yet
+                    node.get_logger().info(f'no answer to sample 0 after {waited:.1f} s: '
+                                           'publishing it again')
+                    node.resend()
+                    start = time.monotonic()
+                elif waited >= node.timeout and (node.k > 0 or
+                                                 node.retries >= START_RETRIES):
+                    break
+            if node._cmd is not None and node.k == 0 and node.retries:
+                # an answer to an earlier copy may still be on its way: let it arrive
+                first, end = node._cmd, time.monotonic() + START_DRAIN
+                while time.monotonic() < end:
+                    executor.spin_once(timeout_sec=0.01)
+                node._cmd = first
             if node._cmd is None:
                 node.guard.watchdog_fault(node.timeout)
                 node.get_logger().warn(f'no command within {node.timeout:g} s at sample '

@@ -58,6 +58,7 @@ class StrainTorqueEstimator(Node):
         self.create_service(Trigger, '~/tare', self._on_tare)
         self._raw: deque[float] = deque(maxlen=self.tare_n)
         self.join = StampJoin(('m', 'g'))
+        self._last: tuple[int, Any] | None = None     # (stamp, coupling_torque sent)
 
     def _on_set(self, params: list[Any]) -> Any:
         gain, offset = self.cal.gain, self.cal.offset
@@ -91,6 +92,11 @@ class StrainTorqueEstimator(Node):
         return resp
 
     def _on_raw(self, msg: WrenchStamped) -> None:
+        key = stamp_ns(msg.header.stamp)
+        if self._last is not None and key <= self._last[0]:
+            if key == self._last[0]:           # the plant repeated a sample: same answer
+                self.pub_g.publish(self._last[1])
+            return
         raw = float(msg.wrench.torque.z)
         self._raw.append(raw)
         g = float(self.cal.torque(raw))
@@ -103,7 +109,8 @@ class StrainTorqueEstimator(Node):
         out.header.frame_id = 'beam_root'
         out.wrench.torque.z = g
         self.pub_g.publish(out)
-        self._tip(stamp_ns(msg.header.stamp), 'g', g, msg.header)
+        self._last = (key, out)
+        self._tip(key, 'g', g, msg.header)
 
     def _on_js(self, msg: JointState) -> None:
         m = joint_position(msg, 'motor')
