@@ -134,15 +134,28 @@ class StampJoin:
     same stamp.
 
     ``add(name, stamp_ns, value)`` returns ``{name: value}`` for every input once all of them
-    have arrived for that stamp (and forgets older, incomplete stamps), else None.
+    have arrived for that stamp (and forgets older, incomplete stamps), else None.  A stamp is
+    completed once: inputs of the last completed stamp again (the plant repeating sample 0 at
+    the lockstep start) return None, :meth:`repeated` tells them apart.  A stamp before it is
+    a new run (a restarted plant): the join starts over.
     """
 
     def __init__(self, names: Sequence[str]) -> None:
         self.names = tuple(names)
         self._pending: dict[int, dict[str, Any]] = {}
+        self.last: int | None = None          # the last completed stamp
+
+    def repeated(self, key: int) -> bool:
+        """True for the stamp completed last."""
+        return key == self.last
 
     def add(self, name: str, key: int, value: Any) -> dict[str, Any] | None:
         """Store one input of sample ``key``; the complete sample when it is complete."""
+        if self.repeated(key):
+            return None
+        if self.last is not None and key < self.last:      # a new run: start over
+            self._pending.clear()
+            self.last = None
         slot = self._pending.setdefault(key, {})
         slot[name] = value
         if len(slot) < len(self.names):
@@ -151,6 +164,7 @@ class StampJoin:
             return None
         for old in [k for k in self._pending if k <= key]:
             del self._pending[old]
+        self.last = key
         return slot
 
 

@@ -87,6 +87,17 @@ def _lockstep_run(graph, out, controller='robust_controller', scenario=SCENARIO,
     return np.load(out)
 
 
+def test_a_stamp_join_completes_each_stamp_once_and_starts_over_on_a_new_run():
+    from flexarm_ros.common import StampJoin
+    j = StampJoin(('m', 'g'))
+    assert j.add('m', 0, 1.0) is None and j.add('g', 0, 2.0) == {'m': 1.0, 'g': 2.0}
+    # sample 0 repeated (the lockstep start): no second completion
+    assert j.repeated(0) and j.add('m', 0, 1.0) is None and j.add('g', 0, 2.0) is None
+    assert j.add('m', 2, 3.0) is None and j.add('g', 2, 4.0) == {'m': 3.0, 'g': 4.0}
+    # a restarted plant counts from 0 again: a new run, joined as before
+    assert j.add('g', 0, 5.0) is None and j.add('m', 0, 6.0) == {'m': 6.0, 'g': 5.0}
+
+
 def test_lockstep_graph_reproduces_flexarm_simulate_and_is_deterministic(graph, tmp_path):
     first = _lockstep_run(graph, tmp_path / 'a.npz')
     second = _lockstep_run(graph, tmp_path / 'b.npz')
@@ -122,19 +133,26 @@ def test_lockstep_graph_with_the_adaptive_controller_reproduces_simulate(graph, 
     assert np.isfinite(res.logs['payload'][0, -1])
 
 
+def _realtime_robust_loop(graph, probe, applied, out):
+    """Strain estimator, trajectory server, robust controller and a realtime plant (run
+    until stopped, watchdog 0.05 s), once 0.5 s of samples were driven by the controller."""
+    graph.start('strain_torque_estimator', f'scenario:={SCENARIO}')
+    graph.start('trajectory_server', f'scenario:={SCENARIO}')
+    ctrl = graph.start('robust_controller', f'scenario:={SCENARIO}')
+    plant = graph.start('plant_sim', f'scenario:={SCENARIO}', f'record_path:={out}',
+                        'mode:=realtime', 'duration:=90.0', 'watchdog_timeout:=0.05')
+    assert probe.spin_until(lambda: nonzero_count(applied) >= 250, 60, [plant])
+    return ctrl, plant
+
+
 def test_swapping_controllers_keeps_the_arm_safe_in_between(graph, probe, tmp_path):
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
     from std_msgs.msg import Float64
     out = tmp_path / 'swap.npz'
     applied = probe.collect(Float64, 'motor_command/applied')
     diags = probe.collect(DiagnosticArray, '/diagnostics', field=None)
-    graph.start('strain_torque_estimator', f'scenario:={SCENARIO}')
-    graph.start('trajectory_server', f'scenario:={SCENARIO}')
-    first = graph.start('robust_controller', f'scenario:={SCENARIO}')
-    plant = graph.start('plant_sim', f'scenario:={SCENARIO}', f'record_path:={out}',
-                        'mode:=realtime', 'duration:=90.0', 'watchdog_timeout:=0.05')
     # the first controller drives the arm for 0.5 s of samples ...
-    assert probe.spin_until(lambda: nonzero_count(applied) >= 250, 60, [plant])
+    first, plant = _realtime_robust_loop(graph, probe, applied, out)
     first.send_signal(signal.SIGINT)          # ... is stopped ...
     first.wait(10)
     graph.start('pid_controller', f'scenario:={SCENARIO}')     # ... another one starts
@@ -355,13 +373,8 @@ def test_watchdog_zeroes_the_command_when_the_controller_dies(graph, probe, tmp_
     out = tmp_path / 'wd.npz'
     applied = probe.collect(Float64, 'motor_command/applied')
     diags = probe.collect(DiagnosticArray, '/diagnostics', field=None)
-    graph.start('strain_torque_estimator', f'scenario:={SCENARIO}')
-    graph.start('trajectory_server', f'scenario:={SCENARIO}')
-    ctrl = graph.start('robust_controller', f'scenario:={SCENARIO}')
-    plant = graph.start('plant_sim', f'scenario:={SCENARIO}', f'record_path:={out}',
-                        'mode:=realtime', 'duration:=90.0', 'watchdog_timeout:=0.05')
     # the manoeuvre is running (0.5 s of samples driven by the controller) ...
-    assert probe.spin_until(lambda: nonzero_count(applied) >= 250, 60, [plant])
+    ctrl, plant = _realtime_robust_loop(graph, probe, applied, out)
     ctrl.kill()                      # ... when the controller dies (SIGKILL)
     ctrl.wait()
     _shm_clean(graph.env)

@@ -88,7 +88,7 @@ class ControllerNode(Node):
         if kind == 'adaptive' and self.estimator_source != 'internal':
             self.create_subscription(Float64, 'payload', self._on_payload, LATCHED)
         self.join = StampJoin(('m', 'g', 'r'))
-        self._last: tuple[int, Float64] | None = None   # (stamp, command sent)
+        self._answer: Float64 | None = None   # the command sent for join.last
         self.samples = 0
 
     def _check_inputs(self) -> None:
@@ -153,10 +153,10 @@ class ControllerNode(Node):
         self._try(stamp_ns(msg.header.stamp), 'r', derivatives_from_message(msg))
 
     def _try(self, key: int, name: str, value: Any) -> None:
-        if self._last is not None and key <= self._last[0]:
+        if self.join.repeated(key):
             # a repeated sample (lockstep start): the same answer once, no second step
-            if key == self._last[0] and name == 'm':
-                self.pub.publish(self._last[1])
+            if name == 'm' and self._answer is not None:
+                self.pub.publish(self._answer)
             return
         sample = self.join.add(name, key, value)
         if sample is None or self.pub is None:
@@ -166,7 +166,7 @@ class ControllerNode(Node):
         out = Float64()
         out.data = float(self.ctrl.command(meas, np.asarray(sample['r']))[0])
         self.pub.publish(out)
-        self._last = (key, out)
+        self._answer = out
         self.samples += 1
 
 

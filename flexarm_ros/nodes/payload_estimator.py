@@ -55,7 +55,6 @@ class PayloadEstimatorNode(Node):
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.join = StampJoin(('m', 'g'))
         self._published = False
-        self._last_key = -1
 
     def _build(self, cfg: dict[str, Any]) -> Any:
         c = dict(cfg)
@@ -91,12 +90,9 @@ class PayloadEstimatorNode(Node):
         self._try(stamp_ns(msg.header.stamp), 'g', float(msg.wrench.torque.z))
 
     def _try(self, key: int, name: str, value: float) -> None:
-        if key <= self._last_key:
-            return                     # a repeated sample (lockstep start): counted once
-        sample = self.join.add(name, key, value)
+        sample = self.join.add(name, key, value)   # a repeated sample is counted once
         if sample is None:
             return
-        self._last_key = key
         st = self.est.update(np.array([sample['m']]), np.array([sample['g']]), key * 1e-9)
         if self.pub_std.get_subscription_count():
             std = Float64()

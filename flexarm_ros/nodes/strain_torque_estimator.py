@@ -93,9 +93,8 @@ class StrainTorqueEstimator(Node):
 
     def _on_raw(self, msg: WrenchStamped) -> None:
         key = stamp_ns(msg.header.stamp)
-        if self._last is not None and key <= self._last[0]:
-            if key == self._last[0]:           # the plant repeated a sample: same answer
-                self.pub_g.publish(self._last[1])
+        if self._last is not None and key == self._last[0]:
+            self.pub_g.publish(self._last[1])  # the plant repeated a sample: same answer
             return
         raw = float(msg.wrench.torque.z)
         self._raw.append(raw)
