@@ -2,9 +2,14 @@
 
 Runs the robust-controller graph of config/launch/robust_lockstep.yaml (plant_sim,
 strain_torque_estimator, payload_estimator, trajectory_server, robust_controller) on a
-private ROS domain and reports lockstep steps/s (from the plant's own timing of the 1501
-samples, start-up excluded) for both launch modes, and for a realtime run at 500 Hz the
-sample-to-command latency p50/p99 and the fraction of samples without a fresh command.
+private ROS domain and reports lockstep steps/s (the plant's wall time from sample 1 to
+the last of the 1501 samples) as separate processes, in one process over DDS
+(``--single-process --no-intra-process``) and in one process with intra-process delivery
+(``--single-process``), and for realtime runs at 500 Hz (separate processes, one process)
+the sample-to-command latency p50/p99 over all samples and the fraction of samples whose
+command came after the next tick.  Measured in the same run, for ratios: ROS-NOTES'
+3-process 3-hop rclpy loop (benchmarks/hop_loop.py) and a bare Python loop sleeping to
+500 Hz ticks (the machine's own late ticks, a floor for the missed fraction).
 
     python benchmarks/bench_graph.py [--json]
 """
@@ -13,9 +18,11 @@ import argparse
 import json
 import os
 from pathlib import Path
+import signal
 import subprocess
 import sys
 import tempfile
+import time
 
 import numpy as np
 import yaml
@@ -24,8 +31,9 @@ ROOT = Path(__file__).resolve().parent.parent
 SC = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
 
 
-def _launch(tmp: Path, single: bool, mode: str, duration: float) -> dict:
-    out = tmp / f'{mode}_{single}.npz'
+def _launch(tmp: Path, mode: str, duration: float, launch: str) -> dict:
+    """Run the graph; ``launch`` is processes | single-dds | single (intra-process)."""
+    out = tmp / f'{mode}_{launch}.npz'
     nodes = [{'node': n, 'parameters': {'scenario': SC}} for n in
              ('strain_torque_estimator', 'payload_estimator', 'trajectory_server',
               'robust_controller')]
@@ -38,40 +46,102 @@ def _launch(tmp: Path, single: bool, mode: str, duration: float) -> dict:
     env = dict(os.environ, ROS_DOMAIN_ID=str(150 + os.getpid() % 50),
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     cmd = [sys.executable, '-m', 'flexarm_ros.cli', 'launch', str(desc)]
-    if single:
+    if launch != 'processes':
         cmd.append('--single-process')
+    if launch == 'single-dds':
+        cmd.append('--no-intra-process')
     subprocess.run(cmd, env=env, check=True, capture_output=True, timeout=600)
-    rec = np.load(out)
-    lat = rec['latency']
-    steps = len(rec['t'])
-    busy = float(np.nansum(lat))
-    return {'steps': steps, 'latency': lat, 'rec': rec, 'busy_s': busy}
+    return dict(np.load(out))
+
+
+def lockstep_rate(rec: dict) -> float:
+    """Samples per second of wall time, publish of sample 1 to publish of the last (sample
+    0 carries the start handshake)."""
+    wall = rec['wall']
+    return (len(wall) - 2) / (wall[-1] - wall[1])
+
+
+def realtime_figures(rec: dict, period: float) -> dict:
+    """Sample-to-command latency and missed samples of a realtime run.
+
+    A sample is answered when a command arrives between its publication and the next one
+    (the plant applies the latest command at that tick); its latency is that first
+    arrival.  A sample without one is missed and counts as an infinite latency in the
+    percentiles (a late answer taken for the next sample's is not told apart: Float64
+    commands carry no stamp).
+    """
+    wall = rec['wall']
+    arr = np.sort(rec['command_wall'])
+    ends = np.append(wall[1:], wall[-1] + period)
+    idx = np.searchsorted(arr, wall)
+    first = np.append(arr, np.inf)[idx]
+    fresh = first < ends
+    lat = np.where(fresh, first - wall, np.inf)
+    return {'latency_p50_ms': float(np.percentile(lat, 50) * 1e3),
+            'latency_p99_ms': float(np.percentile(lat, 99) * 1e3),
+            'missed_fraction': float(1 - fresh.mean()),
+            'commands_per_sample': len(arr) / len(wall)}
+
+
+def tick_baseline(period: float, seconds: float) -> float:
+    """The machine's own share of late ticks: a bare loop sleeping to each tick of
+    ``period``, as the realtime plant does; the fraction woken more than a period late
+    (such a tick would miss its sample whatever the graph did)."""
+    late, nxt = 0, time.monotonic()
+    n = int(seconds / period)
+    for _ in range(n):
+        nxt += period
+        while True:
+            left = nxt - time.monotonic()
+            if left <= 0:
+                break
+            time.sleep(left)
+        late += time.monotonic() - nxt > period
+    return late / n
+
+
+def hop_loop(n: int) -> float:
+    """ROS-NOTES' 3-process, 3-hop rclpy loop (benchmarks/hop_loop.py): steps/s."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(200 + os.getpid() % 30),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    script = str(Path(__file__).with_name('hop_loop.py'))
+    others = [subprocess.Popen([sys.executable, script, r, str(n)], env=env)
+              for r in ('b', 'c')]
+    try:
+        out = subprocess.run([sys.executable, script, 'a', str(n)], env=env, check=True,
+                             capture_output=True, text=True, timeout=300)
+    finally:
+        for p in others:
+            p.send_signal(signal.SIGINT)
+            p.wait(20)
+    return float(out.stdout.split()[-1])
 
 
 def main() -> None:
-    """Run the three configurations and print the figures."""
+    """Run the configurations and print the figures."""
     ap = argparse.ArgumentParser()
     ap.add_argument('--json', action='store_true')
     args = ap.parse_args()
     out = {}
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
-        for single in (False, True):
-            r = _launch(tmp, single, 'lockstep', 3.0)
-            # each lockstep step = publish + wait for the answer; latency covers the loop
-            key = 'single_process' if single else 'separate_processes'
-            out[f'lockstep_{key}_steps_per_s'] = r['steps'] / r['busy_s']
-        r = _launch(tmp, False, 'realtime', 10.0)
-        lat = r['latency']
-        fresh = np.isfinite(lat)
-        out['realtime_500hz_latency_p50_ms'] = float(np.nanpercentile(lat, 50) * 1e3)
-        out['realtime_500hz_latency_p99_ms'] = float(np.nanpercentile(lat, 99) * 1e3)
-        out['realtime_500hz_missed_fraction'] = float(1 - fresh.mean())
+        out['reference_3hop_loop_processes_steps_per_s'] = hop_loop(1500)
+        for launch in ('processes', 'single-dds', 'single'):
+            rec = _launch(tmp, 'lockstep', 3.0, launch)
+            out[f'lockstep_{launch}_steps_per_s'] = lockstep_rate(rec)
+        out['lockstep_processes_over_3hop_loop'] = (
+            out['lockstep_processes_steps_per_s'] /
+            out['reference_3hop_loop_processes_steps_per_s'])
+        out['baseline_500hz_bare_loop_late_tick_fraction'] = tick_baseline(0.002, 10.0)
+        for launch in ('processes', 'single'):
+            rec = _launch(tmp, 'realtime', 10.0, launch)
+            for k, v in realtime_figures(rec, 0.002).items():
+                out[f'realtime_500hz_{launch}_{k}'] = v
     if args.json:
         print(json.dumps(out, indent=2))
     else:
         for k, v in out.items():
-            print(f'{k:45s} {v:.4g}')
+            print(f'{k:50s} {v:.4g}')
 
 
 if __name__ == '__main__':

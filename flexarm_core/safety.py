@@ -44,9 +44,11 @@ class CommandGuard:
         self.applied += 1
         if self.fault.startswith('watchdog') or self.fault.startswith('more than one'):
             self.fault = ''           # commands resumed
-        if abs(command) > self.v_max:
+        v_max = self.v_max
+        if abs(command) > v_max:
             self.saturated += 1
-        return float(safe_command(command, self.v_max))
+            return v_max if command > 0 else -v_max
+        return float(command)
 
     def watchdog_fault(self, timeout: float) -> None:
         """Record a missing command."""

@@ -68,7 +68,7 @@ def _launch(args: argparse.Namespace) -> int:
                   file=sys.stderr)
             return 2
     if args.single_process:
-        return _launch_single(specs, ns)
+        return _launch_single(specs, ns, intra_process=not args.no_intra_process)
     procs = []
     main_idx = next((i for i, s in enumerate(specs) if s.get('main')), len(specs) - 1)
     try:
@@ -90,8 +90,10 @@ def _launch(args: argparse.Namespace) -> int:
     return procs[main_idx].returncode or 0
 
 
-def _launch_single(specs: list[dict[str, Any]], ns: str) -> int:
-    """All nodes in one process and one executor (the plant drives the loop)."""
+def _launch_single(specs: list[dict[str, Any]], ns: str, intra_process: bool = True) -> int:
+    """All nodes in one process and one executor (the plant drives the loop); per-sample
+    topics between them go through :mod:`flexarm_ros.intra` unless ``intra_process`` is
+    False."""
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.parameter import Parameter
@@ -104,8 +106,11 @@ def _launch_single(specs: list[dict[str, Any]], ns: str) -> int:
                'strain_torque_estimator': strain_torque_estimator.StrainTorqueEstimator,
                'payload_estimator': payload_estimator.PayloadEstimatorNode,
                'trajectory_server': trajectory_server.TrajectoryServer}
+    from flexarm_ros import intra
     rclpy.init()
     nodes = []
+    if intra_process:
+        intra.enable()
     try:
         executor = make_executor()
         plant = None
@@ -134,6 +139,7 @@ def _launch_single(specs: list[dict[str, Any]], ns: str) -> int:
             if close is not None:
                 close()
             n.destroy_node()
+        intra.disable()
         rclpy.try_shutdown()
     return 0
 
@@ -189,6 +195,9 @@ def register(sub: Any) -> None:
     q.add_argument('file')
     q.add_argument('--single-process', action='store_true',
                    help='all nodes in one process, one executor')
+    q.add_argument('--no-intra-process', action='store_true',
+                   help='with --single-process: every message through DDS (default: '
+                   'messages between the nodes of the process are handed over directly)')
     q.set_defaults(func=_launch)
     r = sub.add_parser('param', help='get, set or list the parameters of a running node')
     r.add_argument('action', choices=('get', 'set', 'list'))

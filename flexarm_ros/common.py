@@ -168,20 +168,39 @@ class StampJoin:
         return slot
 
 
-def command_publishers_refused(node: Node, topic: str, guard: Any) -> bool:
-    """The plant's and the bridge's rule: True (and the refusal counted in ``guard``, the
-    publishers named in the log) while more than one node publishes ``topic``.
+class CommandPublisherCheck:
+    """The plant's and the bridge's rule: a sample is refused (0 V, counted in ``guard``,
+    the publishers named in the log) while more than one node publishes ``sub``'s topic.
 
-    The count is a cheap graph query every sample; the names are fetched only on refusal.
+    Every sample looks at the publishers matched to ``sub`` (a cheap counter); every
+    ``every``-th sample, and every sample while several are known, it also asks the graph
+    for the publishers discovered but not matched yet.  The names are fetched only on
+    refusal.
     """
-    if node.count_publishers(topic) <= 1:
-        return False
-    pubs = node.get_publishers_info_by_topic(topic)
-    names = sorted({f'{p.node_namespace.rstrip("/")}/{p.node_name}' for p in pubs})
-    guard.refuse_multiple(names)
-    node.get_logger().error(f'{len(names)} nodes publish {topic} ({", ".join(names)}): '
-                            'applying 0 V', throttle_duration_sec=1.0)
-    return True
+
+    def __init__(self, node: Node, sub: Any, guard: Any, every: int = 25) -> None:
+        self.node, self.sub, self.guard, self.every = node, sub, guard, int(every)
+        self.topic: str = sub.topic_name
+        self._n = 0
+        self._known_many = False
+
+    def refused(self) -> bool:
+        """True (and counted) when this sample is refused."""
+        self._n += 1
+        if self._known_many or self._n >= self.every:
+            self._n = 0
+            self._known_many = self.node.count_publishers(self.topic) > 1
+        if not self._known_many and self.sub.get_publisher_count() <= 1:
+            return False
+        pubs = self.node.get_publishers_info_by_topic(self.topic)
+        names = sorted({f'{p.node_namespace.rstrip("/")}/{p.node_name}' for p in pubs})
+        if len(names) <= 1:
+            return False
+        self.guard.refuse_multiple(names)
+        self.node.get_logger().error(f'{len(names)} nodes publish {self.topic} '
+                                     f'({", ".join(names)}): applying 0 V',
+                                     throttle_duration_sec=1.0)
+        return True
 
 
 def diagnostic_array(name: str, hardware_id: str, fault: str,

@@ -248,3 +248,11 @@ def test_nominal_pd_overshoots_about_14_percent_at_200_g_and_the_printed_rule_fa
     rates = {m: float(np.mean(acc[pl == m])) for m in PAYLOADS}
     assert rates[0.02134] > 0.9
     assert all(rates[m] < 0.1 for m in PAYLOADS[1:])
+
+
+def test_the_window_statistics_are_numpys_mean_and_std_bit_for_bit():
+    from flexarm_core.estimation import _mean_std
+    rng = np.random.default_rng(11)
+    for scale in (1e-3, 0.1, 1.0, 1e3):
+        w = scale * (0.05 + 0.01 * rng.standard_normal(100))
+        assert _mean_std(w) == (float(np.mean(w)), float(np.std(w)))

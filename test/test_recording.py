@@ -82,6 +82,47 @@ def test_every_published_message_reaches_the_bag_and_metrics_match(env, tmp_path
             assert metrics[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
 
 
+@pytest.mark.parametrize('intra', [True, False], ids=['intra-process', 'dds'])
+def test_a_single_process_graph_reproduces_simulate_and_reaches_an_outside_recorder(
+        env, tmp_path, intra):
+    # the five nodes in one process (messages between them handed over directly, or all
+    # through DDS), a recorder in another process: it gets every message of the run
+    bag = tmp_path / 'bag'
+    sc = {'scenario': SCENARIO}
+    nodes = [{'node': n, 'parameters': sc} for n in
+             ('strain_torque_estimator', 'payload_estimator', 'trajectory_server',
+              'robust_controller')]
+    nodes.append({'node': 'plant_sim', 'main': True, 'parameters': {
+        **sc, 'wait_for_subscribers': 4, 'wait_for_command_subscribers': 2,
+        'record_path': f'{bag}.npz'}})
+    desc = tmp_path / 'graph.yaml'
+    desc.write_text(json.dumps({'namespace': '/flexarm', 'nodes': nodes}))
+    rec = _start(env, 'recorder', f'bag_path:={bag}', f'scenario:={SCENARIO}')
+    cmd = [sys.executable, '-m', 'flexarm_ros.cli', 'launch', str(desc), '--single-process']
+    if not intra:
+        cmd.append('--no-intra-process')
+    try:
+        time.sleep(1.0)
+        run = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=180)
+        assert run.returncode == 0, run.stderr[-2000:]
+        time.sleep(0.5)
+    finally:
+        stop_all([rec])
+    res, sim = load_scenario(SCENARIO).run()
+    out = np.load(f'{bag}.npz')
+    np.testing.assert_allclose(out['theta_t'], res.theta_t[0], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(out['command'], res.command[0], rtol=0, atol=1e-9)
+    assert int(out['guard_watchdog']) == 0
+    n, extra = len(res.t), int(out['start_retries'])
+    with Reader(bag) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    for topic in ('joint_states', 'strain_gauge/raw', 'ground_truth/joint_states',
+                  'coupling_torque', 'tip/joint_states', 'reference', 'motor_command',
+                  'motor_command/applied', '/clock'):
+        name = topic if topic.startswith('/') else f'/flexarm/{topic}'
+        assert n <= counts[name] <= n + extra, topic
+
+
 def test_sigterm_mid_run_leaves_a_readable_bag(env, probe, tmp_path):
     # realtime for 12 s, the recorder is stopped by SIGTERM once 2 s of it have run
     from sensor_msgs.msg import JointState

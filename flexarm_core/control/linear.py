@@ -174,7 +174,9 @@ class LinearController(Controller):
 
     def motor_reference(self, meas: Measurement, ref: Array) -> Array:
         """Digital outer loop: theta_rm_k = C x_k + D u_k, x_{k+1} = Ad x_k + Bd u_k."""
-        r = np.broadcast_to(self.reference_signal(ref), meas.theta_m.shape)
+        r = self.reference_signal(ref)
+        if r.shape != meas.theta_m.shape:
+            r = np.broadcast_to(r, meas.theta_m.shape)
         if self.outer.n == 0:
             d = self._dd[0]
             out = d[0] * r
@@ -183,7 +185,10 @@ class LinearController(Controller):
             if d[2]:
                 out = out + d[2] * meas.theta_m
             return out
-        u = np.stack([r, meas.g_coup, meas.theta_m], axis=-1)
+        u = np.empty(r.shape + (3,))        # (B, 3): r, G, theta_m (np.stack, cheaper)
+        u[..., 0] = r
+        u[..., 1] = meas.g_coup
+        u[..., 2] = meas.theta_m
         if not getattr(self, '_primed', False):
             self._x = self._steady_xi(u)
             self._primed = True

@@ -151,9 +151,10 @@ class MotorPD:
     def feedforward(self, meas: Measurement, omega: Array) -> Array:
         """Compensation terms (2.3) and (2.4) (V)."""
         cfg = self.config
-        v = np.zeros_like(meas.theta_m)
         if cfg.compensate_coupling:
-            v = v + meas.g_coup / (cfg.km * cfg.nr)
+            v = meas.g_coup / (cfg.km * cfg.nr)
+        else:
+            v = np.zeros_like(meas.theta_m)
         if cfg.coulomb > 0:
             v = v + cfg.coulomb / cfg.km * np.sign(omega)
         return v

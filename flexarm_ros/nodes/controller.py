@@ -26,6 +26,7 @@ from flexarm_core.control import build_controller
 from flexarm_core.control.base import Measurement
 from flexarm_core.errors import FlexarmError
 from flexarm_core.scenario import ControllerContext, load_scenario
+from flexarm_ros import intra
 from flexarm_ros.common import (accept, declare_value, joint_position, LATCHED, refuse,
                                 spin_node, stamp_ns, StampJoin)
 from flexarm_ros.nodes.trajectory_server import derivatives_from_message
@@ -81,9 +82,9 @@ class ControllerNode(Node):
         self.pub: Any = None
         self.pub_status = self.create_publisher(String, '~/status', LATCHED)
         self.inputs = [
-            self.create_subscription(JointState, 'joint_states', self._on_js, rel),
-            self.create_subscription(WrenchStamped, 'coupling_torque', self._on_g, rel),
-            self.create_subscription(JointState, 'reference', self._on_ref, rel)]
+            intra.subscription(self, JointState, 'joint_states', self._on_js, rel),
+            intra.subscription(self, WrenchStamped, 'coupling_torque', self._on_g, rel),
+            intra.subscription(self, JointState, 'reference', self._on_ref, rel)]
         self._ready_timer = self.create_timer(0.02, self._check_inputs)
         if kind == 'adaptive' and self.estimator_source != 'internal':
             self.create_subscription(Float64, 'payload', self._on_payload, LATCHED)
@@ -93,7 +94,7 @@ class ControllerNode(Node):
 
     def _check_inputs(self) -> None:
         if all(sub.get_publisher_count() >= 1 for sub in self.inputs):
-            self.pub = self.create_publisher(Float64, 'motor_command', self._rel)
+            self.pub = intra.publisher(self, Float64, 'motor_command', self._rel)
             self._ready_timer.cancel()
             self.destroy_timer(self._ready_timer)
             self.get_logger().info('inputs matched: publishing motor_command')

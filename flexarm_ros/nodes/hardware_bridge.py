@@ -31,7 +31,7 @@ from flexarm_core.errors import ConfigError
 from flexarm_core.rig import encode_command, FrameDecoder, MICROVOLT, Sample, SeqTracker
 from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
-from flexarm_ros.common import (accept, command_publishers_refused, declare_value,
+from flexarm_ros.common import (accept, CommandPublisherCheck, declare_value,
                                 diagnostic_array, set_stamp, spin_node, to_stamp)
 
 
@@ -94,6 +94,7 @@ class HardwareBridge(Node):
         self.pub_applied = self.create_publisher(Float64, 'motor_command/applied', rel)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.sub_cmd = self.create_subscription(Float64, 'motor_command', self._on_cmd, rel)
+        self._pub_check = CommandPublisherCheck(self, self.sub_cmd, self.guard)
         self.lock = threading.Lock()
         self.seq = 0
         self.samples = 0
@@ -174,7 +175,7 @@ class HardwareBridge(Node):
 
     def _on_cmd(self, msg: Float64) -> None:
         self.last_cmd_wall = time.monotonic()
-        if command_publishers_refused(self, self.sub_cmd.topic_name, self.guard):
+        if self._pub_check.refused():
             self._send(0.0)
             return
         self._send(self.guard.apply(float(msg.data)))

@@ -22,6 +22,7 @@ from std_srvs.srv import Trigger
 from flexarm_core.errors import FlexarmError
 from flexarm_core.estimation import estimator_from_config
 from flexarm_core.scenario import load_scenario
+from flexarm_ros import intra
 from flexarm_ros.common import (accept, declare_value, joint_position, LATCHED, refuse,
                                 spin_node, stamp_ns, StampJoin)
 
@@ -49,9 +50,9 @@ class PayloadEstimatorNode(Node):
         self.add_on_set_parameters_callback(self._on_set)
         rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
         self.pub = self.create_publisher(Float64, 'payload', LATCHED)
-        self.pub_std = self.create_publisher(Float64, 'payload/std', 10)
-        self.create_subscription(JointState, 'joint_states', self._on_js, rel)
-        self.create_subscription(WrenchStamped, 'coupling_torque', self._on_g, rel)
+        self.pub_std = intra.publisher(self, Float64, 'payload/std', 10)
+        intra.subscription(self, JointState, 'joint_states', self._on_js, rel)
+        intra.subscription(self, WrenchStamped, 'coupling_torque', self._on_g, rel)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.join = StampJoin(('m', 'g'))
         self._published = False

@@ -32,7 +32,8 @@ from std_msgs.msg import Float64
 from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
 from flexarm_core.simulation import BatchPlant
-from flexarm_ros.common import (accept, command_publishers_refused, declare_value,
+from flexarm_ros import intra
+from flexarm_ros.common import (accept, CommandPublisherCheck, declare_value,
                                 diagnostic_array, refuse, set_stamp, spin_node, to_stamp)
 
 
@@ -70,18 +71,21 @@ class PlantSim(Node):
         self.add_on_set_parameters_callback(self._on_set)
         self._build()
         rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-        self.pub_js = self.create_publisher(JointState, 'joint_states', rel)
-        self.pub_raw = self.create_publisher(WrenchStamped, 'strain_gauge/raw', rel)
-        self.pub_gt = self.create_publisher(JointState, 'ground_truth/joint_states', rel)
-        self.pub_clock = self.create_publisher(Clock, '/clock', rel)
+        self.pub_js = intra.publisher(self, JointState, 'joint_states', rel)
+        self.pub_raw = intra.publisher(self, WrenchStamped, 'strain_gauge/raw', rel)
+        self.pub_gt = intra.publisher(self, JointState, 'ground_truth/joint_states', rel)
+        self.pub_clock = intra.publisher(self, Clock, '/clock', rel)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.pub_applied = self.create_publisher(Float64, 'motor_command/applied', rel)
-        self.sub_cmd = self.create_subscription(Float64, 'motor_command', self._on_cmd, rel)
+        self.pub_applied = intra.publisher(self, Float64, 'motor_command/applied', rel)
+        self.sub_cmd = intra.subscription(self, Float64, 'motor_command', self._on_cmd, rel)
+        self._pub_check = CommandPublisherCheck(self, self.sub_cmd, self.guard)
         self._cmd: float | None = None
         self._last_cmd_wall = time.monotonic()
         self.k = 0
         self.log: dict[str, list[float]] = {'t': [], 'theta_m': [], 'theta_t': [],
-                                            'g_coup': [], 'command': [], 'latency': []}
+                                            'g_coup': [], 'command': [], 'latency': [],
+                                            'wall': []}
+        self._arrivals: list[float] = []        # monotonic time of every command received
         self._pub_wall = 0.0
         self._cmd_wall = -1.0
         self._sent: list[tuple[Any, Any]] = []
@@ -122,6 +126,7 @@ class PlantSim(Node):
     def _on_cmd(self, msg: Float64) -> None:
         self._cmd = float(msg.data)
         self._last_cmd_wall = self._cmd_wall = time.monotonic()
+        self._arrivals.append(self._cmd_wall)
 
     # --- one sample -------------------------------------------------------------------
     def publish_sample(self) -> None:
@@ -171,7 +176,7 @@ class PlantSim(Node):
 
     def advance(self, command: float | None) -> float:
         """Apply the guarded command over one sample; returns the applied voltage."""
-        if command_publishers_refused(self, self.sub_cmd.topic_name, self.guard):
+        if self._pub_check.refused():
             v = 0.0
         else:
             v = self.guard.apply(command)
@@ -183,7 +188,8 @@ class PlantSim(Node):
         # sample-to-command latency (s); nan when no command answered this sample
         lat = self._cmd_wall - self._pub_wall if self._cmd_wall >= self._pub_wall else np.nan
         for key, val in (('t', t), ('theta_m', self._y[0, 0]), ('theta_t', self._y[0, 1]),
-                         ('g_coup', self._y[0, 2]), ('command', v), ('latency', lat)):
+                         ('g_coup', self._y[0, 2]), ('command', v), ('latency', lat),
+                         ('wall', self._pub_wall)):
             self.log[key].append(float(val))
         if self.pub_applied.get_subscription_count():
             applied = Float64()
@@ -220,7 +226,7 @@ class PlantSim(Node):
         if self.record:
             np.savez(self.record, **{k: np.asarray(v) for k, v in self.log.items()},
                      **{f'guard_{k}': v for k, v in self.guard.counters().items()},
-                     start_retries=self.retries)
+                     start_retries=self.retries, command_wall=np.asarray(self._arrivals))
 
 
 START_RETRY = 0.5

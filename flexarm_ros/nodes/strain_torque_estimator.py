@@ -24,6 +24,7 @@ from std_srvs.srv import Trigger
 from flexarm_core.estimation import tip_estimate
 from flexarm_core.scenario import load_scenario
 from flexarm_core.sensors import StrainCalibration
+from flexarm_ros import intra
 from flexarm_ros.common import (accept, declare_value, joint_position, refuse, spin_node,
                                 stamp_ns, StampJoin)
 
@@ -51,10 +52,10 @@ class StrainTorqueEstimator(Node):
         self.cal = StrainCalibration(gain, offset)
         self.add_on_set_parameters_callback(self._on_set)
         rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-        self.pub_g = self.create_publisher(WrenchStamped, 'coupling_torque', rel)
-        self.pub_tip = self.create_publisher(JointState, 'tip/joint_states', rel)
-        self.create_subscription(WrenchStamped, 'strain_gauge/raw', self._on_raw, rel)
-        self.create_subscription(JointState, 'joint_states', self._on_js, rel)
+        self.pub_g = intra.publisher(self, WrenchStamped, 'coupling_torque', rel)
+        self.pub_tip = intra.publisher(self, JointState, 'tip/joint_states', rel)
+        intra.subscription(self, WrenchStamped, 'strain_gauge/raw', self._on_raw, rel)
+        intra.subscription(self, JointState, 'joint_states', self._on_js, rel)
         self.create_service(Trigger, '~/tare', self._on_tare)
         self._raw: deque[float] = deque(maxlen=self.tare_n)
         self.join = StampJoin(('m', 'g'))
@@ -103,8 +104,8 @@ class StrainTorqueEstimator(Node):
             e = math.exp(-self.lowpass * self.dt)
             self._lp = g if self._lp is None else e * self._lp + (1 - e) * g
             g = self._lp
-        out = WrenchStamped()
-        out.header = msg.header
+        out = WrenchStamped()            # a received message is not modified (shared)
+        out.header.stamp = msg.header.stamp
         out.header.frame_id = 'beam_root'
         out.wrench.torque.z = g
         self.pub_g.publish(out)

@@ -27,6 +27,7 @@ from flexarm_core.inversion import invert
 from flexarm_core.reference import Step
 from flexarm_core.scenario import load_scenario
 from flexarm_core.trajectory import ArmLimits, design, PolynomialTrajectory, RULES
+from flexarm_ros import intra
 from flexarm_ros.common import declare_value, set_stamp, spin_node, stamp_ns
 
 NS = 1e-9
@@ -78,9 +79,9 @@ class TrajectoryServer(Node):
                                1.0)
         self.reference = self.scenario.build_reference()
         rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-        self.pub = self.create_publisher(JointState, 'reference', rel)
+        self.pub = intra.publisher(self, JointState, 'reference', rel)
         self.pub_status = self.create_publisher(String, 'reference/status', 10)
-        self.create_subscription(Clock, '/clock', self._on_clock, rel)
+        intra.subscription(self, Clock, '/clock', self._on_clock, rel)
         self.create_subscription(Float64, 'goal', self._on_goal, 10)
         self._now = 0.0
 
