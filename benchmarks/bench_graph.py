@@ -77,16 +77,17 @@ def realtime_figures(rec: dict, period: float) -> dict:
     first = np.append(arr, np.inf)[idx]
     fresh = first < ends
     lat = np.where(fresh, first - wall, np.inf)
-    return {'latency_p50_ms': float(np.percentile(lat, 50) * 1e3),
-            'latency_p99_ms': float(np.percentile(lat, 99) * 1e3),
+    return {'latency_p50_ms': float(np.percentile(lat, 50, method='higher') * 1e3),
+            'latency_p99_ms': float(np.percentile(lat, 99, method='higher') * 1e3),
             'missed_fraction': float(1 - fresh.mean()),
-            'commands_per_sample': len(arr) / len(wall)}
+            'commands_per_sample': len(arr) / len(wall),
+            'overrun_fraction': float(rec['overruns']) / len(wall)}
 
 
 def tick_baseline(period: float, seconds: float) -> float:
     """The machine's own share of late ticks: a bare loop sleeping to each tick of
-    ``period``, as the realtime plant does; the fraction woken more than a period late
-    (such a tick would miss its sample whatever the graph did)."""
+    ``period`` and skipping lost ticks, as the realtime plant does; the fraction of ticks
+    woken more than a period late (each would miss its sample whatever the graph did)."""
     late, nxt = 0, time.monotonic()
     n = int(seconds / period)
     for _ in range(n):
@@ -96,7 +97,10 @@ def tick_baseline(period: float, seconds: float) -> float:
             if left <= 0:
                 break
             time.sleep(left)
-        late += time.monotonic() - nxt > period
+        lag = time.monotonic() - nxt
+        if lag > period:
+            late += 1
+            nxt += period * int(lag / period)
     return late / n
 
 

@@ -5,7 +5,7 @@ raw subscriptions) through the recorder's rosbags Writer path, for both storages
 compares with the message rate of a lockstep graph run (11 messages per sample at the
 steps/s measured by bench_graph.py; pass it with --steps-per-s).
 
-    python benchmarks/bench_recorder.py [--messages 200000] [--steps-per-s 970] [--json]
+    python benchmarks/bench_recorder.py [--messages 200000] [--steps-per-s 7900] [--json]
 """
 
 import argparse
@@ -24,7 +24,7 @@ def main() -> None:
     """Measure and print."""
     ap = argparse.ArgumentParser()
     ap.add_argument('--messages', type=int, default=200000)
-    ap.add_argument('--steps-per-s', type=float, default=970.0)
+    ap.add_argument('--steps-per-s', type=float, default=7900.0)
     ap.add_argument('--json', action='store_true')
     args = ap.parse_args()
     ts = get_typestore(Stores.ROS2_JAZZY)

@@ -90,6 +90,7 @@ class PlantSim(Node):
         self._cmd_wall = -1.0
         self._sent: list[tuple[Any, Any]] = []
         self.retries = 0
+        self.overruns = 0           # realtime: ticks woken more than a period late
 
     def _build(self) -> None:
         sc = self.scenario
@@ -202,7 +203,7 @@ class PlantSim(Node):
         """Publish the safety counters on /diagnostics."""
         self.pub_diag.publish(diagnostic_array(
             f'{self.get_namespace().rstrip("/")}/plant_sim', self.scenario.platform.name,
-            self.guard.fault, self.guard.counters()))
+            self.guard.fault, {**self.guard.counters(), 'overruns': self.overruns}))
 
     def start_conditions(self) -> list[str]:
         """What the start still waits for (empty: go)."""
@@ -226,7 +227,8 @@ class PlantSim(Node):
         if self.record:
             np.savez(self.record, **{k: np.asarray(v) for k, v in self.log.items()},
                      **{f'guard_{k}': v for k, v in self.guard.counters().items()},
-                     start_retries=self.retries, command_wall=np.asarray(self._arrivals))
+                     start_retries=self.retries, overruns=self.overruns,
+                     command_wall=np.asarray(self._arrivals))
 
 
 START_RETRY = 0.5
@@ -300,6 +302,13 @@ def _run(node: PlantSim, executor: Any) -> None:
             if left <= 0:
                 break
             executor.spin_once(timeout_sec=left)
+        late = time.monotonic() - nxt
+        if late > period:
+            # woken more than a period late (a stall of this process or of the machine):
+            # the lost ticks are skipped, as a ROS timer does, rather than published in a
+            # burst that no graph could answer in time
+            node.overruns += 1
+            nxt += period * int(late / period)
         stale = time.monotonic() - node._last_cmd_wall > node.timeout
         if stale and node._cmd is not None:
             node.guard.watchdog_fault(node.timeout)
