@@ -390,3 +390,31 @@ def test_watchdog_zeroes_the_command_when_the_controller_dies(graph, probe, tmp_
     # and the fault is reported on /diagnostics, naming the watchdog
     levels = _plant_levels(diags)
     assert any(lv == DiagnosticStatus.ERROR and msg.startswith('watchdog') for lv, msg in levels)
+
+
+def test_a_stalled_realtime_plant_skips_the_lost_ticks_instead_of_bursting(graph, probe,
+                                                                           tmp_path):
+    from std_msgs.msg import Float64
+    from sensor_msgs.msg import JointState
+    out = tmp_path / 'stall.npz'
+    # a command publisher (the probe) lets the plant start; 0 V from its watchdog after
+    probe.node.create_publisher(Float64, 'motor_command', 10)
+    seen = probe.collect(JointState, 'joint_states', field=None)
+    plant = graph.start('plant_sim', f'scenario:={SCENARIO}', f'record_path:={out}',
+                        'mode:=realtime', 'duration:=3.0', 'wait_for_subscribers:=0',
+                        'settle_time:=0.5')
+    assert probe.spin_until(lambda: len(seen) >= 250, 60, [plant])
+    plant.send_signal(signal.SIGSTOP)         # the process stalls for 0.3 s ...
+    time.sleep(0.3)
+    plant.send_signal(signal.SIGCONT)         # ... and resumes
+    assert plant.wait(60) == 0
+    rec = np.load(out)
+    dt = 0.002
+    # every sample of the run is there, on the simulated clock k T
+    assert len(rec['t']) == int(round(3.0 / dt)) + 1
+    np.testing.assert_allclose(np.diff(rec['t']), dt, rtol=0, atol=1e-12)
+    gaps = np.diff(rec['wall'])
+    assert int(rec['overruns']) >= 1 and gaps.max() >= 0.25
+    # after the stall the ticks go on at the sample rate: no burst of the ~150 lost ticks
+    # (a catching-up loop would publish them back to back, < 0.2 ms apart)
+    assert np.count_nonzero(gaps < 0.25 * dt) < 10
