@@ -100,8 +100,9 @@ def _launch_single(specs: list[dict[str, Any]], ns: str, intra_process: bool = T
     from flexarm_ros.common import make_executor
     from flexarm_ros.nodes import controller, payload_estimator, plant_sim, \
         strain_torque_estimator, trajectory_server
-    from flexarm_ros.nodes import recorder
+    from flexarm_ros.nodes import hardware_bridge, recorder
     classes = {'recorder': recorder.Recorder,
+               'hardware_bridge': hardware_bridge.HardwareBridge,
                'plant_sim': plant_sim.PlantSim,
                'strain_torque_estimator': strain_torque_estimator.StrainTorqueEstimator,
                'payload_estimator': payload_estimator.PayloadEstimatorNode,

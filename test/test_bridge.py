@@ -1,5 +1,6 @@
 """The rig protocol, the rig emulator, and hardware_bridge over a real byte stream."""
 
+import json
 from pathlib import Path
 import signal
 import subprocess
@@ -111,8 +112,9 @@ def _emulator(env, tmp_path, *extra, scenario=SCENARIO):
     return proc, port_file.read_text().strip()
 
 
-@pytest.mark.parametrize('link', ['tcp', 'pty'])
+@pytest.mark.parametrize('link', ['tcp', 'pty', 'tcp-one-process'])
 def test_the_graph_drives_the_emulated_rig_through_the_bridge(env, probe, tmp_path, link):
+    from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64
     procs = []
     try:
@@ -120,11 +122,24 @@ def test_the_graph_drives_the_emulated_rig_through_the_bridge(env, probe, tmp_pa
                               scenario=LOOP)
         procs.append(emu)
         applied = probe.collect(Float64, 'motor_command/applied')
+        tip: list[float] = []
+        probe.node.create_subscription(JointState, 'tip/joint_states',
+                                       lambda m: tip.append(m.position[0]), 1000)
         goal = probe.node.create_publisher(Float64, 'goal', 10)
         sc = f'scenario:={LOOP}'
-        for node in ('strain_torque_estimator', 'trajectory_server', 'adaptive_controller'):
-            procs.append(start_node(env, node, [sc]))
-        bridge = start_node(env, 'hardware_bridge', [sc, f'port:={port}'])
+        nodes = ('strain_torque_estimator', 'trajectory_server', 'adaptive_controller')
+        if link == 'tcp-one-process':      # the bridge and the graph in one process
+            desc = tmp_path / 'graph.yaml'
+            desc.write_text(json.dumps({'namespace': '/flexarm', 'nodes': [
+                *({'node': n, 'parameters': {'scenario': LOOP}} for n in nodes),
+                {'node': 'hardware_bridge', 'parameters': {'scenario': LOOP, 'port': port}}]}))
+            bridge = subprocess.Popen([sys.executable, '-m', 'flexarm_ros.cli', 'launch',
+                                       str(desc), '--single-process'], env=env,
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        else:
+            for node in nodes:
+                procs.append(start_node(env, node, [sc]))
+            bridge = start_node(env, 'hardware_bridge', [sc, f'port:={port}'])
         procs.append(bridge)
         # the loop closes (the controller's commands reach the rig) ...
         assert probe.spin_until(lambda: nonzero_count(applied) >= 500, 90, [emu, bridge])
@@ -133,7 +148,11 @@ def test_the_graph_drives_the_emulated_rig_through_the_bridge(env, probe, tmp_pa
         msg.data = 0.5
         goal.publish(msg)                  # ... then a new goal: 1 rad -> 0.5 rad in 1 s
         n0 = len(applied)
+        # 5 s of rig time, then (stalls of this VM can delay the move) until the tip
+        # estimate (2.68) has been within the band for the last 0.5 s
         assert probe.spin_until(lambda: len(applied) >= n0 + 2500, 60, [emu, bridge])
+        probe.spin_until(lambda: len(tip) > 250 and
+                         max(abs(v - 0.5) for v in tip[-250:]) < 0.01, 30, [emu, bridge])
         emu.send_signal(signal.SIGINT)
         emu.wait(30)
     finally:
