@@ -97,7 +97,7 @@ def _launch_single(specs: list[dict[str, Any]], ns: str, intra_process: bool = T
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.parameter import Parameter
-    from flexarm_ros.common import make_executor
+    from flexarm_ros.common import flush_publishers, make_executor
     from flexarm_ros.nodes import controller, payload_estimator, plant_sim, \
         strain_torque_estimator, trajectory_server
     from flexarm_ros.nodes import hardware_bridge, recorder
@@ -135,6 +135,8 @@ def _launch_single(specs: list[dict[str, Any]], ns: str, intra_process: bool = T
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        if rclpy.ok():
+            flush_publishers(nodes)
         for n in nodes:
             close = getattr(n, 'close', None)
             if close is not None:

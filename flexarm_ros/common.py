@@ -22,6 +22,15 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
+#: QoS of the per-sample topics (sensors, torque, reference, command): reliable.  Writers keep
+#: the last 1000 samples, so a reader that lags loses nothing for 2 s at 500 Hz (a recorder
+#: behind a single-process lockstep run, ~8e4 messages/s); readers keep 50, so a node that
+#: stalled in realtime catches up on 0.1 s of samples, not more.  Depth does not affect
+#: matching: any of these endpoints matches any other.
+SAMPLES_OUT = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+SAMPLES_IN = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+
+
 def to_stamp(t: float) -> tuple[int, int]:
     """Seconds to (sec, nanosec), rounded to the nanosecond."""
     ns = int(round(t * NS_PER_S))
@@ -96,6 +105,32 @@ def make_executor() -> Any:
     return SingleThreadedExecutor()
 
 
+def flush_publishers(nodes: Sequence[Node], timeout: float = 3.0) -> bool:
+    """Before a node goes: wait until the reliable readers acknowledged what its publishers
+    sent (rclpy's ``wait_for_all_acked``), ``timeout`` s for all of them together.
+
+    A node that ends right after its last publication (the plant at the end of a lockstep
+    run) would otherwise take its last samples with it from a reader that lags (a recorder
+    in another process).  Readers acknowledge on the writer's heartbeat, so this can take up
+    to a heartbeat period (Fast DDS: 3 s; 1.5-2.2 s measured for joint_states).  Returns
+    False on timeout or when the context is already shut down.
+    """
+    from rclpy.duration import Duration
+    import time
+    end = time.monotonic() + timeout
+    for node in nodes:
+        for pub in list(node.publishers):
+            left = end - time.monotonic()
+            if left <= 0:
+                return False
+            try:
+                if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                    return False
+            except Exception:           # the context is gone (SIGINT, SIGTERM): nothing to do
+                return False
+    return True
+
+
 def spin_node(node_factory: Callable[[], Node], args: Sequence[str] | None = None,
               loop: Callable[[Node, SingleThreadedExecutor], None] | None = None) -> int:
     """The ros2/demos main(): init, spin, catch Ctrl-C/shutdown, destroy, try_shutdown."""
@@ -114,6 +149,8 @@ def spin_node(node_factory: Callable[[], Node], args: Sequence[str] | None = Non
         pass
     finally:
         if node is not None:
+            if rclpy.ok():
+                flush_publishers([node])
             close = getattr(node, 'close', None)
             if close is not None:
                 close()

@@ -39,7 +39,19 @@ def _start(env, node, *params):
     return start_node(env, node, params)
 
 
-def _recorded_run(env, bag, storage='mcap', stop_recorder=None, plant_extra=(), subscribers=4):
+def _wait_recorded(probe, n, proc, timeout=60):
+    """Until the recorder's ~/status counts n messages of joint_states (all in the bag)."""
+    from std_msgs.msg import String
+    from flexarm_ros.common import LATCHED
+    status = probe.collect(String, 'recorder/status', LATCHED)
+
+    def done():
+        return bool(status) and json.loads(status[-1]).get('/flexarm/joint_states', 0) >= n
+    assert probe.spin_until(done, timeout, [proc]), status[-1:]
+
+
+def _recorded_run(env, bag, storage='mcap', stop_recorder=None, plant_extra=(), subscribers=4,
+                  probe=None):
     sc = f'scenario:={SCENARIO}'
     procs = [_start(env, 'recorder', f'bag_path:={bag}', f'storage:={storage}', sc)]
     time.sleep(1.0)
@@ -53,19 +65,15 @@ def _recorded_run(env, bag, storage='mcap', stop_recorder=None, plant_extra=(), 
             procs[0].send_signal(signal.SIGTERM)
             procs[0].wait(20)
         plant.wait(120)
-        time.sleep(0.5)
+        if probe is not None and stop_recorder is None:
+            _wait_recorded(probe, len(np.load(f'{bag}.npz')['t']), procs[0])
     finally:
         stop_all(procs + [plant])
     return bag
 
 
-@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
-def test_every_published_message_reaches_the_bag_and_metrics_match(env, tmp_path, storage):
-    bag = _recorded_run(env, tmp_path / 'bag', storage)
-    res, sim = load_scenario(SCENARIO).run()
-    n = len(res.t)
-    # sample 0 is published again when a node was not matched in time (the plant counts it)
-    extra = int(np.load(f'{bag}.npz')['start_retries'])
+def _assert_every_sample_recorded(bag, n, extra):
+    """Every topic of the run has its n samples in the bag (+ the plant's repeats of 0)."""
     with Reader(bag) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
     for topic in ('joint_states', 'strain_gauge/raw', 'ground_truth/joint_states',
@@ -73,6 +81,16 @@ def test_every_published_message_reaches_the_bag_and_metrics_match(env, tmp_path
                   'motor_command/applied', '/clock'):
         name = topic if topic.startswith('/') else f'/flexarm/{topic}'
         assert n <= counts[name] <= n + extra, topic
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_every_published_message_reaches_the_bag_and_metrics_match(
+        env, probe, tmp_path, storage):
+    bag = _recorded_run(env, tmp_path / 'bag', storage, probe=probe)
+    res, sim = load_scenario(SCENARIO).run()
+    n = len(res.t)
+    # sample 0 is published again when a node was not matched in time (the plant counts it)
+    _assert_every_sample_recorded(bag, n, int(np.load(f'{bag}.npz')['start_retries']))
     from flexarm_ros.cli_bag import analyze
     metrics, _ = analyze(bag)
     for key, value in to_jsonable(sim).items():
@@ -84,7 +102,7 @@ def test_every_published_message_reaches_the_bag_and_metrics_match(env, tmp_path
 
 @pytest.mark.parametrize('intra', [True, False], ids=['intra-process', 'dds'])
 def test_a_single_process_graph_reproduces_simulate_and_reaches_an_outside_recorder(
-        env, tmp_path, intra):
+        env, probe, tmp_path, intra):
     # the five nodes in one process (messages between them handed over directly, or all
     # through DDS), a recorder in another process: it gets every message of the run
     bag = tmp_path / 'bag'
@@ -105,7 +123,8 @@ def test_a_single_process_graph_reproduces_simulate_and_reaches_an_outside_recor
         time.sleep(1.0)
         run = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=180)
         assert run.returncode == 0, run.stderr[-2000:]
-        time.sleep(0.5)
+        # the recorder lags behind a run this fast (~8e4 messages/s): until it has them all
+        _wait_recorded(probe, len(np.load(f'{bag}.npz')['t']), rec)
     finally:
         stop_all([rec])
     res, sim = load_scenario(SCENARIO).run()
@@ -113,14 +132,7 @@ def test_a_single_process_graph_reproduces_simulate_and_reaches_an_outside_recor
     np.testing.assert_allclose(out['theta_t'], res.theta_t[0], rtol=0, atol=1e-9)
     np.testing.assert_allclose(out['command'], res.command[0], rtol=0, atol=1e-9)
     assert int(out['guard_watchdog']) == 0
-    n, extra = len(res.t), int(out['start_retries'])
-    with Reader(bag) as reader:
-        counts = {c.topic: c.msgcount for c in reader.connections}
-    for topic in ('joint_states', 'strain_gauge/raw', 'ground_truth/joint_states',
-                  'coupling_torque', 'tip/joint_states', 'reference', 'motor_command',
-                  'motor_command/applied', '/clock'):
-        name = topic if topic.startswith('/') else f'/flexarm/{topic}'
-        assert n <= counts[name] <= n + extra, topic
+    _assert_every_sample_recorded(bag, len(res.t), int(out['start_retries']))
 
 
 def test_sigterm_mid_run_leaves_a_readable_bag(env, probe, tmp_path):
@@ -158,8 +170,8 @@ def test_analyze_names_a_missing_topic_and_refuses_a_corrupt_file(env, probe, tm
     assert 'not a readable' in capsys.readouterr().err
 
 
-def test_bag_info_lists_counts_and_rates(env, tmp_path, capsys):
-    bag = _recorded_run(env, tmp_path / 'bag')
+def test_bag_info_lists_counts_and_rates(env, probe, tmp_path, capsys):
+    bag = _recorded_run(env, tmp_path / 'bag', probe=probe)
     assert main(['bag', 'info', str(bag), '--json']) == 0
     info = json.loads(capsys.readouterr().out)
     js = [t for t in info['topics'] if t['topic'] == '/flexarm/joint_states'][0]

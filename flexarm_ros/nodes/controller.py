@@ -18,7 +18,6 @@ from typing import Any
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
@@ -27,8 +26,8 @@ from flexarm_core.control.base import Measurement
 from flexarm_core.errors import FlexarmError
 from flexarm_core.scenario import ControllerContext, load_scenario
 from flexarm_ros import intra
-from flexarm_ros.common import (accept, declare_value, joint_position, LATCHED, refuse,
-                                spin_node, stamp_ns, StampJoin)
+from flexarm_ros.common import (accept, declare_value, joint_position, LATCHED, refuse, SAMPLES_IN,
+                                SAMPLES_OUT, spin_node, stamp_ns, StampJoin)
 from flexarm_ros.nodes.trajectory_server import derivatives_from_message
 
 DEFAULTS = {
@@ -74,8 +73,8 @@ class ControllerNode(Node):
             cfg[key] = declare_value(self, key, value, f'controller {key} (see docs)')
         self.ctrl = self._build(cfg)
         self.add_on_set_parameters_callback(self._on_set)
-        rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-        self._rel = rel
+        rel = SAMPLES_IN
+        self._rel = SAMPLES_OUT
         # motor_command is offered only once every input is matched (DDS endpoint matching,
         # not just discovery): a plant that sees the publisher knows this controller can
         # answer its next sample (the lockstep start handshake)

@@ -22,7 +22,6 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -31,8 +30,8 @@ from flexarm_core.errors import ConfigError
 from flexarm_core.rig import encode_command, FrameDecoder, MICROVOLT, Sample, SeqTracker
 from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
-from flexarm_ros.common import (accept, CommandPublisherCheck, declare_value,
-                                diagnostic_array, set_stamp, spin_node, to_stamp)
+from flexarm_ros.common import (accept, CommandPublisherCheck, declare_value, diagnostic_array,
+                                SAMPLES_IN, SAMPLES_OUT, set_stamp, spin_node, to_stamp)
 
 
 def open_stream(port: str, baud: int) -> Any:
@@ -87,11 +86,11 @@ class HardwareBridge(Node):
         self.guard = CommandGuard(self.v_max)
         self.decoder = FrameDecoder()
         self.seqs = SeqTracker()
-        rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-        self.pub_js = self.create_publisher(JointState, 'joint_states', rel)
-        self.pub_raw = self.create_publisher(WrenchStamped, 'strain_gauge/raw', rel)
-        self.pub_clock = self.create_publisher(Clock, '/clock', rel)
-        self.pub_applied = self.create_publisher(Float64, 'motor_command/applied', rel)
+        rel = SAMPLES_IN
+        self.pub_js = self.create_publisher(JointState, 'joint_states', SAMPLES_OUT)
+        self.pub_raw = self.create_publisher(WrenchStamped, 'strain_gauge/raw', SAMPLES_OUT)
+        self.pub_clock = self.create_publisher(Clock, '/clock', SAMPLES_OUT)
+        self.pub_applied = self.create_publisher(Float64, 'motor_command/applied', SAMPLES_OUT)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.sub_cmd = self.create_subscription(Float64, 'motor_command', self._on_cmd, rel)
         self._pub_check = CommandPublisherCheck(self, self.sub_cmd, self.guard)

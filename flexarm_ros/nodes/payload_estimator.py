@@ -14,7 +14,6 @@ from typing import Any
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
@@ -23,8 +22,8 @@ from flexarm_core.errors import FlexarmError
 from flexarm_core.estimation import estimator_from_config
 from flexarm_core.scenario import load_scenario
 from flexarm_ros import intra
-from flexarm_ros.common import (accept, declare_value, joint_position, LATCHED, refuse,
-                                spin_node, stamp_ns, StampJoin)
+from flexarm_ros.common import (accept, declare_value, joint_position, LATCHED, refuse, SAMPLES_IN,
+                                SAMPLES_OUT, spin_node, stamp_ns, StampJoin)
 
 
 class PayloadEstimatorNode(Node):
@@ -48,9 +47,9 @@ class PayloadEstimatorNode(Node):
         }
         self.est = self._build(self.cfg)
         self.add_on_set_parameters_callback(self._on_set)
-        rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+        rel = SAMPLES_IN
         self.pub = self.create_publisher(Float64, 'payload', LATCHED)
-        self.pub_std = intra.publisher(self, Float64, 'payload/std', 10)
+        self.pub_std = intra.publisher(self, Float64, 'payload/std', SAMPLES_OUT)
         intra.subscription(self, JointState, 'joint_states', self._on_js, rel)
         intra.subscription(self, WrenchStamped, 'coupling_torque', self._on_g, rel)
         self.create_service(Trigger, '~/reset', self._on_reset)

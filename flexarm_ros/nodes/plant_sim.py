@@ -24,7 +24,6 @@ from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import rclpy
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -33,8 +32,8 @@ from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
 from flexarm_core.simulation import BatchPlant
 from flexarm_ros import intra
-from flexarm_ros.common import (accept, CommandPublisherCheck, declare_value,
-                                diagnostic_array, refuse, set_stamp, spin_node, to_stamp)
+from flexarm_ros.common import (accept, CommandPublisherCheck, declare_value, diagnostic_array,
+                                refuse, SAMPLES_IN, SAMPLES_OUT, set_stamp, spin_node, to_stamp)
 
 
 class PlantSim(Node):
@@ -70,13 +69,13 @@ class PlantSim(Node):
                                     'the other nodes to discover each other (s)', 0.0, 60.0)
         self.add_on_set_parameters_callback(self._on_set)
         self._build()
-        rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-        self.pub_js = intra.publisher(self, JointState, 'joint_states', rel)
-        self.pub_raw = intra.publisher(self, WrenchStamped, 'strain_gauge/raw', rel)
-        self.pub_gt = intra.publisher(self, JointState, 'ground_truth/joint_states', rel)
-        self.pub_clock = intra.publisher(self, Clock, '/clock', rel)
+        rel = SAMPLES_IN
+        self.pub_js = intra.publisher(self, JointState, 'joint_states', SAMPLES_OUT)
+        self.pub_raw = intra.publisher(self, WrenchStamped, 'strain_gauge/raw', SAMPLES_OUT)
+        self.pub_gt = intra.publisher(self, JointState, 'ground_truth/joint_states', SAMPLES_OUT)
+        self.pub_clock = intra.publisher(self, Clock, '/clock', SAMPLES_OUT)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.pub_applied = intra.publisher(self, Float64, 'motor_command/applied', rel)
+        self.pub_applied = intra.publisher(self, Float64, 'motor_command/applied', SAMPLES_OUT)
         self.sub_cmd = intra.subscription(self, Float64, 'motor_command', self._on_cmd, rel)
         self._pub_check = CommandPublisherCheck(self, self.sub_cmd, self.guard)
         self._cmd: float | None = None

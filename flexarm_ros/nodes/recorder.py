@@ -4,12 +4,15 @@ Subscribes (raw CDR, no decode/re-encode) to ``topics`` (default: every flexarm 
 its namespace and ``/clock``) and writes them to ``bag_path`` (MCAP by default, with zstd
 chunk compression; metadata version 9 as rosbag2 on Jazzy; ``storage: sqlite3`` on
 request).  The bag is closed, complete
-and readable when the node stops, by Ctrl-C (SIGINT) or SIGTERM.  On a real ROS install
+and readable when the node stops, by Ctrl-C (SIGINT) or SIGTERM.  ``~/status``
+(std_msgs/String, latched) carries the messages written per topic as JSON, twice a second
+while they change.  On a real ROS install
 ``ros2 bag record`` works as well.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 import time
 from typing import Any
@@ -18,6 +21,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
+from std_msgs.msg import String
 
 from flexarm_ros.common import declare_value, LATCHED, spin_node
 
@@ -43,6 +47,10 @@ PY_TYPES = {
     'rosgraph_msgs/msg/Clock': ('rosgraph_msgs.msg', 'Clock'),
     'std_msgs/msg/String': ('std_msgs.msg', 'String'),
 }
+
+
+RECORDER_DEPTH = 20000
+"""Messages per topic the recorder's subscriptions hold while the bag writing catches up."""
 
 
 class Recorder(Node):
@@ -71,7 +79,10 @@ class Recorder(Node):
         self.writer.open()
         self.typestore = get_typestore(Stores.ROS2_JAZZY)
         self.counts: dict[str, int] = {}
-        rel = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        # a deep reader queue: DDS takes the messages in as they come and the writing here
+        # may lag (a single-process lockstep run publishes ~8e4 messages/s) without losing any
+        # for 40 s at 500 Hz; the writers keep 1000 samples for a reader that lags in DDS
+        rel = QoSProfile(depth=RECORDER_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         import importlib
         for topic in topics:
             msgtype = TOPICS.get(topic) or TOPICS.get(topic.lstrip('/'))
@@ -85,6 +96,16 @@ class Recorder(Node):
             qos = LATCHED if name.endswith('/payload') else rel
             self.create_subscription(pytype, topic, self._make_cb(conn, name), qos, raw=True)
             self.counts[name] = 0
+        # ~/status: the messages written so far per topic (JSON), latched, twice a second
+        # while they change (a caller can tell when a run's messages are all in the bag)
+        self.pub_status = self.create_publisher(String, '~/status', LATCHED)
+        self._reported: dict[str, int] | None = None
+        self.create_timer(0.5, self._report)
+
+    def _report(self) -> None:
+        if self.counts != self._reported:
+            self._reported = dict(self.counts)
+            self.pub_status.publish(String(data=json.dumps(self._reported)))
 
     def _make_cb(self, conn: Any, name: str) -> Any:
         def cb(raw: bytes) -> None:

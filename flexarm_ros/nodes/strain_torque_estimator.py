@@ -17,7 +17,6 @@ from typing import Any
 
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
@@ -25,8 +24,8 @@ from flexarm_core.estimation import tip_estimate
 from flexarm_core.scenario import load_scenario
 from flexarm_core.sensors import StrainCalibration
 from flexarm_ros import intra
-from flexarm_ros.common import (accept, declare_value, joint_position, refuse, spin_node,
-                                stamp_ns, StampJoin)
+from flexarm_ros.common import (accept, declare_value, joint_position, refuse, SAMPLES_IN,
+                                SAMPLES_OUT, spin_node, stamp_ns, StampJoin)
 
 
 class StrainTorqueEstimator(Node):
@@ -51,9 +50,9 @@ class StrainTorqueEstimator(Node):
         self._lp: float | None = None
         self.cal = StrainCalibration(gain, offset)
         self.add_on_set_parameters_callback(self._on_set)
-        rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-        self.pub_g = intra.publisher(self, WrenchStamped, 'coupling_torque', rel)
-        self.pub_tip = intra.publisher(self, JointState, 'tip/joint_states', rel)
+        rel = SAMPLES_IN
+        self.pub_g = intra.publisher(self, WrenchStamped, 'coupling_torque', SAMPLES_OUT)
+        self.pub_tip = intra.publisher(self, JointState, 'tip/joint_states', SAMPLES_OUT)
         intra.subscription(self, WrenchStamped, 'strain_gauge/raw', self._on_raw, rel)
         intra.subscription(self, JointState, 'joint_states', self._on_js, rel)
         self.create_service(Trigger, '~/tare', self._on_tare)

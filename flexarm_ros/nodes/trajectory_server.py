@@ -17,7 +17,6 @@ from __future__ import annotations
 from typing import Any
 
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
@@ -28,7 +27,8 @@ from flexarm_core.reference import Step
 from flexarm_core.scenario import load_scenario
 from flexarm_core.trajectory import ArmLimits, design, PolynomialTrajectory, RULES
 from flexarm_ros import intra
-from flexarm_ros.common import declare_value, set_stamp, spin_node, stamp_ns
+from flexarm_ros.common import (declare_value, SAMPLES_IN, SAMPLES_OUT, set_stamp, spin_node,
+                                stamp_ns)
 
 NS = 1e-9
 
@@ -78,8 +78,8 @@ class TrajectoryServer(Node):
         self.a = declare_value(self, 'a', 0.02, 'motor-loop time constant of (3.8) (s)', 1e-5,
                                1.0)
         self.reference = self.scenario.build_reference()
-        rel = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-        self.pub = intra.publisher(self, JointState, 'reference', rel)
+        rel = SAMPLES_IN
+        self.pub = intra.publisher(self, JointState, 'reference', SAMPLES_OUT)
         self.pub_status = self.create_publisher(String, 'reference/status', 10)
         intra.subscription(self, Clock, '/clock', self._on_clock, rel)
         self.create_subscription(Float64, 'goal', self._on_goal, 10)
