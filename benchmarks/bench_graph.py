@@ -38,7 +38,7 @@ def _launch(tmp: Path, mode: str, duration: float, launch: str) -> dict:
              ('strain_torque_estimator', 'payload_estimator', 'trajectory_server',
               'robust_controller')]
     nodes.append({'node': 'plant_sim', 'main': True,
-                  'parameters': {'scenario': SC, 'wait_for_subscribers': 3, 'mode': mode,
+                  'parameters': {'scenario': SC, 'wait_for_subscribers': 2, 'mode': mode,
                                  'duration': duration, 'record_path': str(out),
                                  'watchdog_timeout': 0.5 if mode == 'lockstep' else 0.02}})
     desc = tmp / 'graph.yaml'

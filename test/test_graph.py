@@ -80,8 +80,10 @@ def _lockstep_run(graph, out, controller='robust_controller', scenario=SCENARIO,
     graph.start('payload_estimator', f'scenario:={scenario}')
     graph.start('trajectory_server', f'scenario:={scenario}')
     graph.start(controller, f'scenario:={scenario}')
+    # joint_states: payload estimator and controller (the strain estimator subscribes it
+    # only for a listener of its tip estimate)
     plant = graph.start('plant_sim', f'scenario:={scenario}', f'record_path:={out}',
-                        'wait_for_subscribers:=3', *extra)
+                        'wait_for_subscribers:=2', *extra)
     plant.wait(timeout)
     graph.stop()
     return np.load(out)
@@ -123,7 +125,7 @@ def test_lockstep_graph_with_the_adaptive_controller_reproduces_simulate(graph, 
     graph.start('adaptive_controller', f'scenario:={sc}', 'estimator_source:=internal')
     out = tmp_path / 'ad.npz'
     plant = graph.start('plant_sim', f'scenario:={sc}', f'record_path:={out}',
-                        'wait_for_subscribers:=2')
+                        'wait_for_subscribers:=1')
     plant.wait(120)
     graph.stop()
     rec = np.load(out)
@@ -210,7 +212,7 @@ def test_a_mu_change_is_used_from_the_next_samples_of_a_running_loop(
                  'robust_controller'):
         graph.start(node, f'scenario:={SCENARIO}')
     plant = graph.start('plant_sim', f'scenario:={SCENARIO}', f'record_path:={out}',
-                        'wait_for_subscribers:=3', 'duration:=30.0')       # lockstep
+                        'wait_for_subscribers:=2', 'duration:=30.0')       # lockstep
     assert probe.spin_until(lambda: len(applied) >= 600, 120, [plant])
     k_before = len(applied)                   # the plant is at least this far
     cli = subprocess.Popen([sys.executable, '-m', 'flexarm_ros.cli', 'param', 'set',
@@ -261,7 +263,7 @@ def test_payload_change_mid_run_is_estimated_again_and_the_gains_follow(graph, p
     graph.start('trajectory_server', f'scenario:={sc}')
     graph.start('adaptive_controller', f'scenario:={sc}')
     plant = graph.start('plant_sim', f'scenario:={sc}', 'mode:=realtime', 'duration:=90.0',
-                        'wait_for_subscribers:=3', 'watchdog_timeout:=0.1')
+                        'wait_for_subscribers:=2', 'watchdog_timeout:=0.1')
     # the first manoeuvre (1 rad) gives the first estimate
     assert probe.spin_until(lambda: len(payloads) >= 1, 60, [plant])
     assert abs(payloads[0] / 0.06082 - 1) < 0.25
@@ -333,7 +335,7 @@ def test_an_unanswered_sample_0_is_published_again_and_answered_once(graph, prob
         pub.publish(m)
     probe.node.create_subscription(JointState, 'joint_states', answer, 50)
     plant = graph.start('plant_sim', f'scenario:={SCENARIO}', f'record_path:={out}',
-                        'duration:=0.2', 'wait_for_subscribers:=3')
+                        'duration:=0.2', 'wait_for_subscribers:=2')
     assert probe.spin_until(lambda: plant.poll() is not None, 90)
     probe.spin_for(0.5)
     rec = np.load(out)
@@ -418,3 +420,14 @@ def test_a_stalled_realtime_plant_skips_the_lost_ticks_instead_of_bursting(graph
     # after the stall the ticks go on at the sample rate: no burst of the ~150 lost ticks
     # (a catching-up loop would publish them back to back, < 0.2 ms apart)
     assert np.count_nonzero(gaps < 0.25 * dt) < 10
+
+
+def test_the_strain_estimator_takes_joint_states_only_for_a_tip_listener(graph, probe):
+    from sensor_msgs.msg import JointState
+    strain = graph.start('strain_torque_estimator', f'scenario:={SCENARIO}')
+    # the node is up (its raw gauge subscription is in the graph) ...
+    assert probe.spin_until(lambda: probe.subscribers('strain_gauge/raw') >= 1, 60, [strain])
+    probe.spin_for(1.0)                   # ... and, with nobody listening to the tip, it
+    assert probe.subscribers('joint_states') == 0        # has no joint_states subscription
+    probe.collect(JointState, 'tip/joint_states', field=None)
+    assert probe.spin_until(lambda: probe.subscribers('joint_states') == 1, 30, [strain])

@@ -12,5 +12,5 @@ nodes:
     parameters: {scenario: config/scenarios/robust_carbon.yaml}
   - node: plant_sim
     main: true
-    parameters: {scenario: config/scenarios/robust_carbon.yaml, wait_for_subscribers: 3,
+    parameters: {scenario: config/scenarios/robust_carbon.yaml, wait_for_subscribers: 2,
                  record_path: demo-output/robust_lockstep.npz}

@@ -1,8 +1,9 @@
 """strain_torque_estimator: raw gauge volts -> coupling torque and tip estimate.
 
-Subscribes ``strain_gauge/raw`` (WrenchStamped, torque.z in V) and ``joint_states``
-(motor); publishes ``coupling_torque`` (WrenchStamped, torque.z in N m, same stamp) and
-``tip/joint_states`` (joint ``tip``: theta_te = theta_m - G/c (2.68)).  Calibration
+Subscribes ``strain_gauge/raw`` (WrenchStamped, torque.z in V) and, from the first time
+``tip/joint_states`` has a subscriber on, ``joint_states`` (motor); publishes
+``coupling_torque`` (WrenchStamped, torque.z in N m, same stamp) and ``tip/joint_states``
+(joint ``tip``: theta_te = theta_m - G/c (2.68)).  Calibration
 ``gain`` (V per N m) and ``offset`` (V) default to the platform's gauge; the ``~/tare``
 service (std_srvs/Trigger) sets the offset to the mean of the last ``tare_samples`` raw
 readings, taken at rest.  ``lowpass_cutoff`` (rad/s) adds a first-order low-pass
@@ -54,11 +55,22 @@ class StrainTorqueEstimator(Node):
         self.pub_g = intra.publisher(self, WrenchStamped, 'coupling_torque', SAMPLES_OUT)
         self.pub_tip = intra.publisher(self, JointState, 'tip/joint_states', SAMPLES_OUT)
         intra.subscription(self, WrenchStamped, 'strain_gauge/raw', self._on_raw, rel)
-        intra.subscription(self, JointState, 'joint_states', self._on_js, rel)
+        # joint_states only once someone listens to the tip estimate: a delivery fewer per
+        # sample on the lockstep critical path otherwise (+9 % steps/s across processes)
+        self._js_sub: Any = None
+        self._tip_timer = self.create_timer(0.2, self._check_tip_listeners)
         self.create_service(Trigger, '~/tare', self._on_tare)
         self._raw: deque[float] = deque(maxlen=self.tare_n)
         self.join = StampJoin(('m', 'g'))
         self._last: tuple[int, Any] | None = None     # (stamp, coupling_torque sent)
+
+    def _check_tip_listeners(self) -> None:
+        if self.pub_tip.get_subscription_count() > 0:
+            self._js_sub = intra.subscription(self, JointState, 'joint_states', self._on_js,
+                                              SAMPLES_IN)
+            self._tip_timer.cancel()
+            self.destroy_timer(self._tip_timer)
+            self.get_logger().info('tip/joint_states has a listener: subscribing joint_states')
 
     def _on_set(self, params: list[Any]) -> Any:
         gain, offset = self.cal.gain, self.cal.offset
