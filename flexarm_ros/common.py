@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import math
+import time
 from typing import Any, Callable, Sequence
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
 import rclpy
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -115,8 +117,6 @@ def flush_publishers(nodes: Sequence[Node], timeout: float = 3.0) -> bool:
     to a heartbeat period (Fast DDS: 3 s; 1.5-2.2 s measured for joint_states).  Returns
     False on timeout or when the context is already shut down.
     """
-    from rclpy.duration import Duration
-    import time
     end = time.monotonic() + timeout
     for node in nodes:
         for pub in list(node.publishers):

@@ -45,7 +45,6 @@ class IntraProcess:
         self._queue: deque[tuple[Callable[[Any], None], Any]] = deque()
         self._busy = False
         self.delivered = 0
-        self.dropped_dds = 0
 
     def deliver(self, topic: str, msg: Any) -> None:
         """Queue ``msg`` for every local subscriber of ``topic`` and run the queue."""
@@ -130,11 +129,6 @@ def disable() -> None:
     _BUS = None
 
 
-def bus() -> IntraProcess | None:
-    """The active registry, None when intra-process delivery is off."""
-    return _BUS
-
-
 def _volatile(qos: Any) -> bool:
     return not (isinstance(qos, QoSProfile) and
                 qos.durability == DurabilityPolicy.TRANSIENT_LOCAL)
@@ -161,8 +155,7 @@ def subscription(node: Node, msg_type: Any, topic: str, callback: Callable[[Any]
 
     def from_dds(msg: Any) -> None:
         if b.n_pubs.get(holder['topic'], 0):
-            b.dropped_dds += 1          # the topic is taken from the process
-            return
+            return                      # the topic is taken from the process
         callback(msg)
 
     sub = node.create_subscription(msg_type, topic, from_dds, qos)

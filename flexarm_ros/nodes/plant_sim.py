@@ -82,11 +82,9 @@ class PlantSim(Node):
         self._last_cmd_wall = time.monotonic()
         self.k = 0
         self.log: dict[str, list[float]] = {'t': [], 'theta_m': [], 'theta_t': [],
-                                            'g_coup': [], 'command': [], 'latency': [],
-                                            'wall': []}
+                                            'g_coup': [], 'command': [], 'wall': []}
         self._arrivals: list[float] = []        # monotonic time of every command received
         self._pub_wall = 0.0
-        self._cmd_wall = -1.0
         self._sent: list[tuple[Any, Any]] = []
         self.retries = 0
         self.overruns = 0           # realtime: ticks woken more than a period late
@@ -125,8 +123,8 @@ class PlantSim(Node):
 
     def _on_cmd(self, msg: Float64) -> None:
         self._cmd = float(msg.data)
-        self._last_cmd_wall = self._cmd_wall = time.monotonic()
-        self._arrivals.append(self._cmd_wall)
+        self._last_cmd_wall = time.monotonic()
+        self._arrivals.append(self._last_cmd_wall)
 
     # --- one sample -------------------------------------------------------------------
     def publish_sample(self) -> None:
@@ -185,11 +183,8 @@ class PlantSim(Node):
             u[0, 1] = -self.coulomb * np.sign(self._y[0, 3])
         self.x = self.batch_plant.step(self.x, u)
         t = (self.k * int(round(self.dt * 1e9))) * 1e-9
-        # sample-to-command latency (s); nan when no command answered this sample
-        lat = self._cmd_wall - self._pub_wall if self._cmd_wall >= self._pub_wall else np.nan
         for key, val in (('t', t), ('theta_m', self._y[0, 0]), ('theta_t', self._y[0, 1]),
-                         ('g_coup', self._y[0, 2]), ('command', v), ('latency', lat),
-                         ('wall', self._pub_wall)):
+                         ('g_coup', self._y[0, 2]), ('command', v), ('wall', self._pub_wall)):
             self.log[key].append(float(val))
         if self.pub_applied.get_subscription_count():
             applied = Float64()
