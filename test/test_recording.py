@@ -155,8 +155,11 @@ def test_analyze_names_a_missing_topic_and_refuses_a_corrupt_file(env, probe, tm
                                                                   capsys):
     bag = tmp_path / 'partial'
     proc = _start(env, 'recorder', f'bag_path:={bag}', 'topics:=[joint_states]')
-    # the recorder is up (its subscription is in the graph), then it is interrupted
-    assert probe.spin_until(lambda: probe.subscribers('joint_states') >= 1, 60, [proc])
+    # the recorder is up and spinning (it reported on ~/status), then it is interrupted
+    from std_msgs.msg import String
+    from flexarm_ros.common import LATCHED
+    status = probe.collect(String, 'recorder/status', LATCHED)
+    assert probe.spin_until(lambda: bool(status), 60, [proc])
     proc.send_signal(signal.SIGINT)
     proc.wait(20)
     assert main(['analyze', str(bag), '--json']) == 0

@@ -79,6 +79,12 @@ class Recorder(Node):
         self.writer.open()
         self.typestore = get_typestore(Stores.ROS2_JAZZY)
         self.counts: dict[str, int] = {}
+        # ~/status: the messages written so far per topic (JSON), latched, twice a second
+        # while they change (a caller can tell when a run's messages are all in the bag, and
+        # that the node is up and spinning: the first report comes from the executor)
+        self.pub_status = self.create_publisher(String, '~/status', LATCHED)
+        self._reported: dict[str, int] | None = None
+        self.create_timer(0.5, self._report)
         # a deep reader queue: DDS takes the messages in as they come and the writing here
         # may lag (a single-process lockstep run publishes ~8e4 messages/s) without losing any
         # for 40 s at 500 Hz; the writers keep 1000 samples for a reader that lags in DDS
@@ -96,11 +102,6 @@ class Recorder(Node):
             qos = LATCHED if name.endswith('/payload') else rel
             self.create_subscription(pytype, topic, self._make_cb(conn, name), qos, raw=True)
             self.counts[name] = 0
-        # ~/status: the messages written so far per topic (JSON), latched, twice a second
-        # while they change (a caller can tell when a run's messages are all in the bag)
-        self.pub_status = self.create_publisher(String, '~/status', LATCHED)
-        self._reported: dict[str, int] | None = None
-        self.create_timer(0.5, self._report)
 
     def _report(self) -> None:
         if self.counts != self._reported:
