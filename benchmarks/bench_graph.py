@@ -1,6 +1,6 @@
 """Benchmark: the node graph in lockstep (separate processes and one process) and realtime.
 
-Runs the robust-controller graph of config/launch/robust_lockstep.yaml (plant_sim,
+Runs the robust-controller graph of launch/sim.launch.yaml (plant_sim,
 strain_torque_estimator, payload_estimator, trajectory_server, robust_controller) on a
 private ROS domain and reports lockstep steps/s (the plant's wall time from sample 1 to
 the last of the 1501 samples) as separate processes, in one process over DDS
@@ -16,7 +16,6 @@ command came after the next tick.  Measured in the same run, for ratios: ROS-NOT
 
 import argparse
 import json
-import os
 from pathlib import Path
 import signal
 import subprocess
@@ -25,7 +24,11 @@ import tempfile
 import time
 
 import numpy as np
-import yaml
+
+from flexarm_ros.domains import localhost_env, reserved_domain
+from flexarm_ros.launch_file import launch_text
+
+DOMAIN = 0     # set in main() from flexarm_ros.domains
 
 ROOT = Path(__file__).resolve().parent.parent
 SC = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
@@ -34,17 +37,16 @@ SC = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
 def _launch(tmp: Path, mode: str, duration: float, launch: str) -> dict:
     """Run the graph; ``launch`` is processes | single-dds | single (intra-process)."""
     out = tmp / f'{mode}_{launch}.npz'
-    nodes = [{'node': n, 'parameters': {'scenario': SC}} for n in
+    nodes = [{'exec': n, 'params': {'scenario': SC}} for n in
              ('strain_torque_estimator', 'payload_estimator', 'trajectory_server',
               'robust_controller')]
-    nodes.append({'node': 'plant_sim', 'main': True,
-                  'parameters': {'scenario': SC, 'wait_for_subscribers': 2, 'mode': mode,
-                                 'duration': duration, 'record_path': str(out),
-                                 'watchdog_timeout': 0.5 if mode == 'lockstep' else 0.02}})
-    desc = tmp / 'graph.yaml'
-    desc.write_text(yaml.safe_dump({'namespace': '/flexarm', 'nodes': nodes}))
-    env = dict(os.environ, ROS_DOMAIN_ID=str(150 + os.getpid() % 50),
-               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    nodes.append({'exec': 'plant_sim', 'shutdown': True,
+                  'params': {'scenario': SC, 'wait_for_subscribers': 2, 'mode': mode,
+                             'duration': duration, 'record_path': str(out),
+                             'watchdog_timeout': 0.5 if mode == 'lockstep' else 0.02}})
+    desc = tmp / 'graph.launch.yaml'
+    desc.write_text(launch_text(nodes))
+    env = localhost_env(DOMAIN)
     cmd = [sys.executable, '-m', 'flexarm_ros.cli', 'launch', str(desc)]
     if launch != 'processes':
         cmd.append('--single-process')
@@ -106,8 +108,7 @@ def tick_baseline(period: float, seconds: float) -> float:
 
 def hop_loop(n: int) -> float:
     """ROS-NOTES' 3-process, 3-hop rclpy loop (benchmarks/hop_loop.py): steps/s."""
-    env = dict(os.environ, ROS_DOMAIN_ID=str(200 + os.getpid() % 30),
-               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    env = localhost_env(DOMAIN)
     script = str(Path(__file__).with_name('hop_loop.py'))
     others = [subprocess.Popen([sys.executable, script, r, str(n)], env=env)
               for r in ('b', 'c')]
@@ -127,7 +128,8 @@ def main() -> None:
     ap.add_argument('--json', action='store_true')
     args = ap.parse_args()
     out = {}
-    with tempfile.TemporaryDirectory() as d:
+    global DOMAIN
+    with reserved_domain() as DOMAIN, tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         out['reference_3hop_loop_processes_steps_per_s'] = hop_loop(1500)
         for launch in ('processes', 'single-dds', 'single'):

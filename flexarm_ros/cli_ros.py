@@ -10,9 +10,11 @@ import signal
 import subprocess
 import sys
 import time
-from typing import Any
+from typing import Any, Sequence
 
 import yaml
+
+from flexarm_core.errors import ConfigError
 
 NODES = {
     'plant_sim': 'flexarm_ros.nodes.plant_sim:main',
@@ -40,63 +42,138 @@ def _run(args: argparse.Namespace) -> int:
     return int(_entry(args.node)([sys.argv[0]] + list(args.ros_args)) or 0)
 
 
-def node_command(spec: dict[str, Any], namespace: str) -> list[str]:
-    """Command line of one node of a launch description."""
-    cmd = [sys.executable, '-m', 'flexarm_ros.cli', 'run', spec['node'], '--ros-args',
-           '-r', f'__ns:={spec.get("namespace", namespace)}']
-    if 'name' in spec:
-        cmd += ['-r', f'__node:={spec["name"]}']
-    for key, value in (spec.get('parameters') or {}).items():
-        cmd += ['-p', f'{key}:={yaml.safe_dump(value, default_flow_style=True).strip()}'
-                .replace('\n...', '')]
-    for pf in spec.get('params_files') or []:
-        cmd += ['--params-file', str(pf)]
-    return cmd
+def executable_command(pkg: str, executable: str) -> list[str]:
+    """What ``ros2 run PKG EXEC`` executes: ``<prefix>/lib/PKG/EXEC`` of the ament index;
+    for flexarm_ros outside an ament index, this interpreter running ``flexarm run EXEC``."""
+    if pkg == 'flexarm_ros' and executable not in NODES:
+        raise ConfigError(f'flexarm_ros has no executable {executable!r} '
+                          f'(known: {", ".join(NODES)})')
+    try:
+        from ament_index_python.packages import get_package_prefix
+        prefix = Path(get_package_prefix(pkg)) if os.environ.get('AMENT_PREFIX_PATH') \
+            else None
+    except Exception:           # not in the index, or no ament_index_python
+        prefix = None
+    if prefix is not None and os.access(prefix / 'lib' / pkg / executable, os.X_OK):
+        return [str(prefix / 'lib' / pkg / executable)]
+    if pkg == 'flexarm_ros':
+        return [sys.executable, '-m', 'flexarm_ros.cli', 'run', executable]
+    raise ConfigError(f'executable {executable!r} of package {pkg!r} not found in the ament '
+                      'index (AMENT_PREFIX_PATH)')
+
+
+def _child_setup() -> None:
+    """In each child, before exec: default signal dispositions (a launcher started with
+    ``&`` by a non-interactive shell has SIGINT ignored, and children would inherit it),
+    and SIGTERM when the launcher dies (even by SIGKILL)."""
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_DFL)
+    try:
+        import ctypes
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
+def _log(label: str, text: str) -> None:
+    print(f'[INFO] [{label}]: {text}', file=sys.stderr, flush=True)
+
+
+def _launch_args(items: list[str]) -> tuple[str, str | None, dict[str, str]]:
+    pos = [a for a in items if ':=' not in a]
+    if not 1 <= len(pos) <= 2:
+        raise ConfigError('flexarm launch takes FILE or PACKAGE FILE, then name:=value '
+                          f'arguments; got {" ".join(items)!r}')
+    overrides = dict(a.split(':=', 1) for a in items if ':=' in a)
+    return pos[0], pos[1] if len(pos) == 2 else None, overrides
 
 
 def _launch(args: argparse.Namespace) -> int:
-    desc = yaml.safe_load(Path(args.file).read_text())
-    if not isinstance(desc, dict) or 'nodes' not in desc:
-        print(f'flexarm launch: {args.file}: expected a mapping with a nodes list',
-              file=sys.stderr)
-        return 2
-    ns = desc.get('namespace', '/flexarm')
-    specs = desc['nodes']
-    for s in specs:
-        if s.get('node') not in NODES:
-            print(f'flexarm launch: {args.file}: nodes[].node: unknown node {s.get("node")!r}',
-                  file=sys.stderr)
-            return 2
+    from flexarm_ros.launch_file import load_launch, resolve_launch_file
+    first, second, overrides = _launch_args(args.items)
+    plan = load_launch(resolve_launch_file(first, second), overrides)
+    cmds = [executable_command(n.pkg, n.executable) + n.ros_arguments() for n in plan.nodes]
     if args.single_process:
-        return _launch_single(specs, ns, intra_process=not args.no_intra_process)
-    procs = []
-    main_idx = next((i for i, s in enumerate(specs) if s.get('main')), len(specs) - 1)
+        return _launch_single(plan.nodes, intra_process=not args.no_intra_process)
+    return run_processes([n.label for n in plan.nodes], cmds,
+                         [n.shutdown_on_exit for n in plan.nodes])
+
+
+def run_processes(labels: list[str], cmds: list[list[str]], shutdown_on_exit: list[bool],
+                  sigterm_timeout: float = 5.0, sigkill_timeout: float = 5.0) -> int:
+    """Start one process per command and end them all, as ``ros2 launch`` does.
+
+    The launch ends when a process marked ``shutdown_on_exit`` ends, when every process has
+    ended, or on SIGINT, SIGTERM or SIGHUP to the launcher (handled also when it was started
+    in the background with SIGINT ignored).  Ending: SIGINT to each child still running,
+    SIGTERM after ``sigterm_timeout`` s, SIGKILL after ``sigkill_timeout`` s more.  Returns
+    the exit status of the process that ended the launch (0 when a signal did).
+    """
+    stop: list[int] = []
+
+    def on_signal(signum: int, _frame: Any) -> None:
+        stop.append(signum)
+    old = {sig: signal.signal(sig, on_signal)
+           for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    procs: list[subprocess.Popen[bytes]] = []
+    names = [f'{lab}-{i + 1}' for i, lab in enumerate(labels)]
+    rc = 0
+    done: set[int] = set()
     try:
-        for i, s in enumerate(specs):
-            procs.append(subprocess.Popen(node_command(s, ns)))
-        procs[main_idx].wait()
-    except KeyboardInterrupt:
-        pass
+        for name, cmd in zip(names, cmds):
+            if stop:
+                break
+            procs.append(subprocess.Popen(cmd, preexec_fn=_child_setup))
+            _log(name, f'process started with pid [{procs[-1].pid}]')
+        while not stop and len(done) < len(procs):
+            for i in _report_ended(procs, names, done):
+                if shutdown_on_exit[i]:
+                    rc = procs[i].returncode
+                    stop.append(0)
+            time.sleep(0.05)
     finally:
-        for p in procs:
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-        deadline = time.monotonic() + 5
-        for p in procs:
-            try:
-                p.wait(max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                p.kill()
-    return procs[main_idx].returncode or 0
+        if stop and stop[0]:
+            _log('launch', f'received {signal.Signals(stop[0]).name}: ending the processes')
+        for sig, timeout in ((signal.SIGINT, sigterm_timeout), (signal.SIGTERM, sigkill_timeout),
+                             (signal.SIGKILL, 5.0)):
+            alive = [p for p in procs if p.poll() is None]
+            if not alive:
+                break
+            for p in alive:
+                if sig != signal.SIGINT:
+                    _log('launch', f'pid {p.pid} still running: sending {sig.name}')
+                p.send_signal(sig)
+            end = time.monotonic() + timeout
+            while time.monotonic() < end and any(p.poll() is None for p in alive):
+                time.sleep(0.05)
+        _report_ended(procs, names, done)
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+    return rc
 
 
-def _launch_single(specs: list[dict[str, Any]], ns: str, intra_process: bool = True) -> int:
-    """All nodes in one process and one executor (the plant drives the loop); per-sample
-    topics between them go through :mod:`flexarm_ros.intra` unless ``intra_process`` is
-    False."""
+def _report_ended(procs: list[subprocess.Popen[bytes]], names: list[str],
+                  done: set[int]) -> list[int]:
+    """Log the processes that ended since the last call; their indices."""
+    ended = []
+    for i, p in enumerate(procs):
+        if i not in done and p.poll() is not None:
+            done.add(i)
+            ended.append(i)
+            how = 'cleanly' if p.returncode == 0 else f'with exit code {p.returncode}'
+            _log(names[i], f'process has finished {how} [pid {p.pid}]')
+    return ended
+
+
+def _launch_single(specs: Sequence[Any], intra_process: bool = True) -> int:
+    """All nodes in one process and one executor (the plant drives the loop).
+
+    Per-sample topics between them go through :mod:`flexarm_ros.intra` unless
+    ``intra_process`` is False.  Each node gets its own ``--ros-args`` (name, namespace,
+    parameters and params files, remaps), as in a component container.
+    """
     import rclpy
     from rclpy.executors import ExternalShutdownException
-    from rclpy.parameter import Parameter
     from flexarm_ros.common import flush_publishers, make_executor
     from flexarm_ros.nodes import controller, payload_estimator, plant_sim, \
         strain_torque_estimator, trajectory_server
@@ -107,6 +184,10 @@ def _launch_single(specs: list[dict[str, Any]], ns: str, intra_process: bool = T
                'strain_torque_estimator': strain_torque_estimator.StrainTorqueEstimator,
                'payload_estimator': payload_estimator.PayloadEstimatorNode,
                'trajectory_server': trajectory_server.TrajectoryServer}
+    for s in specs:
+        if s.pkg != 'flexarm_ros' or s.executable not in NODES:
+            raise ConfigError(f'--single-process runs flexarm_ros nodes only, not '
+                              f'{s.pkg}/{s.executable}')
     from flexarm_ros import intra
     rclpy.init()
     nodes = []
@@ -116,9 +197,8 @@ def _launch_single(specs: list[dict[str, Any]], ns: str, intra_process: bool = T
         executor = make_executor()
         plant = None
         for s in specs:
-            params = [Parameter(k, value=v) for k, v in (s.get('parameters') or {}).items()]
-            kw = {'namespace': s.get('namespace', ns), 'parameter_overrides': params}
-            name = s['node']
+            kw = {'cli_args': s.ros_arguments()}
+            name = s.executable
             if name.endswith('_controller'):
                 node = controller.ControllerNode(name[:-len('_controller')], **kw)
             else:
@@ -194,8 +274,9 @@ def register(sub: Any) -> None:
     p.add_argument('node', help=', '.join(NODES))
     p.add_argument('ros_args', nargs=argparse.REMAINDER, help='--ros-args ...')
     p.set_defaults(func=_run)
-    q = sub.add_parser('launch', help='start a node graph from a YAML description')
-    q.add_argument('file')
+    q = sub.add_parser('launch', help='start a node graph from a launch file (like ros2 '
+                       'launch): flexarm launch [PACKAGE] FILE.launch.yaml [name:=value ...]')
+    q.add_argument('items', nargs='+', metavar='[PACKAGE] FILE [name:=value]')
     q.add_argument('--single-process', action='store_true',
                    help='all nodes in one process, one executor')
     q.add_argument('--no-intra-process', action='store_true',

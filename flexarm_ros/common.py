@@ -9,6 +9,7 @@ from typing import Any, Callable, Sequence
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -76,6 +77,16 @@ def declare_value(node: Node, name: str, value: Any, description: str,
     else:
         desc = descriptor(description, read_only=read_only)
     return node.declare_parameter(name, value, desc).value
+
+
+def steady_timer(node: Node, period: float, callback: Callable[[], None]) -> Any:
+    """A timer on the steady clock, whatever ``use_sim_time`` says.
+
+    A timer on ROS time does not fire before the first ``/clock``; the start handshake
+    (controllers offering ``motor_command``, the plant publishing ``/clock`` only once a
+    command publisher is matched) and the watchdogs must not wait on it.
+    """
+    return node.create_timer(period, callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
 
 def refuse(reason: str) -> SetParametersResult:

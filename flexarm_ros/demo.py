@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import copy
 import json
-import os
 from pathlib import Path
 import subprocess
 import time
@@ -69,14 +68,21 @@ def _part(out: Path, name: str, scenario: Path, controller: str, realtime: bool,
 
 
 def run_demo(args: argparse.Namespace) -> int:
-    """Run the two parts and write the report."""
+    """Run the two parts and write the report (on a reserved ROS domain unless
+    ``--domain`` names one)."""
+    from flexarm_ros.domains import localhost_env, reserved_domain
+    if args.domain is None:
+        with reserved_domain() as domain:
+            return _run_demo(args, localhost_env(domain))
+    return _run_demo(args, localhost_env(args.domain))
+
+
+def _run_demo(args: argparse.Namespace, env: dict[str, str]) -> int:
     from flexarm_core.metrics import to_jsonable
     from flexarm_core.scenario import load_scenario
     from flexarm_ros.cli_bag import analyze, plot_bag
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    env = dict(os.environ, ROS_DOMAIN_ID=str(args.domain),
-               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     extra = {'platform': args.platform} if args.platform else {}
     parts = [
         ('part1_robust', _scenario_file(out, 'part1_robust', 'robust_carbon.yaml',
@@ -117,5 +123,6 @@ def register(sub: Any) -> None:
     p.add_argument('--realtime', action='store_true', help='500 Hz realtime loop')
     p.add_argument('--platform', help='platform instead of carbon_fibre (the gains of the '
                    'demo scenarios, and Table 5.6, are for the carbon rig)')
-    p.add_argument('--domain', type=int, default=42, help='ROS_DOMAIN_ID to use')
+    p.add_argument('--domain', type=int, default=None,
+                   help='ROS_DOMAIN_ID (default: a free one, flexarm_ros.domains)')
     p.set_defaults(func=run_demo)

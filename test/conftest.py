@@ -13,3 +13,11 @@ def carbon():
 @pytest.fixture(scope='session')
 def glass():
     return load_platform('glass_fibre')
+
+
+@pytest.fixture(scope='module')
+def ros_domain():
+    """A ROS domain id held for this test module alone (flexarm_ros.domains)."""
+    from flexarm_ros.domains import reserved_domain
+    with reserved_domain() as d:
+        yield d

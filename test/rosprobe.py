@@ -1,19 +1,18 @@
 """A listening rclpy node in the test process: tests wait for what the graph does, not for
 fixed sleeps (a loaded machine starts node processes seconds later than an idle one)."""
 
-import os
 import time
 
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from flexarm_ros.domains import localhost_env
 
-def isolated_env(monkeypatch, base):
-    """Environment of a test's ROS processes: a private domain (``base`` + pid % 30) on
+
+def isolated_env(monkeypatch, domain):
+    """Environment of a test's ROS processes: the module's reserved ``domain`` on
     localhost only; the test process itself (its Probe) joins it too."""
-    env = dict(os.environ)
-    env['ROS_DOMAIN_ID'] = str(base + os.getpid() % 30)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env = localhost_env(domain)
     for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE'):
         monkeypatch.setenv(key, env[key])
     return env

@@ -1,6 +1,5 @@
 """The rig protocol, the rig emulator, and hardware_bridge over a real byte stream."""
 
-import json
 from pathlib import Path
 import signal
 import subprocess
@@ -83,13 +82,14 @@ def test_the_emulator_is_the_scenario_plant_and_its_firmware_watchdog_zeroes_the
 
 
 rclpy = pytest.importorskip('rclpy')
+from flexarm_ros.launch_file import launch_text  # noqa: E402
 from flexarm_ros.processes import start_node, stop_all  # noqa: E402
 from rosprobe import isolated_env, nonzero_count, Probe  # noqa: E402
 
 
 @pytest.fixture()
-def env(monkeypatch):
-    return isolated_env(monkeypatch, 40)
+def env(monkeypatch, ros_domain):
+    return isolated_env(monkeypatch, ros_domain)
 
 
 @pytest.fixture()
@@ -129,10 +129,10 @@ def test_the_graph_drives_the_emulated_rig_through_the_bridge(env, probe, tmp_pa
         sc = f'scenario:={LOOP}'
         nodes = ('strain_torque_estimator', 'trajectory_server', 'adaptive_controller')
         if link == 'tcp-one-process':      # the bridge and the graph in one process
-            desc = tmp_path / 'graph.yaml'
-            desc.write_text(json.dumps({'namespace': '/flexarm', 'nodes': [
-                *({'node': n, 'parameters': {'scenario': LOOP}} for n in nodes),
-                {'node': 'hardware_bridge', 'parameters': {'scenario': LOOP, 'port': port}}]}))
+            desc = tmp_path / 'graph.launch.yaml'
+            desc.write_text(launch_text([
+                *({'exec': n, 'params': {'scenario': LOOP}} for n in nodes),
+                {'exec': 'hardware_bridge', 'params': {'scenario': LOOP, 'port': port}}]))
             bridge = subprocess.Popen([sys.executable, '-m', 'flexarm_ros.cli', 'launch',
                                        str(desc), '--single-process'], env=env,
                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

@@ -13,6 +13,7 @@ import pytest
 rclpy = pytest.importorskip('rclpy')
 
 from flexarm_core.scenario import load_scenario  # noqa: E402
+from flexarm_ros.domains import localhost_env  # noqa: E402
 from flexarm_ros.processes import start_node, stop_all  # noqa: E402
 from rosprobe import nonzero_count, Probe  # noqa: E402
 
@@ -21,10 +22,8 @@ SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
 
 
 @pytest.fixture(scope='module')
-def ros_env():
-    env = dict(os.environ)
-    env['ROS_DOMAIN_ID'] = str(100 + os.getpid() % 100)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+def ros_env(ros_domain):
+    env = localhost_env(ros_domain)
     env.setdefault('RCUTILS_LOGGING_BUFFERED_STREAM', '1')
     old = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
     os.environ.update({k: env[k] for k in old})

@@ -27,9 +27,9 @@ def _node_class(name):
 
 
 @pytest.fixture()
-def ros(monkeypatch):
+def ros(monkeypatch, ros_domain):
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    monkeypatch.setenv('ROS_DOMAIN_ID', '231')
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(ros_domain))
     rclpy.init()
     yield
     rclpy.try_shutdown()

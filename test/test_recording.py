@@ -16,6 +16,7 @@ from rosbags.rosbag2 import Reader  # noqa: E402
 from flexarm_core.metrics import to_jsonable  # noqa: E402
 from flexarm_core.scenario import load_scenario  # noqa: E402
 from flexarm_ros.cli import main  # noqa: E402
+from flexarm_ros.launch_file import launch_text  # noqa: E402
 from flexarm_ros.processes import start_node, stop_all  # noqa: E402
 from rosprobe import isolated_env, Probe  # noqa: E402
 
@@ -24,8 +25,8 @@ SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
 
 
 @pytest.fixture()
-def env(monkeypatch):
-    return isolated_env(monkeypatch, 200)
+def env(monkeypatch, ros_domain):
+    return isolated_env(monkeypatch, ros_domain)
 
 
 @pytest.fixture()
@@ -107,14 +108,14 @@ def test_a_single_process_graph_reproduces_simulate_and_reaches_an_outside_recor
     # through DDS), a recorder in another process: it gets every message of the run
     bag = tmp_path / 'bag'
     sc = {'scenario': SCENARIO}
-    nodes = [{'node': n, 'parameters': sc} for n in
+    nodes = [{'exec': n, 'params': sc} for n in
              ('strain_torque_estimator', 'payload_estimator', 'trajectory_server',
               'robust_controller')]
-    nodes.append({'node': 'plant_sim', 'main': True, 'parameters': {
+    nodes.append({'exec': 'plant_sim', 'shutdown': True, 'params': {
         **sc, 'wait_for_subscribers': 4, 'wait_for_command_subscribers': 2,
         'record_path': f'{bag}.npz'}})
-    desc = tmp_path / 'graph.yaml'
-    desc.write_text(json.dumps({'namespace': '/flexarm', 'nodes': nodes}))
+    desc = tmp_path / 'graph.launch.yaml'
+    desc.write_text(launch_text(nodes))
     rec = _start(env, 'recorder', f'bag_path:={bag}', f'scenario:={SCENARIO}')
     cmd = [sys.executable, '-m', 'flexarm_ros.cli', 'launch', str(desc), '--single-process']
     if not intra:

@@ -27,7 +27,8 @@ from flexarm_core.errors import FlexarmError
 from flexarm_core.scenario import ControllerContext, load_scenario
 from flexarm_ros import intra
 from flexarm_ros.common import (accept, declare_value, joint_position, LATCHED, refuse, SAMPLES_IN,
-                                SAMPLES_OUT, spin_node, stamp_ns, StampJoin)
+                                SAMPLES_OUT, spin_node, stamp_ns, StampJoin,
+                                steady_timer)
 from flexarm_ros.nodes.trajectory_server import derivatives_from_message
 
 DEFAULTS = {
@@ -84,7 +85,7 @@ class ControllerNode(Node):
             intra.subscription(self, JointState, 'joint_states', self._on_js, rel),
             intra.subscription(self, WrenchStamped, 'coupling_torque', self._on_g, rel),
             intra.subscription(self, JointState, 'reference', self._on_ref, rel)]
-        self._ready_timer = self.create_timer(0.02, self._check_inputs)
+        self._ready_timer = steady_timer(self, 0.02, self._check_inputs)
         if kind == 'adaptive' and self.estimator_source != 'internal':
             self.create_subscription(Float64, 'payload', self._on_payload, LATCHED)
         self.join = StampJoin(('m', 'g', 'r'))

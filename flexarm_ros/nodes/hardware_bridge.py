@@ -31,7 +31,8 @@ from flexarm_core.rig import encode_command, FrameDecoder, MICROVOLT, Sample, Se
 from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
 from flexarm_ros.common import (accept, CommandPublisherCheck, declare_value, diagnostic_array,
-                                SAMPLES_IN, SAMPLES_OUT, set_stamp, spin_node, to_stamp)
+                                SAMPLES_IN, SAMPLES_OUT, set_stamp, spin_node, steady_timer,
+                                to_stamp)
 
 
 def open_stream(port: str, baud: int) -> Any:
@@ -107,8 +108,8 @@ class HardwareBridge(Node):
         sys.setswitchinterval(5e-4)
         self.reader = threading.Thread(target=self._read_loop, daemon=True)
         self.reader.start()
-        self.create_timer(self.timeout / 2.0, self._watchdog)
-        self.create_timer(0.5, self._diagnose)
+        steady_timer(self, self.timeout / 2.0, self._watchdog)
+        steady_timer(self, 0.5, self._diagnose)
         self.get_logger().info(f'rig on {self.port}')
 
     def _on_set(self, params: list[Any]) -> Any:

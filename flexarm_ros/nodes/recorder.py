@@ -23,7 +23,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 from std_msgs.msg import String
 
-from flexarm_ros.common import declare_value, LATCHED, spin_node
+from flexarm_ros.common import declare_value, LATCHED, spin_node, steady_timer
 
 TOPICS = {
     'joint_states': 'sensor_msgs/msg/JointState',
@@ -84,7 +84,7 @@ class Recorder(Node):
         # that the node is up and spinning: the first report comes from the executor)
         self.pub_status = self.create_publisher(String, '~/status', LATCHED)
         self._reported: dict[str, int] | None = None
-        self.create_timer(0.5, self._report)
+        steady_timer(self, 0.5, self._report)
         # a deep reader queue: DDS takes the messages in as they come and the writing here
         # may lag (a single-process lockstep run publishes ~8e4 messages/s) without losing any
         # for 40 s at 500 Hz; the writers keep 1000 samples for a reader that lags in DDS

@@ -26,7 +26,8 @@ from flexarm_core.scenario import load_scenario
 from flexarm_core.sensors import StrainCalibration
 from flexarm_ros import intra
 from flexarm_ros.common import (accept, declare_value, joint_position, refuse, SAMPLES_IN,
-                                SAMPLES_OUT, spin_node, stamp_ns, StampJoin)
+                                SAMPLES_OUT, spin_node, stamp_ns, StampJoin,
+                                steady_timer)
 
 
 class StrainTorqueEstimator(Node):
@@ -58,7 +59,7 @@ class StrainTorqueEstimator(Node):
         # joint_states only once someone listens to the tip estimate: a delivery fewer per
         # sample on the lockstep critical path otherwise (+9 % steps/s across processes)
         self._js_sub: Any = None
-        self._tip_timer = self.create_timer(0.2, self._check_tip_listeners)
+        self._tip_timer = steady_timer(self, 0.2, self._check_tip_listeners)
         self.create_service(Trigger, '~/tare', self._on_tare)
         self._raw: deque[float] = deque(maxlen=self.tare_n)
         self.join = StampJoin(('m', 'g'))

@@ -1,0 +1,50 @@
+# The real rig (or `flexarm rig-emulator`) through hardware_bridge, with a chosen controller.
+#
+#   ros2 launch flexarm_ros rig.launch.yaml port:=/dev/ttyUSB0 controller:=adaptive
+#   flexarm rig-emulator config/scenarios/adaptive_carbon.yaml --tcp 5600 &
+#   flexarm launch flexarm_ros rig.launch.yaml port:=tcp://127.0.0.1:5600
+#
+# The bridge publishes /clock from the rig's sample counter; every node runs on it.
+launch:
+- arg: {name: controller, default: adaptive, description: 'open_loop | pid | robust | adaptive | wave'}
+- arg: {name: port, default: 'tcp://127.0.0.1:5600', description: 'serial device, pty or tcp://host:port'}
+- arg: {name: scenario, default: $(find-pkg-share flexarm_ros)/config/scenarios/adaptive_carbon.yaml}
+- arg: {name: namespace, default: /flexarm}
+- arg: {name: use_sim_time, default: 'true'}
+- node:
+    pkg: flexarm_ros
+    exec: strain_torque_estimator
+    namespace: $(var namespace)
+    param:
+    - {name: scenario, value: $(var scenario)}
+    - {name: use_sim_time, value: $(var use_sim_time)}
+- node:
+    pkg: flexarm_ros
+    exec: payload_estimator
+    namespace: $(var namespace)
+    param:
+    - {name: scenario, value: $(var scenario)}
+    - {name: use_sim_time, value: $(var use_sim_time)}
+- node:
+    pkg: flexarm_ros
+    exec: trajectory_server
+    namespace: $(var namespace)
+    param:
+    - {name: scenario, value: $(var scenario)}
+    - {name: use_sim_time, value: $(var use_sim_time)}
+- node:
+    pkg: flexarm_ros
+    exec: $(var controller)_controller
+    namespace: $(var namespace)
+    param:
+    - {name: scenario, value: $(var scenario)}
+    - {name: use_sim_time, value: $(var use_sim_time)}
+- node:
+    pkg: flexarm_ros
+    exec: hardware_bridge
+    namespace: $(var namespace)
+    on_exit: shutdown
+    param:
+    - from: $(find-pkg-share flexarm_ros)/config/params/hardware_bridge.yaml
+    - {name: port, value: $(var port)}
+    - {name: scenario, value: $(var scenario)}
