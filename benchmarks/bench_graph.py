@@ -57,8 +57,11 @@ def _launch(tmp: Path, mode: str, duration: float, launch: str) -> dict:
 
 
 def lockstep_rate(rec: dict) -> float:
-    """Samples per second of wall time, publish of sample 1 to publish of the last (sample
-    0 carries the start handshake)."""
+    """Lockstep samples per second of wall time.
+
+    Samples per second of wall time, publish of sample 1 to publish of the last (sample
+    0 carries the start handshake).
+    """
     wall = rec['wall']
     return (len(wall) - 2) / (wall[-1] - wall[1])
 
@@ -87,9 +90,12 @@ def realtime_figures(rec: dict, period: float) -> dict:
 
 
 def tick_baseline(period: float, seconds: float) -> float:
-    """The machine's own share of late ticks: a bare loop sleeping to each tick of
+    """The machine's own share of late ticks.
+
+    The machine's own share of late ticks: a bare loop sleeping to each tick of
     ``period`` and skipping lost ticks, as the realtime plant does; the fraction of ticks
-    woken more than a period late (each would miss its sample whatever the graph did)."""
+    woken more than a period late (each would miss its sample whatever the graph did).
+    """
     late, nxt = 0, time.monotonic()
     n = int(seconds / period)
     for _ in range(n):

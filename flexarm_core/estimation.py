@@ -143,7 +143,7 @@ class EstimatorConfig:
 
 
 def default_wf(omega_max: float) -> float:
-    """"Half a decade above the highest natural frequency": wf = sqrt(10) w_max (rad/s)."""
+    """Half a decade above the highest natural frequency: wf = sqrt(10) w_max (rad/s)."""
     return math.sqrt(10.0) * positive(omega_max, 'omega_max')
 
 
@@ -376,8 +376,11 @@ class PayloadEstimator:
 
 
 def _mean_std(w: Array) -> tuple[float, float]:
-    """``np.mean(w)``, ``np.std(w)`` of a 1-D array, the same operations (bit for bit) without
-    their dispatch overhead (4x faster on the 100-sample window)."""
+    """Mean and standard deviation of a 1-D array, fast.
+
+    ``np.mean(w)``, ``np.std(w)`` of a 1-D array, the same operations (bit for bit) without
+    their dispatch overhead (4x faster on the 100-sample window).
+    """
     n = w.shape[0]
     mean = np.add.reduce(w) / n
     d = w - mean

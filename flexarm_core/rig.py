@@ -156,8 +156,11 @@ class FrameDecoder:
 
 
 class SeqTracker:
-    """Counts the SAMPLE frames lost between the ones received (sequence gaps), and the
-    ones that came again or out of order (u32 counters wrap)."""
+    """Sample-sequence bookkeeping of the link.
+
+    Counts the SAMPLE frames lost between the ones received (sequence gaps), and the
+    ones that came again or out of order (u32 counters wrap).
+    """
 
     def __init__(self) -> None:
         self.last: int | None = None
@@ -256,7 +259,9 @@ class RigEmulator:
 
 def serve(emulator: RigEmulator, conn: Any, duration: float,
           should_stop: Callable[[], bool] = lambda: False) -> dict[str, int]:
-    """Run ``emulator`` in real time on a connected byte stream until ``duration`` (s, 0 =
+    """Run an emulator on a byte stream.
+
+    Run ``emulator`` in real time on a connected byte stream until ``duration`` (s, 0 =
     until the peer closes or ``should_stop()``); returns the decoder's counters.
 
     ``conn`` is a socket or a file descriptor (int) of a tty/pty.

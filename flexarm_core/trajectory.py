@@ -199,8 +199,11 @@ class PolynomialTrajectory:
         return out
 
     def _derivatives_at(self, t: float) -> Array:
-        """:meth:`derivatives` at one time, on floats: the same formulas in the same order
-        (equal to the array path within 1e-16), about 50x faster for a scalar."""
+        """Derivatives at one float time.
+
+        :meth:`derivatives` at one time, on floats: the same formulas in the same order
+        (equal to the array path within 1e-16), about 50x faster for a scalar.
+        """
         tt = t - self.t0
         if tt < 0:
             return np.array([self.start, 0.0, 0.0, 0.0, 0.0])

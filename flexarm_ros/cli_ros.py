@@ -43,8 +43,11 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def executable_command(pkg: str, executable: str) -> list[str]:
-    """What ``ros2 run PKG EXEC`` executes: ``<prefix>/lib/PKG/EXEC`` of the ament index;
-    for flexarm_ros outside an ament index, this interpreter running ``flexarm run EXEC``."""
+    """The command line of one executable.
+
+    What ``ros2 run PKG EXEC`` executes: ``<prefix>/lib/PKG/EXEC`` of the ament index;
+    for flexarm_ros outside an ament index, this interpreter running ``flexarm run EXEC``.
+    """
     if pkg == 'flexarm_ros' and executable not in NODES:
         raise ConfigError(f'flexarm_ros has no executable {executable!r} '
                           f'(known: {", ".join(NODES)})')
@@ -63,9 +66,12 @@ def executable_command(pkg: str, executable: str) -> list[str]:
 
 
 def _child_setup() -> None:
-    """In each child, before exec: default signal dispositions (a launcher started with
+    """Prepare a child process of the launcher.
+
+    In each child, before exec: default signal dispositions (a launcher started with
     ``&`` by a non-interactive shell has SIGINT ignored, and children would inherit it),
-    and SIGTERM when the launcher dies (even by SIGKILL)."""
+    and SIGTERM when the launcher dies (even by SIGKILL).
+    """
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, signal.SIG_DFL)
     try:
@@ -227,10 +233,55 @@ def _launch_single(specs: Sequence[Any], intra_process: bool = True) -> int:
     return 0
 
 
+def parameter_value(text: str) -> Any:
+    """A ``ros2 param set`` value: the text read as YAML (ros2cli's rule).
+
+    A bool, int, float or string stays that type (so ``7`` is an integer and is refused by
+    a double parameter, as ros2 says); a list of one type is that array type; anything else
+    (mixed lists, mappings, text that is not YAML) is the text itself, as a string.
+    """
+    from rcl_interfaces.msg import ParameterType, ParameterValue
+    value = ParameterValue()
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError:
+        data = text
+    kinds = ((bool, ParameterType.PARAMETER_BOOL, 'bool_value'),
+             (int, ParameterType.PARAMETER_INTEGER, 'integer_value'),
+             (float, ParameterType.PARAMETER_DOUBLE, 'double_value'),
+             (str, ParameterType.PARAMETER_STRING, 'string_value'))
+    arrays = {bool: (ParameterType.PARAMETER_BOOL_ARRAY, 'bool_array_value'),
+              int: (ParameterType.PARAMETER_INTEGER_ARRAY, 'integer_array_value'),
+              float: (ParameterType.PARAMETER_DOUBLE_ARRAY, 'double_array_value'),
+              str: (ParameterType.PARAMETER_STRING_ARRAY, 'string_array_value')}
+    for py, kind, attr in kinds:
+        if type(data) is py:
+            value.type = kind
+            setattr(value, attr, data)
+            return value
+    if isinstance(data, list) and data:
+        for py, (kind, attr) in arrays.items():
+            if all(type(x) is py for x in data):
+                value.type = kind
+                setattr(value, attr, data)
+                return value
+    value.type = ParameterType.PARAMETER_STRING
+    value.string_value = text
+    return value
+
+
 def _param(args: argparse.Namespace) -> int:
     import rclpy
-    from rclpy.parameter import Parameter
+    from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import parameter_value_to_python
     from rclpy.parameter_client import AsyncParameterClient
+    if args.action in ('get', 'set') and not args.name:
+        print(f'flexarm param {args.action}: a parameter name is required', file=sys.stderr)
+        return 2
+    if args.action == 'set' and args.value is None:
+        print('flexarm param set: a value is required', file=sys.stderr)
+        return 2
     rclpy.init()
     node = rclpy.create_node(f'flexarm_param_{os.getpid()}')
     try:
@@ -245,19 +296,26 @@ def _param(args: argparse.Namespace) -> int:
                 raise SystemExit(f'flexarm param: {args.node} did not answer')
             return fut.result()
 
+        names = sorted(wait(client.list_parameters()).result.names)
         if args.action == 'list':
-            res = wait(client.list_parameters())
-            for name in sorted(res.result.names):
-                print(name)
+            for name in names:
+                print(f'  {name}')
             return 0
         if args.action == 'get':
             res = wait(client.get_parameters([args.name]))
-            from rclpy.parameter import parameter_value_to_python
-            print(parameter_value_to_python(res.values[0]))
+            if not res.values or res.values[0].type == ParameterType.PARAMETER_NOT_SET:
+                print(f'flexarm param get: {args.node} has no parameter {args.name!r} '
+                      f'(it has: {", ".join(names)})', file=sys.stderr)
+                return 1
+            value = parameter_value_to_python(res.values[0])
+            kind = {bool: 'Boolean', int: 'Integer', float: 'Double', str: 'String'}.get(
+                type(value), 'Array')
+            print(f'{kind} value is: {value}')
             return 0
-        value = yaml.safe_load(args.value)
-        res = wait(client.set_parameters([Parameter(args.name, value=value)]))
-        r = res.results[0]
+        cli = node.create_client(SetParameters, f'{args.node}/set_parameters')
+        req = SetParameters.Request()
+        req.parameters = [ParameterMsg(name=args.name, value=parameter_value(args.value))]
+        r = wait(cli.call_async(req)).results[0]
         if not r.successful:
             print(f'Setting parameter failed: {r.reason}', file=sys.stderr)
             return 1

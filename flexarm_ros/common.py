@@ -15,6 +15,8 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from flexarm_core.errors import FlexarmError
+
 NS_PER_S = 1_000_000_000
 
 #: QoS of ``payload``: reliable and transient-local (latched), so a node that joins late
@@ -105,9 +107,12 @@ def finite(x: float) -> bool:
 
 
 def make_executor() -> Any:
-    """rclpy's EventsExecutor when available (2x the loop rate here, ROS-NOTES), else the
+    """The executor the nodes spin in.
+
+    rclpy's EventsExecutor when available (2x the loop rate here, ROS-NOTES), else the
     SingleThreadedExecutor; ``FLEXARM_EXECUTOR=single`` forces the latter.  Always spun with
-    a finite timeout (an EventsExecutor spun without one never returns)."""
+    a finite timeout (an EventsExecutor spun without one never returns).
+    """
     import os
     if os.environ.get('FLEXARM_EXECUTOR', 'events') != 'single':
         try:
@@ -119,7 +124,9 @@ def make_executor() -> Any:
 
 
 def flush_publishers(nodes: Sequence[Node], timeout: float = 3.0) -> bool:
-    """Before a node goes: wait until the reliable readers acknowledged what its publishers
+    """Wait for the readers' acknowledgments.
+
+    Before a node goes: wait until the reliable readers acknowledged what its publishers
     sent (rclpy's ``wait_for_all_acked``), ``timeout`` s for all of them together.
 
     A node that ends right after its last publication (the plant at the end of a lockstep
@@ -158,6 +165,10 @@ def spin_node(node_factory: Callable[[], Node], args: Sequence[str] | None = Non
                 executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except FlexarmError as exc:            # a refused start value: say why, no traceback
+        import sys
+        print(f'error: {exc}', file=sys.stderr)
+        return 2
     finally:
         if node is not None:
             if rclpy.ok():
@@ -170,6 +181,58 @@ def spin_node(node_factory: Callable[[], Node], args: Sequence[str] | None = Non
     return 0
 
 
+class FlexarmNode(Node):
+    """A node whose parameters behave as ``ros2 param`` users expect.
+
+    Every change is checked in the on-set callback (``check(params) -> reason | None``
+    of the subclass, building the core configuration where one exists) before anything
+    is applied, and applied in the post-set callback (``apply(params)``): a refused change
+    leaves nothing behind.  A name the node does not declare is refused with the names it
+    does (rclpy's own refusal reads ``undeclared parameter(s): []``).
+    """
+
+    def __init__(self, name: str, **kwargs: Any) -> None:
+        kwargs.setdefault('allow_undeclared_parameters', True)
+        super().__init__(name, **kwargs)
+        self._declared_done = False
+        self.add_on_set_parameters_callback(self._on_set_checked)
+        self.add_post_set_parameters_callback(self._on_set_applied)
+
+    def declared(self) -> None:
+        """Call once every parameter is declared.
+
+        The start values (overrides, params files) pass :meth:`check` or the node is not
+        built; from then on, unknown names are refused.
+        """
+        from flexarm_core.errors import ConfigError
+        reason = self.check([self.get_parameter(n) for n in self._parameters])
+        if reason:
+            raise ConfigError(f'{self.get_fully_qualified_name()}: {reason}')
+        self._declared_done = True
+
+    def check(self, params: list[Any]) -> str | None:
+        """The reason to refuse ``params`` (a change of declared parameters), or None."""
+        return None
+
+    def apply(self, params: list[Any]) -> None:
+        """Apply an accepted change."""
+
+    def _on_set_checked(self, params: list[Any]) -> SetParametersResult:
+        if not self._declared_done:
+            return accept()                        # declarations at construction
+        unknown = [p.name for p in params if not self.has_parameter(p.name)]
+        if unknown:
+            names = ', '.join(sorted(self._parameters))
+            return refuse(f'{self.get_fully_qualified_name()} has no parameter '
+                          f'{", ".join(unknown)} (it has: {names})')
+        reason = self.check(params)
+        return refuse(reason) if reason else accept()
+
+    def _on_set_applied(self, params: list[Any]) -> None:
+        if self._declared_done:
+            self.apply(params)
+
+
 def joint_position(msg: Any, joint: str) -> float | None:
     """Position of ``joint`` in a sensor_msgs/JointState, None if absent."""
     if joint not in msg.name:
@@ -178,7 +241,9 @@ def joint_position(msg: Any, joint: str) -> float | None:
 
 
 class StampJoin:
-    """Pairs the samples of several stamped inputs: a controller combines samples of the
+    """Pairs the samples of several stamped inputs.
+
+    Pairs the samples of several stamped inputs: a controller combines samples of the
     same stamp.
 
     ``add(name, stamp_ns, value)`` returns ``{name: value}`` for every input once all of them
@@ -217,7 +282,9 @@ class StampJoin:
 
 
 class CommandPublisherCheck:
-    """The plant's and the bridge's rule: a sample is refused (0 V, counted in ``guard``,
+    """Refusal of several motor_command publishers.
+
+    The plant's and the bridge's rule: a sample is refused (0 V, counted in ``guard``,
     the publishers named in the log) while more than one node publishes ``sub``'s topic.
 
     Every sample looks at the publishers matched to ``sub`` (a cheap counter); every

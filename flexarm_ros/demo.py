@@ -68,8 +68,11 @@ def _part(out: Path, name: str, scenario: Path, controller: str, realtime: bool,
 
 
 def run_demo(args: argparse.Namespace) -> int:
-    """Run the two parts and write the report (on a reserved ROS domain unless
-    ``--domain`` names one)."""
+    """Run the two parts and write the report.
+
+    Run the two parts and write the report (on a reserved ROS domain unless
+    ``--domain`` names one).
+    """
     from flexarm_ros.domains import localhost_env, reserved_domain
     if args.domain is None:
         with reserved_domain() as domain:

@@ -242,8 +242,11 @@ def resolve_launch_file(first: str, second: str | None) -> Path:
 
 
 def launch_text(nodes: list[dict[str, Any]], namespace: str = '/flexarm') -> str:
-    """A launch YAML of ``nodes``: each ``{'exec': name, 'params': {...}, 'shutdown': bool}``
-    (``flexarm demo`` and the tests write their graphs this way)."""
+    """A launch YAML of simple node descriptions.
+
+    A launch YAML of ``nodes``: each ``{'exec': name, 'params': {...}, 'shutdown': bool}``
+    (``flexarm demo`` and the tests write their graphs this way).
+    """
     items = []
     for n in nodes:
         node: dict[str, Any] = {'pkg': 'flexarm_ros', 'exec': n['exec'],

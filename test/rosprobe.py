@@ -1,5 +1,8 @@
-"""A listening rclpy node in the test process: tests wait for what the graph does, not for
-fixed sleeps (a loaded machine starts node processes seconds later than an idle one)."""
+"""A listening rclpy node in the test process.
+
+A listening rclpy node in the test process: tests wait for what the graph does, not for
+fixed sleeps (a loaded machine starts node processes seconds later than an idle one).
+"""
 
 import time
 
@@ -10,8 +13,11 @@ from flexarm_ros.domains import localhost_env
 
 
 def isolated_env(monkeypatch, domain):
-    """Environment of a test's ROS processes: the module's reserved ``domain`` on
-    localhost only; the test process itself (its Probe) joins it too."""
+    """Environment of a test's ROS processes.
+
+    Environment of a test's ROS processes: the module's reserved ``domain`` on
+    localhost only; the test process itself (its Probe) joins it too.
+    """
     env = localhost_env(domain)
     for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE'):
         monkeypatch.setenv(key, env[key])

@@ -135,8 +135,11 @@ def test_lockstep_graph_with_the_adaptive_controller_reproduces_simulate(graph, 
 
 
 def _realtime_robust_loop(graph, probe, applied, out):
-    """Strain estimator, trajectory server, robust controller and a realtime plant (run
-    until stopped, watchdog 0.05 s), once 0.5 s of samples were driven by the controller."""
+    """Start a realtime robust loop.
+
+    Strain estimator, trajectory server, robust controller and a realtime plant (run
+    until stopped, watchdog 0.05 s), once 0.5 s of samples were driven by the controller.
+    """
     graph.start('strain_torque_estimator', f'scenario:={SCENARIO}')
     graph.start('trajectory_server', f'scenario:={SCENARIO}')
     ctrl = graph.start('robust_controller', f'scenario:={SCENARIO}')
@@ -194,7 +197,7 @@ def test_param_set_is_refused_with_the_bound_and_applied_when_valid(graph, ros_e
     ok = cli('set', '/flexarm/robust_controller', 'mu', '0.8')
     assert ok.returncode == 0, ok.stderr
     got = cli('get', '/flexarm/robust_controller', 'mu')
-    assert got.stdout.strip() == '0.8'
+    assert got.stdout.strip() == 'Double value is: 0.8'
     low = cli('set', '/flexarm/robust_controller', 'beta', '0.01')
     assert low.returncode == 1 and 'beta' in low.stderr and '>= a' in low.stderr
 
@@ -243,7 +246,42 @@ def test_params_files_in_the_ros2_form_are_applied(graph, ros_env):
                           '/arm2/pid_controller', 'kv', '--timeout', '20'], env=ros_env,
                          capture_output=True, text=True, timeout=60)
     assert got.returncode == 0, got.stderr
-    assert float(got.stdout) == 0.07447
+    assert got.stdout.strip() == 'Double value is: 0.07447'
+
+
+def test_every_refused_parameter_change_says_which_parameter_and_why(graph, ros_env):
+    for node in ('robust_controller', 'trajectory_server', 'plant_sim'):
+        graph.start(node, f'scenario:={SCENARIO}')
+
+    def cli(*args):
+        return subprocess.run([sys.executable, '-m', 'flexarm_ros.cli', 'param', *args,
+                               '--timeout', '20'], env=ros_env, capture_output=True,
+                              text=True, timeout=60)
+    traj, plant, ctrl = ('/flexarm/trajectory_server', '/flexarm/plant_sim',
+                         '/flexarm/robust_controller')
+    cases = [
+        (('set', traj, 'inversion', 'bogus'), 'inversion must be one of none, beam, system'),
+        (('set', traj, 'rule', 'bogus'), 'rule must be one of'),
+        (('set', ctrl, 'nope', '1.0'), 'has no parameter nope (it has: a, beta,'),
+        (('set', ctrl, 'mu', '7'), "Wrong parameter type, expected 'Type.DOUBLE' got "
+                                   "'Type.INTEGER'"),
+        (('set', ctrl, 'scenario', 'x.yaml'), 'read-only parameter: scenario'),
+        (('set', plant, 'mode', 'realtime'), 'read-only parameter: mode'),
+        (('set', plant, 'seed', '3'), 'read-only parameter: seed'),
+        (('set', plant, 'payload', '-0.1'), 'payload'),
+    ]
+    for args, reason in cases:
+        res = cli(*args)
+        assert res.returncode == 1 and reason in res.stderr, (args, res.stderr)
+    miss = cli('get', ctrl, 'nope')
+    assert miss.returncode == 1 and "has no parameter 'nope'" in miss.stderr
+    assert 'Traceback' not in miss.stderr
+    names = cli('list', traj).stdout.split()
+    assert {'t_f', 'alpha', 'delta', 'rule', 'vt', 'inversion', 'a', 'scenario'} <= set(names)
+    # what was accepted is applied; a refused change left the old value
+    assert cli('set', traj, 'rule', 'min-snap').returncode == 0
+    assert cli('get', traj, 'rule').stdout.strip() == 'String value is: min-snap'
+    assert cli('get', traj, 'inversion').stdout.strip() == 'String value is: none'
 
 
 def test_payload_change_mid_run_is_estimated_again_and_the_gains_follow(graph, probe, ros_env):

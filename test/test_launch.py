@@ -26,8 +26,8 @@ def test_the_package_ships_the_sim_and_rig_launch_files():
 
 @pytest.mark.parametrize('controller', CONTROLLERS)
 @pytest.mark.parametrize('path', LAUNCH, ids=[p.name for p in LAUNCH])
-def test_each_launch_file_resolves_to_installed_executables_for_each_controller(path,
-                                                                              controller):
+def test_each_launch_file_resolves_to_installed_executables_for_each_controller(
+        path, controller):
     from flexarm_ros.cli_ros import NODES
     plan = load_launch(path, {'controller': controller})
     exes = [n.executable for n in plan.nodes]

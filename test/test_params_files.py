@@ -1,5 +1,8 @@
-"""Every node has a config/params file, and every key in it is a declared parameter of the
-node that takes the file's value (nodes built in this process, parameters read back)."""
+"""The params files of the nodes.
+
+Every node has a config/params file, and every key in it is a declared parameter of the
+node that takes the file's value (nodes built in this process, parameters read back).
+"""
 
 from pathlib import Path
 import socket

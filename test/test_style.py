@@ -1,12 +1,7 @@
-"""Style: ament's flake8 settings (setup.cfg) and a ROS-free core."""
+"""A ROS-free core (the lint tests are test_flake8.py and test_pep257.py)."""
 
 from pathlib import Path
 import re
-import shutil
-import subprocess
-import sys
-
-import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -17,14 +12,3 @@ def test_flexarm_core_never_imports_rclpy():
     offenders = [str(p) for p in (ROOT / 'flexarm_core').rglob('*.py')
                  if pattern.search(p.read_text())]
     assert offenders == []
-
-
-@pytest.mark.skipif(shutil.which('flake8') is None and
-                    subprocess.run([sys.executable, '-m', 'flake8', '--version'],
-                                   capture_output=True).returncode != 0,
-                    reason='flake8 not installed')
-def test_flake8_with_ament_settings_is_clean():
-    res = subprocess.run([sys.executable, '-m', 'flake8', 'flexarm_core', 'flexarm_ros',
-                          'test', 'benchmarks', 'setup.py', 'dev.py'],
-                         cwd=ROOT, capture_output=True, text=True)
-    assert res.returncode == 0, res.stdout + res.stderr

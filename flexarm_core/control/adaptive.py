@@ -110,7 +110,9 @@ def design_pd(a: float, omega0: Array | float, sigma: float | None = None, ts: f
 
 
 def recover_design(kpe: float, kve: float, a: float) -> tuple[float, float]:
-    """(omega0, sigma) for which gains (Kpe, Kve) put a double pole at -sigma: the inverse
+    """Recover the design point of given gains.
+
+    (omega0, sigma) for which gains (Kpe, Kve) put a double pole at -sigma: the inverse
     of :func:`design_pd`.
 
     P(-sigma) = 0 gives 1/w0^2 in closed form for each sigma; P'(-sigma) = 0 is then one
@@ -239,8 +241,11 @@ class AdaptiveController(Controller):
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any], context: Any) -> 'AdaptiveController':
-        """Keys: motor PD keys, nominal_payload (kg), tau (s), estimator (mapping), adapt,
-        gains ('table' | 'design'), ts (s, settling time of the design), table."""
+        """Build from a scenario controller mapping.
+
+        Keys: motor PD keys, nominal_payload (kg), tau (s), estimator (mapping), adapt,
+        gains ('table' | 'design'), ts (s, settling time of the design), table.
+        """
         check_keys(cfg, ADAPTIVE_KEYS, set(), 'controller', context.source)
         pd = motor_pd_from_config(cfg, context.platform.actuator, context.dt, context.source,
                                   context.platform.link.stiffness)

@@ -144,8 +144,11 @@ class RobustController(LinearController):
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any], context: Any) -> 'RobustController':
-        """Keys: motor PD keys, beta, mu, delta (s), c_e (N m/rad) or c_error, split,
-        two_mass, beta2, delta2."""
+        """Build from a scenario controller mapping.
+
+        Keys: motor PD keys, beta, mu, delta (s), c_e (N m/rad) or c_error, split,
+        two_mass, beta2, delta2.
+        """
         check_keys(cfg, ROBUST_KEYS, {'beta', 'mu'}, 'controller', context.source)
         pd = motor_pd_from_config(cfg, context.platform.actuator, context.dt, context.source,
                                   context.platform.link.stiffness)

@@ -161,8 +161,11 @@ class WaveController(LinearController):
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any], context: Any) -> 'WaveController':
-        """Keys: motor PD keys, mode, m/k/c/z (rotational) or c_factor/z_factor (x sqrt(k m)),
-        model_payload (kg) or omega0 (rad/s), c_e, second_move_at (s)."""
+        """Build from a scenario controller mapping.
+
+        Keys: motor PD keys, mode, m/k/c/z (rotational) or c_factor/z_factor (x sqrt(k m)),
+        model_payload (kg) or omega0 (rad/s), c_e, second_move_at (s).
+        """
         check_keys(cfg, WAVE_KEYS, set(), 'controller', context.source)
         pd = motor_pd_from_config(cfg, context.platform.actuator, context.dt, context.source,
                                   context.platform.link.stiffness)

@@ -17,7 +17,6 @@ from typing import Any
 
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
@@ -26,9 +25,8 @@ from flexarm_core.control.base import Measurement
 from flexarm_core.errors import FlexarmError
 from flexarm_core.scenario import ControllerContext, load_scenario
 from flexarm_ros import intra
-from flexarm_ros.common import (accept, declare_value, joint_position, LATCHED, refuse, SAMPLES_IN,
-                                SAMPLES_OUT, spin_node, stamp_ns, StampJoin,
-                                steady_timer)
+from flexarm_ros.common import (declare_value, FlexarmNode, joint_position, LATCHED, SAMPLES_IN,
+                                SAMPLES_OUT, spin_node, stamp_ns, StampJoin, steady_timer)
 from flexarm_ros.nodes.trajectory_server import derivatives_from_message
 
 DEFAULTS = {
@@ -44,7 +42,7 @@ DEFAULTS = {
 }
 
 
-class ControllerNode(Node):
+class ControllerNode(FlexarmNode):
     """A flexarm_core controller behind topics and parameters."""
 
     def __init__(self, kind: str, **kwargs: Any) -> None:
@@ -73,7 +71,8 @@ class ControllerNode(Node):
                 continue
             cfg[key] = declare_value(self, key, value, f'controller {key} (see docs)')
         self.ctrl = self._build(cfg)
-        self.add_on_set_parameters_callback(self._on_set)
+        self._pending: tuple[dict[str, Any], Any] | None = None
+        self.declared()
         rel = SAMPLES_IN
         self._rel = SAMPLES_OUT
         # motor_command is offered only once every input is matched (DDS endpoint matching,
@@ -109,17 +108,25 @@ class ControllerNode(Node):
         ctrl.reset(1)
         return ctrl
 
-    def _on_set(self, params: list[Any]) -> Any:
+    def check(self, params: list[Any]) -> str | None:
         new = dict(self.cfg)
         for p in params:
             if p.name in new:
                 new[p.name] = p.value
+        self._pending = None
         if new == self.cfg:
-            return accept()
+            return None
         try:
-            fresh = self._build(new)
+            self._pending = (new, self._build(new))
         except FlexarmError as exc:
-            return refuse(str(exc))
+            return str(exc)
+        return None
+
+    def apply(self, params: list[Any]) -> None:
+        if self._pending is None:
+            return
+        new, fresh = self._pending
+        self._pending = None
         if hasattr(self.ctrl, 'configure') and hasattr(fresh, 'config') and \
                 type(fresh) is type(self.ctrl):
             self.ctrl.configure(fresh.config)
@@ -130,7 +137,6 @@ class ControllerNode(Node):
             self.ctrl = fresh
         self.cfg = new
         self._publish_status()
-        return accept()
 
     def _publish_status(self) -> None:
         st = String()

@@ -21,7 +21,6 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
-from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -30,9 +29,9 @@ from flexarm_core.errors import ConfigError
 from flexarm_core.rig import encode_command, FrameDecoder, MICROVOLT, Sample, SeqTracker
 from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
-from flexarm_ros.common import (accept, CommandPublisherCheck, declare_value, diagnostic_array,
-                                SAMPLES_IN, SAMPLES_OUT, set_stamp, spin_node, steady_timer,
-                                to_stamp)
+from flexarm_ros.common import (CommandPublisherCheck, declare_value, diagnostic_array,
+                                FlexarmNode, SAMPLES_IN, SAMPLES_OUT, set_stamp, spin_node,
+                                steady_timer, to_stamp)
 
 
 def open_stream(port: str, baud: int) -> Any:
@@ -59,7 +58,7 @@ def open_stream(port: str, baud: int) -> Any:
     return fd
 
 
-class HardwareBridge(Node):
+class HardwareBridge(FlexarmNode):
     """The rig behind topics; its safety is the plant's."""
 
     def __init__(self, **kwargs: Any) -> None:
@@ -83,7 +82,7 @@ class HardwareBridge(Node):
                                    read_only=True)
         self.timeout = declare_value(self, 'watchdog_timeout', 0.05,
                                      'wall time without a command before 0 V (s)', 1e-3, 60.0)
-        self.add_on_set_parameters_callback(self._on_set)
+        self.declared()
         self.guard = CommandGuard(self.v_max)
         self.decoder = FrameDecoder()
         self.seqs = SeqTracker()
@@ -112,11 +111,10 @@ class HardwareBridge(Node):
         steady_timer(self, 0.5, self._diagnose)
         self.get_logger().info(f'rig on {self.port}')
 
-    def _on_set(self, params: list[Any]) -> Any:
+    def apply(self, params: list[Any]) -> None:
         for p in params:
             if p.name == 'watchdog_timeout':
                 self.timeout = float(p.value)
-        return accept()
 
     # --- rig -> topics ----------------------------------------------------------------
     def _read_loop(self) -> None:

@@ -13,7 +13,6 @@ from typing import Any
 
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
@@ -22,11 +21,11 @@ from flexarm_core.errors import FlexarmError
 from flexarm_core.estimation import estimator_from_config
 from flexarm_core.scenario import load_scenario
 from flexarm_ros import intra
-from flexarm_ros.common import (accept, declare_value, joint_position, LATCHED, refuse, SAMPLES_IN,
+from flexarm_ros.common import (declare_value, FlexarmNode, joint_position, LATCHED, SAMPLES_IN,
                                 SAMPLES_OUT, spin_node, stamp_ns, StampJoin)
 
 
-class PayloadEstimatorNode(Node):
+class PayloadEstimatorNode(FlexarmNode):
     """Streaming payload estimator node."""
 
     def __init__(self, **kwargs: Any) -> None:
@@ -46,7 +45,8 @@ class PayloadEstimatorNode(Node):
                                              'subtract m_b/4 (5.5.1)'),
         }
         self.est = self._build(self.cfg)
-        self.add_on_set_parameters_callback(self._on_set)
+        self._pending: tuple[dict[str, Any], Any] | None = None
+        self.declared()
         rel = SAMPLES_IN
         self.pub = self.create_publisher(Float64, 'payload', LATCHED)
         self.pub_std = intra.publisher(self, Float64, 'payload/std', SAMPLES_OUT)
@@ -61,18 +61,22 @@ class PayloadEstimatorNode(Node):
         c['wf'] = None if not c['wf'] else float(c['wf'])
         return estimator_from_config(c, self.scenario.platform, self.scenario.sample_time)
 
-    def _on_set(self, params: list[Any]) -> Any:
+    def check(self, params: list[Any]) -> str | None:
         new = dict(self.cfg)
         for p in params:
             if p.name in new:
                 new[p.name] = p.value
         try:
-            est = self._build(new)
+            self._pending = (new, self._build(new))
         except FlexarmError as exc:
-            return refuse(str(exc))
-        self.cfg, self.est = new, est
-        self._published = False
-        return accept()
+            self._pending = None
+            return str(exc)
+        return None
+
+    def apply(self, params: list[Any]) -> None:
+        if self._pending is not None:
+            (self.cfg, self.est), self._pending = self._pending, None
+            self._published = False
 
     def _on_reset(self, _req: Any, resp: Any) -> Any:
         self.est.reset()

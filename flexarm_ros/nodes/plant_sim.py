@@ -23,7 +23,6 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import rclpy
-from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -32,11 +31,12 @@ from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
 from flexarm_core.simulation import BatchPlant
 from flexarm_ros import intra
-from flexarm_ros.common import (accept, CommandPublisherCheck, declare_value, diagnostic_array,
-                                refuse, SAMPLES_IN, SAMPLES_OUT, set_stamp, spin_node, to_stamp)
+from flexarm_ros.common import (CommandPublisherCheck, declare_value, diagnostic_array,
+                                FlexarmNode, SAMPLES_IN, SAMPLES_OUT, set_stamp, spin_node,
+                                to_stamp)
 
 
-class PlantSim(Node):
+class PlantSim(FlexarmNode):
     """Simulated plant node."""
 
     def __init__(self, **kwargs: Any) -> None:
@@ -48,27 +48,33 @@ class PlantSim(Node):
         sc = self.scenario
         self.payload = declare_value(self, 'payload', float(sc.payload), 'tip payload (kg)',
                                      1e-4, 100.0)
-        self.mode = declare_value(self, 'mode', 'lockstep', 'lockstep | realtime')
+        self.mode = declare_value(self, 'mode', 'lockstep', 'lockstep | realtime (at start)',
+                                  read_only=True)
         self.dt = declare_value(self, 'sample_time', float(sc.sample_time), 'sample time (s)',
                                 1e-4, 1.0, read_only=True)
         self.duration = declare_value(self, 'duration', float(sc.duration),
-                                      'run length (s); 0 = run until stopped', 0.0, 1e6)
+                                      'run length (s); 0 = run until stopped', 0.0, 1e6,
+                                      read_only=True)
         self.timeout = declare_value(self, 'watchdog_timeout', 0.5,
                                      'wall time without a command before 0 V (s)', 1e-3, 60.0)
         self.noise_std = declare_value(self, 'noise_std', float(sc.noise_std),
-                                       'strain-gauge noise as torque (N m)', 0.0, 1e3)
-        self.seed = declare_value(self, 'seed', int(sc.seed or 0), 'noise seed', 0, 2 ** 31)
+                                       'strain-gauge noise as torque (N m)', 0.0, 1e3,
+                                       read_only=True)
+        self.seed = declare_value(self, 'seed', int(sc.seed or 0), 'noise seed', 0, 2 ** 31,
+                                  read_only=True)
         self.record = declare_value(self, 'record_path', '', 'write the run (npz) here at '
-                                    'the end; empty = no file')
+                                    'the end; empty = no file', read_only=True)
         self.wait_for = declare_value(self, 'wait_for_subscribers', 1,
-                                      'subscribers of joint_states to wait for', 0, 100)
+                                      'subscribers of joint_states to wait for', 0, 100,
+                                      read_only=True)
         self.wait_cmd_subs = declare_value(self, 'wait_for_command_subscribers', 1,
                                            'subscribers of motor_command to wait for (2 '
-                                           'with a recorder)', 1, 100)
+                                           'with a recorder)', 1, 100, read_only=True)
         self.settle = declare_value(self, 'settle_time', 2.0, 'after the handshake, time for '
-                                    'the other nodes to discover each other (s)', 0.0, 60.0)
-        self.add_on_set_parameters_callback(self._on_set)
+                                    'the other nodes to discover each other (s)', 0.0, 60.0,
+                                    read_only=True)
         self._build()
+        self.declared()
         rel = SAMPLES_IN
         self.pub_js = intra.publisher(self, JointState, 'joint_states', SAMPLES_OUT)
         self.pub_raw = intra.publisher(self, WrenchStamped, 'strain_gauge/raw', SAMPLES_OUT)
@@ -106,20 +112,21 @@ class PlantSim(Node):
                 self.x = self.plant.initial_state(ref.start,
                                                   ref.start + sc.initial_deflection)[None, :]
 
-    def _on_set(self, params: list[Any]) -> Any:
+    def check(self, params: list[Any]) -> str | None:
+        for p in params:
+            if p.name == 'payload' and not p.value > 0:
+                return f'payload must be > 0 kg, got {p.value}'
+        return None
+
+    def apply(self, params: list[Any]) -> None:
         for p in params:
             if p.name == 'payload':
-                if not p.value > 0:
-                    return refuse(f'payload must be > 0 kg, got {p.value}')
                 # the payload-change experiment: same state, new plant from the next sample
                 self.payload = float(p.value)
                 self.plant = self.scenario.build_plant(self.payload)
                 self.batch_plant = BatchPlant([self.plant], 1, self.dt)
-            elif p.name == 'mode' and p.value not in ('lockstep', 'realtime'):
-                return refuse(f"mode must be 'lockstep' or 'realtime', got {p.value!r}")
             elif p.name == 'watchdog_timeout':
                 self.timeout = float(p.value)
-        return accept()
 
     def _on_cmd(self, msg: Float64) -> None:
         self._cmd = float(msg.data)
@@ -166,8 +173,11 @@ class PlantSim(Node):
         self._sent.append((self.pub_gt, gt))
 
     def resend(self) -> None:
-        """Publish the same messages of this sample again (the lockstep start: a node whose
-        endpoints had not matched yet gets sample 0; the others answer it idempotently)."""
+        """Publish the messages of this sample again.
+
+        Publish the same messages of this sample again (the lockstep start: a node whose
+        endpoints had not matched yet gets sample 0; the others answer it idempotently).
+        """
         self.retries += 1
         for pub, msg in self._sent:
             pub.publish(msg)

@@ -17,13 +17,12 @@ from pathlib import Path
 import time
 from typing import Any
 
-from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 from std_msgs.msg import String
 
-from flexarm_ros.common import declare_value, LATCHED, spin_node, steady_timer
+from flexarm_ros.common import declare_value, FlexarmNode, LATCHED, spin_node, steady_timer
 
 TOPICS = {
     'joint_states': 'sensor_msgs/msg/JointState',
@@ -53,7 +52,7 @@ RECORDER_DEPTH = 20000
 """Messages per topic the recorder's subscriptions hold while the bag writing catches up."""
 
 
-class Recorder(Node):
+class Recorder(FlexarmNode):
     """rosbag2 writer node."""
 
     def __init__(self, **kwargs: Any) -> None:
@@ -77,6 +76,7 @@ class Recorder(Node):
         if scenario:
             self.writer.set_custom_data('flexarm.scenario', str(Path(scenario).resolve()))
         self.writer.open()
+        self.declared()
         self.typestore = get_typestore(Stores.ROS2_JAZZY)
         self.counts: dict[str, int] = {}
         # ~/status: the messages written so far per topic (JSON), latched, twice a second

@@ -17,7 +17,6 @@ import math
 from typing import Any
 
 from geometry_msgs.msg import WrenchStamped
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
@@ -25,12 +24,11 @@ from flexarm_core.estimation import tip_estimate
 from flexarm_core.scenario import load_scenario
 from flexarm_core.sensors import StrainCalibration
 from flexarm_ros import intra
-from flexarm_ros.common import (accept, declare_value, joint_position, refuse, SAMPLES_IN,
-                                SAMPLES_OUT, spin_node, stamp_ns, StampJoin,
-                                steady_timer)
+from flexarm_ros.common import (declare_value, FlexarmNode, joint_position, SAMPLES_IN,
+                                SAMPLES_OUT, spin_node, stamp_ns, StampJoin, steady_timer)
 
 
-class StrainTorqueEstimator(Node):
+class StrainTorqueEstimator(FlexarmNode):
     """Gauge calibration node."""
 
     def __init__(self, **kwargs: Any) -> None:
@@ -51,7 +49,7 @@ class StrainTorqueEstimator(Node):
         self.dt = float(sc.sample_time)
         self._lp: float | None = None
         self.cal = StrainCalibration(gain, offset)
-        self.add_on_set_parameters_callback(self._on_set)
+        self.declared()
         rel = SAMPLES_IN
         self.pub_g = intra.publisher(self, WrenchStamped, 'coupling_torque', SAMPLES_OUT)
         self.pub_tip = intra.publisher(self, JointState, 'tip/joint_states', SAMPLES_OUT)
@@ -73,25 +71,29 @@ class StrainTorqueEstimator(Node):
             self.destroy_timer(self._tip_timer)
             self.get_logger().info('tip/joint_states has a listener: subscribing joint_states')
 
-    def _on_set(self, params: list[Any]) -> Any:
+    def check(self, params: list[Any]) -> str | None:
+        for p in params:
+            if p.name in ('gain', 'stiffness') and not p.value > 0:
+                unit = 'V per N m' if p.name == 'gain' else 'N m/rad'
+                return f'{p.name} must be > 0 {unit}, got {p.value}'
+            if p.name == 'lowpass_cutoff' and p.value < 0:
+                return f'lowpass_cutoff must be >= 0 rad/s, got {p.value}'
+        return None
+
+    def apply(self, params: list[Any]) -> None:
         gain, offset = self.cal.gain, self.cal.offset
         for p in params:
             if p.name == 'gain':
-                if not p.value > 0:
-                    return refuse(f'gain must be > 0 V per N m, got {p.value}')
                 gain = float(p.value)
             elif p.name == 'offset':
                 offset = float(p.value)
             elif p.name == 'lowpass_cutoff':
-                if p.value < 0:
-                    return refuse(f'lowpass_cutoff must be >= 0 rad/s, got {p.value}')
                 self.lowpass = float(p.value)
             elif p.name == 'stiffness':
-                if not p.value > 0:
-                    return refuse(f'stiffness must be > 0 N m/rad, got {p.value}')
                 self.stiffness = float(p.value)
+            elif p.name == 'tare_samples':
+                self._raw = deque(self._raw, maxlen=int(p.value))
         self.cal = StrainCalibration(gain, offset)
-        return accept()
 
     def _on_tare(self, _req: Any, resp: Any) -> Any:
         if not self._raw:

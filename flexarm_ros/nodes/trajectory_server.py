@@ -16,7 +16,6 @@ from __future__ import annotations
 
 from typing import Any
 
-from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
@@ -27,10 +26,11 @@ from flexarm_core.reference import Step
 from flexarm_core.scenario import load_scenario
 from flexarm_core.trajectory import ArmLimits, design, PolynomialTrajectory, RULES
 from flexarm_ros import intra
-from flexarm_ros.common import (declare_value, SAMPLES_IN, SAMPLES_OUT, set_stamp, spin_node,
-                                stamp_ns)
+from flexarm_ros.common import (declare_value, FlexarmNode, SAMPLES_IN, SAMPLES_OUT, set_stamp,
+                                spin_node, stamp_ns)
 
 NS = 1e-9
+INVERSIONS = ('none', 'beam', 'system')
 
 
 def reference_message(derivs: Any, t: float) -> JointState:
@@ -56,7 +56,7 @@ def derivatives_from_message(msg: JointState) -> list[float]:
     return out
 
 
-class TrajectoryServer(Node):
+class TrajectoryServer(FlexarmNode):
     """Reference generator node."""
 
     def __init__(self, **kwargs: Any) -> None:
@@ -78,12 +78,21 @@ class TrajectoryServer(Node):
         self.a = declare_value(self, 'a', 0.02, 'motor-loop time constant of (3.8) (s)', 1e-5,
                                1.0)
         self.reference = self.scenario.build_reference()
+        self.declared()
         rel = SAMPLES_IN
         self.pub = intra.publisher(self, JointState, 'reference', SAMPLES_OUT)
         self.pub_status = self.create_publisher(String, 'reference/status', 10)
         intra.subscription(self, Clock, '/clock', self._on_clock, rel)
         self.create_subscription(Float64, 'goal', self._on_goal, 10)
         self._now = 0.0
+
+    def check(self, params: list[Any]) -> str | None:
+        for p in params:
+            if p.name == 'rule' and p.value not in RULES:
+                return f'rule must be one of {", ".join(RULES)}, got {p.value!r}'
+            if p.name == 'inversion' and p.value not in INVERSIONS:
+                return f'inversion must be one of {", ".join(INVERSIONS)}, got {p.value!r}'
+        return None
 
     def _on_clock(self, msg: Clock) -> None:
         t = stamp_ns(msg.clock) * NS
