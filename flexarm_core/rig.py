@@ -22,6 +22,7 @@ firmware's own safety (saturation, non-finite refusal, command watchdog).
 
 from __future__ import annotations
 
+import binascii
 from dataclasses import dataclass
 import math
 import select
@@ -48,13 +49,8 @@ MICROVOLT = 1e-6
 
 
 def crc16(data: bytes) -> int:
-    """CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF); ``crc16(b'123456789') == 0x29B1``."""
-    crc = 0xFFFF
-    for byte in data:
-        crc ^= byte << 8
-        for _ in range(8):
-            crc = ((crc << 1) ^ 0x1021) & 0xFFFF if crc & 0x8000 else (crc << 1) & 0xFFFF
-    return crc
+    """CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF): the standard library's ``crc_hqx``."""
+    return binascii.crc_hqx(data, 0xFFFF)
 
 
 def _frame(kind: int, payload: bytes) -> bytes:

@@ -13,7 +13,6 @@ when no command came within ``watchdog_timeout``; faults and link errors on
 
 from __future__ import annotations
 
-import os
 import socket
 import threading
 import time
@@ -35,27 +34,18 @@ from flexarm_ros.common import (CommandPublisherCheck, declare_value, diagnostic
 
 
 def open_stream(port: str, baud: int) -> Any:
-    """A connected socket for ``tcp://host:port``, else a raw tty file descriptor."""
-    if port.startswith('tcp://'):
-        host, _, num = port[len('tcp://'):].rpartition(':')
-        if not num.isdigit():
-            raise ConfigError(f'expected tcp://host:port, got {port!r}', None, 'port')
-        conn = socket.create_connection((host or '127.0.0.1', int(num)), timeout=10.0)
-        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        conn.settimeout(None)
-        return conn
-    import termios
-    import tty
-    fd = os.open(port, os.O_RDWR | os.O_NOCTTY)
-    tty.setraw(fd)
-    speed = getattr(termios, f'B{baud}', None)
-    if speed is None:
-        os.close(fd)
-        raise ConfigError(f'unsupported baud rate {baud}', None, 'baud')
-    attrs = termios.tcgetattr(fd)
-    attrs[4] = attrs[5] = speed
-    termios.tcsetattr(fd, termios.TCSANOW, attrs)
-    return fd
+    """The rig's byte stream through pyserial: a serial device or pty path, any pyserial
+    URL, or ``tcp://host:port`` (pyserial's ``socket://``, with Nagle's delay off)."""
+    import serial
+    url = 'socket://' + port[len('tcp://'):] if port.startswith('tcp://') else port
+    try:
+        stream = serial.serial_for_url(url, baudrate=baud, timeout=0.1, write_timeout=1.0)
+    except (serial.SerialException, ValueError, OSError) as exc:
+        raise ConfigError(f'cannot open the rig link {port!r}: {exc}', None, 'port') from exc
+    sock = getattr(stream, '_socket', None)          # one small frame per sample each way
+    if sock is not None:
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+    return stream
 
 
 class HardwareBridge(FlexarmNode):
@@ -118,16 +108,18 @@ class HardwareBridge(FlexarmNode):
 
     # --- rig -> topics ----------------------------------------------------------------
     def _read_loop(self) -> None:
-        is_sock = isinstance(self.stream, socket.socket)
+        import serial
         while self.running:
             try:
-                chunk = self.stream.recv(4096) if is_sock else os.read(self.stream, 4096)
-            except OSError as exc:
-                self.link_fault = f'link error: {exc}'
+                chunk = self.stream.read(1)           # blocks up to the 0.1 s timeout
+                if chunk:
+                    chunk += self.stream.read(self.stream.in_waiting)
+            except (serial.SerialException, OSError) as exc:
+                if self.running:
+                    self.link_fault = f'rig closed the link ({exc})'
                 break
             if not chunk:
-                self.link_fault = 'rig closed the link'
-                break
+                continue
             for frame in self.decoder.feed(chunk):
                 if isinstance(frame, Sample):
                     self._publish(frame)
@@ -160,11 +152,9 @@ class HardwareBridge(FlexarmNode):
         with self.lock:
             frame = encode_command(self.seq, volts)
             try:
-                if isinstance(self.stream, socket.socket):
-                    self.stream.sendall(frame)
-                else:
-                    os.write(self.stream, frame)
-            except OSError as exc:
+                self.stream.write(frame)
+            except Exception as exc:        # SerialException, OSError, a closed port
+
                 self.link_fault = f'link error: {exc}'
         if self.pub_applied.get_subscription_count():
             msg = Float64()
@@ -197,13 +187,10 @@ class HardwareBridge(FlexarmNode):
         if self.samples:
             self._send(0.0)
         self.running = False
+        self.reader.join(1.0)
         try:
-            if isinstance(self.stream, socket.socket):
-                self.stream.shutdown(socket.SHUT_RDWR)
-                self.stream.close()
-            else:
-                os.close(self.stream)
-        except OSError:
+            self.stream.close()
+        except Exception:            # already gone with the peer
             pass
 
 
