@@ -33,17 +33,27 @@ class CommandGuard:
         self.applied = 0
         self.fault = ''
 
+    @property
+    def level(self) -> str:
+        """'ok', 'warn' (the watchdog holds 0 V: degraded, no bad input) or 'error'."""
+        if not self.fault:
+            return 'ok'
+        return 'warn' if self.fault.startswith('watchdog') else 'error'
+
     def apply(self, command: float | None) -> float:
-        """The voltage to apply for ``command`` (None: no fresh command -> 0 V)."""
+        """The voltage to apply for ``command`` (None: no fresh command -> 0 V).
+
+        A fault (watchdog, refused non-finite command, several publishers) lasts until a
+        finite command is applied again; the counters keep the history.
+        """
         if command is None:
             return 0.0
         if not math.isfinite(command):
             self.non_finite += 1
-            self.fault = f'non-finite command refused ({self.non_finite} so far)'
+            self.fault = 'non-finite command refused: 0 V'
             return 0.0
         self.applied += 1
-        if self.fault.startswith('watchdog') or self.fault.startswith('more than one'):
-            self.fault = ''           # commands resumed
+        self.fault = ''                   # a good command: the cause has ended
         v_max = self.v_max
         if abs(command) > v_max:
             self.saturated += 1
@@ -53,7 +63,7 @@ class CommandGuard:
     def watchdog_fault(self, timeout: float) -> None:
         """Record a missing command."""
         self.watchdog += 1
-        self.fault = f'watchdog: no command within {timeout:g} s ({self.watchdog} so far)'
+        self.fault = f'watchdog: no command within {timeout:g} s, holding 0 V'
 
     def refuse_multiple(self, names: list[str]) -> None:
         """Record a sample refused because several nodes publish commands."""

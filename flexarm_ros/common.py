@@ -318,16 +318,41 @@ class CommandPublisherCheck:
         return True
 
 
-def diagnostic_array(name: str, hardware_id: str, fault: str,
-                     values: dict[str, Any]) -> Any:
-    """A /diagnostics message of one status: ERROR with ``fault``, else OK."""
-    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-    arr = DiagnosticArray()
-    st = DiagnosticStatus()
-    st.name = name
-    st.hardware_id = hardware_id
-    st.level = DiagnosticStatus.ERROR if fault else DiagnosticStatus.OK
-    st.message = fault or 'ok'
-    st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-    arr.status = [st]
-    return arr
+class Diagnostics:
+    """``/diagnostics`` as ``diagnostic_updater`` publishes it, for one task of a node.
+
+    The status is named ``<node>: <task>``, stamped with the node's clock, published once
+    a second and at once when its level or message changes (:meth:`update` is cheap to
+    call every sample: the values are built only when a message goes out).
+    """
+
+    LEVELS = {'ok': 0, 'warn': 1, 'error': 2}
+
+    def __init__(self, node: Node, task: str, hardware_id: str, period: float = 1.0) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
+        self.node, self.hardware_id, self.period = node, hardware_id, float(period)
+        self.name = f'{node.get_name()}: {task}'
+        self.pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._last: tuple[str, str] | None = None
+        self._next = 0.0
+
+    def update(self, level: str, message: str, values: Callable[[], dict[str, Any]],
+               force: bool = False) -> bool:
+        """Publish ``level`` ('ok' | 'warn' | 'error') and ``message`` if due; True if sent."""
+        now = time.monotonic()
+        key = (level, message)
+        if not force and key == self._last and now < self._next:
+            return False
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+        arr = DiagnosticArray()
+        arr.header.stamp = self.node.get_clock().now().to_msg()
+        st = DiagnosticStatus()
+        st.name = self.name
+        st.hardware_id = self.hardware_id
+        st.level = bytes([self.LEVELS[level]])
+        st.message = message or 'ok'
+        st.values = [KeyValue(key=k, value=str(v)) for k, v in values().items()]
+        arr.status = [st]
+        self.pub.publish(arr)
+        self._last, self._next = key, now + self.period
+        return True

@@ -204,7 +204,7 @@ def test_two_controllers_on_the_bridge_get_0_v_sent(env, probe, tmp_path):
 
     def refusals():
         return [st.message for arr in diags for st in arr.status
-                if st.name.endswith('hardware_bridge') and st.message.startswith('more than')]
+                if st.name == 'hardware_bridge: rig link' and st.message.startswith('more than')]
     procs = []
     try:
         emu, port = _emulator(env, tmp_path, '--duration', '60', scenario=LOOP)

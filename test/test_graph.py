@@ -178,10 +178,12 @@ def test_swapping_controllers_keeps_the_arm_safe_in_between(graph, probe, tmp_pa
     # realtime watchdog may still blank a few late samples, each one counted)
     assert np.count_nonzero(after) > 300 and np.count_nonzero(after) > 0.6 * len(after)
     assert np.all(np.abs(cmd) <= 2.0)
-    # the watchdog fault was reported, and cleared once the new controller's commands came
+    # the watchdog was reported (WARN: 0 V held), and cleared once the new controller's
+    # commands came
     levels = [lv for lv, _ in _plant_levels(diags)]
-    first_error = levels.index(DiagnosticStatus.ERROR)
-    assert DiagnosticStatus.OK in levels[first_error:]
+    first_warn = levels.index(DiagnosticStatus.WARN)
+    assert DiagnosticStatus.OK in levels[first_warn:]
+    assert all(arr.header.stamp.sec or arr.header.stamp.nanosec for arr in diags)
 
 
 def test_param_set_is_refused_with_the_bound_and_applied_when_valid(graph, ros_env):
@@ -403,7 +405,7 @@ def test_two_controllers_at_once_are_refused(graph, tmp_path):
 def _plant_levels(diags):
     """(level, message) of the plant's statuses in a list of DiagnosticArray messages."""
     return [(st.level, st.message) for arr in diags for st in arr.status
-            if st.name.endswith('plant_sim')]
+            if st.name == 'plant_sim: motor command']
 
 
 def test_watchdog_zeroes_the_command_when_the_controller_dies(graph, probe, tmp_path):
@@ -428,7 +430,7 @@ def test_watchdog_zeroes_the_command_when_the_controller_dies(graph, probe, tmp_
     assert len(tail) > 100 and np.all(tail == 0.0)
     # and the fault is reported on /diagnostics, naming the watchdog
     levels = _plant_levels(diags)
-    assert any(lv == DiagnosticStatus.ERROR and msg.startswith('watchdog') for lv, msg in levels)
+    assert any(lv == DiagnosticStatus.WARN and msg.startswith('watchdog') for lv, msg in levels)
 
 
 def test_a_stalled_realtime_plant_skips_the_lost_ticks_instead_of_bursting(graph, probe,

@@ -18,7 +18,6 @@ import threading
 import time
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -28,7 +27,7 @@ from flexarm_core.errors import ConfigError
 from flexarm_core.rig import encode_command, FrameDecoder, MICROVOLT, Sample, SeqTracker
 from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
-from flexarm_ros.common import (CommandPublisherCheck, declare_value, diagnostic_array,
+from flexarm_ros.common import (CommandPublisherCheck, declare_value, Diagnostics,
                                 FlexarmNode, SAMPLES_IN, SAMPLES_OUT, set_stamp, spin_node,
                                 steady_timer, to_stamp)
 
@@ -81,7 +80,8 @@ class HardwareBridge(FlexarmNode):
         self.pub_raw = self.create_publisher(WrenchStamped, 'strain_gauge/raw', SAMPLES_OUT)
         self.pub_clock = self.create_publisher(Clock, '/clock', SAMPLES_OUT)
         self.pub_applied = self.create_publisher(Float64, 'motor_command/applied', SAMPLES_OUT)
-        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.diag = Diagnostics(self, 'rig link', self.port)
+        self._lost_reported = 0
         self.sub_cmd = self.create_subscription(Float64, 'motor_command', self._on_cmd, rel)
         self._pub_check = CommandPublisherCheck(self, self.sub_cmd, self.guard)
         self.lock = threading.Lock()
@@ -98,7 +98,7 @@ class HardwareBridge(FlexarmNode):
         self.reader = threading.Thread(target=self._read_loop, daemon=True)
         self.reader.start()
         steady_timer(self, self.timeout / 2.0, self._watchdog)
-        steady_timer(self, 0.5, self._diagnose)
+        steady_timer(self, 0.1, self._diagnose)    # on change within 0.1 s, else 1 Hz
         self.get_logger().info(f'rig on {self.port}')
 
     def apply(self, params: list[Any]) -> None:
@@ -176,11 +176,23 @@ class HardwareBridge(FlexarmNode):
             self._send(0.0)
 
     def _diagnose(self) -> None:
-        values = {**self.guard.counters(), **self.decoder.counters(), 'samples': self.samples,
-                  'samples_lost': self.seqs.lost, 'samples_out_of_order': self.seqs.out_of_order}
-        self.pub_diag.publish(diagnostic_array(
-            f'{self.get_namespace().rstrip("/")}/hardware_bridge', self.port,
-            self.link_fault or self.guard.fault, values))
+        g = self.guard
+        lost = self.seqs.lost - self._lost_reported
+        if self.link_fault:
+            level, message = 'error', self.link_fault
+        elif g.fault:
+            level, message = g.level, g.fault
+        elif lost:
+            level, message = 'warn', 'rig samples lost'
+        else:
+            level, message = 'ok', ''
+
+        def values() -> dict[str, Any]:
+            return {**g.counters(), **self.decoder.counters(), 'samples': self.samples,
+                    'samples_lost': self.seqs.lost,
+                    'samples_out_of_order': self.seqs.out_of_order}
+        if self.diag.update(level, message, values):
+            self._lost_reported = self.seqs.lost
 
     def close(self) -> None:
         """Send 0 V and close the link."""

@@ -19,7 +19,6 @@ from dataclasses import replace
 import time
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import rclpy
@@ -31,7 +30,7 @@ from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
 from flexarm_core.simulation import BatchPlant
 from flexarm_ros import intra
-from flexarm_ros.common import (CommandPublisherCheck, declare_value, diagnostic_array,
+from flexarm_ros.common import (CommandPublisherCheck, declare_value, Diagnostics,
                                 FlexarmNode, SAMPLES_IN, SAMPLES_OUT, set_stamp, spin_node,
                                 to_stamp)
 
@@ -80,7 +79,7 @@ class PlantSim(FlexarmNode):
         self.pub_raw = intra.publisher(self, WrenchStamped, 'strain_gauge/raw', SAMPLES_OUT)
         self.pub_gt = intra.publisher(self, JointState, 'ground_truth/joint_states', SAMPLES_OUT)
         self.pub_clock = intra.publisher(self, Clock, '/clock', SAMPLES_OUT)
-        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.diag = Diagnostics(self, 'motor command', self.scenario.platform.name)
         self.pub_applied = intra.publisher(self, Float64, 'motor_command/applied', SAMPLES_OUT)
         self.sub_cmd = intra.subscription(self, Float64, 'motor_command', self._on_cmd, rel)
         self._pub_check = CommandPublisherCheck(self, self.sub_cmd, self.guard)
@@ -203,11 +202,13 @@ class PlantSim(FlexarmNode):
         self.k += 1
         return v
 
-    def diagnose(self) -> None:
-        """Publish the safety counters on /diagnostics."""
-        self.pub_diag.publish(diagnostic_array(
-            f'{self.get_namespace().rstrip("/")}/plant_sim', self.scenario.platform.name,
-            self.guard.fault, {**self.guard.counters(), 'overruns': self.overruns}))
+    def diagnose(self, force: bool = False) -> None:
+        """The safety state on /diagnostics: on change, and once a second."""
+        g = self.guard
+
+        def values() -> dict[str, Any]:
+            return {**g.counters(), 'overruns': self.overruns, 'sample': self.k}
+        self.diag.update(g.level, g.fault, values, force)
 
     def start_conditions(self) -> list[str]:
         """What the start still waits for (empty: go)."""
@@ -292,9 +293,8 @@ def _run(node: PlantSim, executor: Any) -> None:
                                        f'{node.k}: applying 0 V', throttle_duration_sec=1.0)
                 node.diagnose()
             node.advance(node._cmd)
-            if node.k % 500 == 0:
-                node.diagnose()
-        node.diagnose()
+            node.diagnose()
+        node.diagnose(force=True)
         return
     period = node.dt
     nxt = time.monotonic()
@@ -317,8 +317,7 @@ def _run(node: PlantSim, executor: Any) -> None:
         if stale and node._cmd is not None:
             node.guard.watchdog_fault(node.timeout)
         node.advance(None if stale else node._cmd)
-        if node.k % 250 == 0:
-            node.diagnose()
+        node.diagnose()
 
 
 def main(args: list[str] | None = None) -> int:
