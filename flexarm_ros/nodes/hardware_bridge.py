@@ -33,8 +33,11 @@ from flexarm_ros.common import (CommandPublisherCheck, declare_value, Diagnostic
 
 
 def open_stream(port: str, baud: int) -> Any:
-    """The rig's byte stream through pyserial: a serial device or pty path, any pyserial
-    URL, or ``tcp://host:port`` (pyserial's ``socket://``, with Nagle's delay off)."""
+    """The rig's byte stream, through pyserial.
+
+    ``port``: a serial device or pty path, any pyserial URL, or ``tcp://host:port``
+    (pyserial's ``socket://``, with Nagle's delay off).
+    """
     import serial
     url = 'socket://' + port[len('tcp://'):] if port.startswith('tcp://') else port
     try:
