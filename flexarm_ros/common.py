@@ -165,6 +165,11 @@ def spin_node(node_factory: Callable[[], Node], args: Sequence[str] | None = Non
                 executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # a SIGINT that lands inside a callback called from the EventsExecutor's C++ code
+        # comes out as pybind's "Unable to convert call argument": a shutdown all the same
+        if rclpy.ok():
+            raise
     except FlexarmError as exc:            # a refused start value: say why, no traceback
         import sys
         print(f'error: {exc}', file=sys.stderr)
