@@ -45,6 +45,17 @@ def ensure_env() -> None:
     STAMP.write_text(want + '\n')
 
 
+def _skipped(report: Path) -> int:
+    """Skipped tests in a pytest JUnit XML report."""
+    import xml.etree.ElementTree as ET
+    try:
+        root = ET.parse(report).getroot()
+    except (OSError, ET.ParseError):
+        return 0
+    suites = [root] if root.tag == 'testsuite' else list(root)
+    return sum(int(s.get('skipped', 0)) for s in suites)
+
+
 def main(argv: list) -> int:
     """Run ``demo`` or ``test`` (extra arguments go to the tool)."""
     if not argv or argv[0] not in ('demo', 'test', 'env'):
@@ -57,9 +68,15 @@ def main(argv: list) -> int:
     if cmd == 'env':
         return 0
     if cmd == 'test':
-        rc = subprocess.run([str(PY), '-m', 'pytest', '-q', *rest], cwd=ROOT, env=env).returncode
+        report = ROOT / '.pytest-report.xml'
+        rc = subprocess.run([str(PY), '-m', 'pytest', '-q', '-rs', f'--junitxml={report}',
+                             *rest], cwd=ROOT, env=env).returncode
         if rc == 5:
             print('pytest collected no tests: failing', file=sys.stderr)
+            return 1
+        if rc == 0 and os.environ.get('CI') and _skipped(report):
+            # CI has every dependency: a skipped test there hides a missing install step
+            print(f'{_skipped(report)} test(s) skipped under CI: failing', file=sys.stderr)
             return 1
         return rc
     flexarm = VENV / 'bin' / 'flexarm'
