@@ -37,7 +37,7 @@ SC = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
 def _launch(tmp: Path, mode: str, duration: float, launch: str) -> dict:
     """Run the graph; ``launch`` is processes | single-dds | single (intra-process)."""
     out = tmp / f'{mode}_{launch}.npz'
-    nodes = [{'exec': n, 'params': {'scenario': SC}} for n in
+    nodes = [{'exec': n, 'params': {'scenario': SC, 'play_scenario': True}} for n in
              ('strain_torque_estimator', 'payload_estimator', 'trajectory_server',
               'robust_controller')]
     nodes.append({'exec': 'plant_sim', 'shutdown': True,

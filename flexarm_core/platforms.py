@@ -205,6 +205,32 @@ class NonlinearParams:
 
 
 @dataclass(frozen=True)
+class SafetyLimits:
+    """Divergence limits of the plant and the bridge (section ``limits`` of a platform file).
+
+    Attributes
+    ----------
+    motor_angle : float
+        Largest magnitude of the motor angle, link side (rad); default one turn.
+    deflection : float
+        Largest magnitude of the beam deflection theta_m - theta_t, from the gauge as
+        G / c (rad); default 0.5 rad: 2.5 times the design bound of the material limit
+        (3.26), 2.3 times the largest deflection of the shipped manoeuvres (0.22 rad, the
+        robust carbon move).
+    saturation_time : float
+        Longest uninterrupted time the command may stay saturated (s).
+    """
+
+    motor_angle: float = 2.0 * math.pi
+    deflection: float = 0.5
+    saturation_time: float = 0.5
+
+    def __post_init__(self) -> None:
+        for key in ('motor_angle', 'deflection', 'saturation_time'):
+            positive(getattr(self, key), f'limits.{key}')
+
+
+@dataclass(frozen=True)
 class Platform:
     """One rig: actuator, link, payload range, sensors, optional nonlinear parameters."""
 
@@ -214,6 +240,7 @@ class Platform:
     payload: PayloadRange
     sensors: Sensors = field(default_factory=Sensors)
     nonlinear: NonlinearParams | None = None
+    limits: SafetyLimits = field(default_factory=SafetyLimits)
     description: str = ''
     source: str = ''
 
@@ -237,6 +264,7 @@ _SECTIONS = {
                  'strain_noise_std'}, set()),
     'nonlinear': ({'alpha', 'beta', 'xi', 'gamma', 'payload'},
                   {'alpha', 'beta', 'xi', 'gamma'}),
+    'limits': ({'motor_angle', 'deflection', 'saturation_time'}, set()),
 }
 _TOP = {'name', 'description', 'source', 'variant_of'} | set(_SECTIONS)
 
@@ -277,6 +305,7 @@ def platform_from_dict(data: dict[str, Any], source: str | None = None) -> Platf
         link = Link(**{k: float(v) for k, v in lk.items()})
         payload = PayloadRange(**{k: float(v) for k, v in sections['payload'].items()})
         sensors = Sensors(**{k: float(v) for k, v in sections.get('sensors', {}).items()})
+        limits = SafetyLimits(**{k: float(v) for k, v in sections.get('limits', {}).items()})
         nonlinear = None
         if 'nonlinear' in sections:
             nl = {k: float(v) for k, v in sections['nonlinear'].items()}
@@ -287,7 +316,7 @@ def platform_from_dict(data: dict[str, Any], source: str | None = None) -> Platf
     except (TypeError, ValueError) as exc:
         raise ConfigError(str(exc), source) from None
     return Platform(name=str(data['name']), actuator=actuator, link=link, payload=payload,
-                    sensors=sensors, nonlinear=nonlinear,
+                    sensors=sensors, nonlinear=nonlinear, limits=limits,
                     description=str(data.get('description', '')),
                     source=str(data.get('source', '')))
 

@@ -8,6 +8,7 @@ commands and missing ones (watchdog) become 0 V and are counted, the rest is sat
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -75,3 +76,95 @@ class CommandGuard:
         return {'applied': self.applied, 'saturated': self.saturated,
                 'non_finite': self.non_finite, 'watchdog': self.watchdog,
                 'refused_multiple_publishers': self.refused}
+
+
+#: Largest magnitude an input value may have (rad, N m, V, kg, rad/s^k): beyond it a value
+#: is taken for garbage (a misread field, an uninitialised buffer) and held like a NaN.
+INPUT_BOUND = 1e6
+
+
+class HoldLast:
+    """The nodes' rule for bad input values: hold the last good one.
+
+    ``value(name, x)`` returns ``x`` when it is finite and within ``bound``, else the last
+    good value of input ``name`` (counted in ``held[name]``), or None when there has been
+    none yet (the caller skips the sample).  A controller or estimator fed through it never
+    sees a non-finite or absurd value, so its state cannot be poisoned; the sample still
+    completes (lockstep goes on) with the input frozen for that sample.
+    """
+
+    def __init__(self, bound: float = INPUT_BOUND) -> None:
+        self.bound = positive(bound, 'bound')
+        self.last: dict[str, float] = {}
+        self.held: dict[str, int] = {}
+
+    def good(self, x: float) -> bool:
+        """True for a finite value within the bound."""
+        return isinstance(x, (int, float)) and math.isfinite(x) and abs(x) <= self.bound
+
+    def value(self, name: str, x: float) -> float | None:
+        """``x``, or the last good value of ``name`` in its place (None: none yet)."""
+        if self.good(x):
+            self.last[name] = float(x)
+            return float(x)
+        self.held[name] = self.held.get(name, 0) + 1
+        return self.last.get(name)
+
+    def values(self, name: str, xs: list[float]) -> list[float] | None:
+        """The same rule for a vector input (held whole when any element is bad)."""
+        if all(self.good(x) for x in xs):
+            self.last[name] = list(map(float, xs))   # type: ignore[assignment]
+            return list(map(float, xs))
+        self.held[name] = self.held.get(name, 0) + 1
+        return self.last.get(name)                  # type: ignore[return-value]
+
+
+class DivergenceMonitor:
+    """The plant's and the bridge's e-stop: trip on a diverging arm, latch until reset.
+
+    Each sample, :meth:`update` gets the measured motor angle (rad), the beam deflection
+    (rad, theta_m - theta_t, from the gauge as G / c) and whether the command was
+    saturated.  Beyond ``limits.motor_angle`` or ``limits.deflection``, or saturated for
+    longer than ``limits.saturation_time``, it trips: :attr:`tripped` names the limit and
+    the value, and stays set (0 V on the motor) until :meth:`reset`.
+
+    Parameters
+    ----------
+    limits : flexarm_core.platforms.SafetyLimits
+        The bounds (rad, rad, s).
+    dt : float
+        Sample time (s).
+    """
+
+    def __init__(self, limits: Any, dt: float) -> None:
+        self.limits = limits
+        self.dt = positive(dt, 'dt')
+        self.tripped = ''
+        self.trips = 0
+        self._saturated_for = 0.0
+
+    def update(self, theta_m: float, deflection: float, saturated: bool) -> str:
+        """Check one sample; the trip reason ('' while none)."""
+        if self.tripped:
+            return self.tripped
+        lim = self.limits
+        self._saturated_for = self._saturated_for + self.dt if saturated else 0.0
+        reason = ''
+        if not math.isfinite(theta_m) or abs(theta_m) > lim.motor_angle:
+            reason = (f'motor angle {theta_m:.4g} rad beyond the limit '
+                      f'{lim.motor_angle:.4g} rad')
+        elif not math.isfinite(deflection) or abs(deflection) > lim.deflection:
+            reason = (f'beam deflection {deflection:.4g} rad beyond the limit '
+                      f'{lim.deflection:.4g} rad')
+        elif self._saturated_for > lim.saturation_time + 1e-12:
+            reason = (f'command saturated for {self._saturated_for:.4g} s, beyond the limit '
+                      f'{lim.saturation_time:.4g} s')
+        if reason:
+            self.tripped = f'divergence: {reason}: 0 V until ~/reset'
+            self.trips += 1
+        return self.tripped
+
+    def reset(self) -> None:
+        """Clear a trip (the ``~/reset`` service)."""
+        self.tripped = ''
+        self._saturated_for = 0.0

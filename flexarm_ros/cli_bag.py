@@ -241,6 +241,19 @@ def _record(args: argparse.Namespace) -> int:
     return main([sys.argv[0]] + ros_args)
 
 
+def _reindex(args: argparse.Namespace) -> int:
+    from flexarm_ros.bag_reindex import reindex
+    rep = reindex(args.bag)
+    if args.json:
+        print(json.dumps(rep, indent=2))
+    else:
+        cut = ', the last chunk was cut' if rep['truncated'] else ''
+        print(f"{rep['bag']}: {rep['messages']} messages on {len(rep['topics'])} topics "
+              f"rewritten ({rep['storage']}){cut}; the old files kept as "
+              f"{', '.join(rep['kept'])}")
+    return 0
+
+
 def register(sub: Any) -> None:
     """Add ``bag`` and ``analyze`` to the ``flexarm`` parser."""
     p = sub.add_parser('bag', help='record or inspect rosbag2 bags')
@@ -255,6 +268,11 @@ def register(sub: Any) -> None:
     r.add_argument('--namespace', default='/flexarm')
     r.add_argument('topics', nargs='*')
     r.set_defaults(func=_record)
+    x = bs.add_parser('reindex', help='rebuild the metadata and index of a bag whose '
+                      'recorder died (like ros2 bag reindex)')
+    x.add_argument('bag')
+    x.add_argument('--json', action='store_true')
+    x.set_defaults(func=_reindex)
     a = sub.add_parser('analyze', help='metrics and plots of a recorded run')
     a.add_argument('bag')
     a.add_argument('--json', action='store_true')

@@ -136,8 +136,11 @@ def _resolve_type(s: _Session, topic: str, given: str | None, wait: float) -> An
 
 
 def _qos(reliability: str, s: _Session | None = None, topic: str = '') -> Any:
-    """The reader's QoS; transient-local (a latched topic's last message) when every
-    publisher of ``topic`` offers it, as ros2 topic echo adapts to the publishers."""
+    """The reader's QoS, adapted to the publishers as ros2 topic echo does.
+
+    Transient-local (a latched topic's last message) when every publisher of ``topic``
+    offers it.
+    """
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     rel = ReliabilityPolicy.BEST_EFFORT if reliability == 'best_effort' else \
         ReliabilityPolicy.RELIABLE

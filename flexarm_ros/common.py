@@ -238,11 +238,86 @@ class FlexarmNode(Node):
             self.apply(params)
 
 
-def joint_position(msg: Any, joint: str) -> float | None:
-    """Position of ``joint`` in a sensor_msgs/JointState, None if absent."""
-    if joint not in msg.name:
-        return None
-    return float(msg.position[msg.name.index(joint)])
+def read_joint(msg: Any, joint: str, field: str = 'position') -> tuple[float, str]:
+    """Read ``field`` of ``joint`` from a sensor_msgs/JointState.
+
+    Returns ``(value, '')``, or ``(nan, cause)`` for a message that does not carry it
+    readably (the joint missing or named twice, ``name`` and ``field`` of unequal length).
+    """
+    names = msg.name
+    if joint not in names:
+        return math.nan, f'no joint {joint!r}'
+    values = getattr(msg, field)
+    if len(values) != len(names):
+        return math.nan, f'{len(names)} names but {len(values)} {field} values'
+    if names.count(joint) > 1:
+        return math.nan, f'joint {joint!r} named twice'
+    return float(values[names.index(joint)]), ''
+
+
+class InputMonitor:
+    """What a node does with bad input: hold, count, log throttled, report.
+
+    Every value a node takes from a message goes through :meth:`take`: an unreadable field
+    (``cause``) or a non-finite or absurd value (beyond
+    :data:`flexarm_core.safety.INPUT_BOUND`) is counted per topic and cause, logged at
+    most once a second, and replaced by the input's last good value
+    (:class:`flexarm_core.safety.HoldLast`); None when there is none yet (the sample is
+    skipped, and counted too).  ``/diagnostics`` (``<node>: inputs``) says WARN while bad
+    input came in the last 2 s, OK otherwise, the counts in its values.
+    """
+
+    def __init__(self, node: Node) -> None:
+        from flexarm_core.safety import HoldLast
+        self.node = node
+        self.hold = HoldLast()
+        self.counts: dict[str, int] = {}
+        self._last_bad = -math.inf
+        self.diag = Diagnostics(node, 'inputs', node.get_name())
+        steady_timer(node, 1.0, self.report)
+
+    def take(self, topic: str, name: str, x: float, cause: str = '') -> float | None:
+        """The value to use for input ``name`` (from ``topic``), None to skip the sample."""
+        if not cause and self.hold.good(x):
+            return self.hold.value(name, x)
+        self.bad(topic, cause or 'non-finite or out-of-range value')
+        held = self.hold.value(name, math.nan)
+        if held is None:
+            self.bad(topic, 'skipped: no good value to hold yet')
+        return held
+
+    def take_all(self, topic: str, name: str, xs: list[float],
+                 cause: str = '') -> list[float] | None:
+        """:meth:`take` for a vector input (held whole)."""
+        if not cause and all(self.hold.good(x) for x in xs):
+            return self.hold.values(name, xs)
+        self.bad(topic, cause or 'non-finite or out-of-range value')
+        held = self.hold.values(name, [math.nan])
+        if held is None:
+            self.bad(topic, 'skipped: no good value to hold yet')
+        return held
+
+    def bad(self, topic: str, cause: str) -> None:
+        """Count one bad message (or field) of ``topic``."""
+        key = f'{topic}: {cause}'
+        self.counts[key] = self.counts.get(key, 0) + 1
+        self._last_bad = time.monotonic()
+        self.node.get_logger().warn(f'bad input on {topic}: {cause} (held or dropped, '
+                                    f'{self.counts[key]} so far)', throttle_duration_sec=1.0)
+        self.report()
+
+    def report(self) -> None:
+        """Publish the input state (on change, and once a second)."""
+        recent = time.monotonic() - self._last_bad < 2.0
+        self.diag.update('warn' if recent else 'ok',
+                         'bad input held or dropped' if recent else '',
+                         lambda: {**self.counts,
+                                  **{f'held {k}': v for k, v in self.hold.held.items()}})
+
+    @property
+    def total(self) -> int:
+        """Bad messages (and fields) so far."""
+        return sum(self.counts.values())
 
 
 class StampJoin:
@@ -277,8 +352,8 @@ class StampJoin:
         slot = self._pending.setdefault(key, {})
         slot[name] = value
         if len(slot) < len(self.names):
-            if len(self._pending) > 200:          # a sample that never completed
-                self._pending.pop(min(self._pending))
+            if len(self._pending) > 200:          # a sample that never completed: the
+                self._pending.pop(next(iter(self._pending)))     # oldest arrival goes
             return None
         for old in [k for k in self._pending if k <= key]:
             del self._pending[old]
@@ -361,3 +436,46 @@ class Diagnostics:
         self.pub.publish(arr)
         self._last, self._next = key, now + self.period
         return True
+
+
+class EStop:
+    """The divergence e-stop of a node that drives the motor (plant_sim, hardware_bridge).
+
+    Declares ``limit_motor_angle`` (rad), ``limit_deflection`` (rad) and
+    ``limit_saturation_time`` (s), defaulting to the platform's ``limits``, changeable live,
+    and the ``~/reset`` service (std_srvs/Trigger) that clears a trip; owns the core
+    :class:`flexarm_core.safety.DivergenceMonitor`.
+    """
+
+    KEYS = {'limit_motor_angle': 'motor_angle', 'limit_deflection': 'deflection',
+            'limit_saturation_time': 'saturation_time'}
+
+    def __init__(self, node: Node, limits: Any, dt: float) -> None:
+        from dataclasses import replace
+        from std_srvs.srv import Trigger
+        from flexarm_core.safety import DivergenceMonitor
+        self.node = node
+        text = {'limit_motor_angle': 'trip (0 V, latched) beyond this motor angle (rad)',
+                'limit_deflection': 'trip beyond this beam deflection, gauge G/c (rad)',
+                'limit_saturation_time': 'trip when saturated longer than this (s)'}
+        values = {key: declare_value(node, key, float(getattr(limits, field)), text[key],
+                                     1e-6, 1e6) for key, field in self.KEYS.items()}
+        self.monitor = DivergenceMonitor(
+            replace(limits, **{self.KEYS[k]: v for k, v in values.items()}), dt)
+        node.create_service(Trigger, '~/reset', self._on_reset)
+
+    def apply(self, params: list[Any]) -> None:
+        """Take new limits from an accepted parameter change."""
+        from dataclasses import replace
+        new = {self.KEYS[p.name]: float(p.value) for p in params if p.name in self.KEYS}
+        if new:
+            self.monitor.limits = replace(self.monitor.limits, **new)
+
+    def _on_reset(self, _req: Any, resp: Any) -> Any:
+        was = self.monitor.tripped
+        self.monitor.reset()
+        resp.success = True
+        resp.message = f'cleared: {was}' if was else 'no trip to clear'
+        if was:
+            self.node.get_logger().warn(f'divergence trip cleared by ~/reset ({was})')
+        return resp

@@ -50,7 +50,7 @@ def _part(out: Path, name: str, scenario: Path, controller: str, realtime: bool,
     procs = [start('recorder', f'bag_path:={bag}', sc)]
     time.sleep(1.0)
     procs += [start('strain_torque_estimator', sc), start('payload_estimator', sc),
-              start('trajectory_server', sc), start(controller, sc)]
+              start('trajectory_server', sc, 'play_scenario:=true'), start(controller, sc)]
     plant = start('plant_sim', sc, f'mode:={"realtime" if realtime else "lockstep"}',
                   'wait_for_subscribers:=4', 'wait_for_command_subscribers:=2',
                   f'record_path:={out / (name + ".npz")}')

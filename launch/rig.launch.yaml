@@ -11,6 +11,7 @@ launch:
 - arg: {name: scenario, default: $(find-pkg-share flexarm_ros)/config/scenarios/adaptive_carbon.yaml}
 - arg: {name: namespace, default: /flexarm}
 - arg: {name: use_sim_time, default: 'true'}
+- arg: {name: play_scenario, default: 'false', description: "true: play the scenario's reference (lockstep runs); false: hold until a goal"}
 - node:
     pkg: flexarm_ros
     exec: strain_torque_estimator
@@ -31,6 +32,7 @@ launch:
     namespace: $(var namespace)
     param:
     - {name: scenario, value: $(var scenario)}
+    - {name: play_scenario, value: $(var play_scenario)}
     - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: flexarm_ros

@@ -16,6 +16,7 @@ launch:
 - arg: {name: duration, default: '0.0', description: 'run length (s); 0 = until stopped'}
 - arg: {name: record_path, default: '', description: npz record of the run ('' = none)}
 - arg: {name: use_sim_time, default: 'true'}
+- arg: {name: play_scenario, default: 'false', description: "true: play the scenario's reference (lockstep runs); false: hold until a goal"}
 - node:
     pkg: flexarm_ros
     exec: strain_torque_estimator
@@ -36,6 +37,7 @@ launch:
     namespace: $(var namespace)
     param:
     - {name: scenario, value: $(var scenario)}
+    - {name: play_scenario, value: $(var play_scenario)}
     - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: flexarm_ros

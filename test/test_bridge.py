@@ -131,14 +131,15 @@ def test_the_graph_drives_the_emulated_rig_through_the_bridge(env, probe, tmp_pa
         if link == 'tcp-one-process':      # the bridge and the graph in one process
             desc = tmp_path / 'graph.launch.yaml'
             desc.write_text(launch_text([
-                *({'exec': n, 'params': {'scenario': LOOP}} for n in nodes),
+                *({'exec': n, 'params': {'scenario': LOOP, 'play_scenario': True}}
+                  for n in nodes),
                 {'exec': 'hardware_bridge', 'params': {'scenario': LOOP, 'port': port}}]))
             bridge = subprocess.Popen([sys.executable, '-m', 'flexarm_ros.cli', 'launch',
                                        str(desc), '--single-process'], env=env,
                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         else:
             for node in nodes:
-                procs.append(start_node(env, node, [sc]))
+                procs.append(start_node(env, node, [sc, 'play_scenario:=true']))
             bridge = start_node(env, 'hardware_bridge', [sc, f'port:={port}'])
         procs.append(bridge)
         # the loop closes (the controller's commands reach the rig) ...
@@ -214,7 +215,7 @@ def test_two_controllers_on_the_bridge_get_0_v_sent(env, probe, tmp_path):
         sc = f'scenario:={LOOP}'
         for node in ('strain_torque_estimator', 'trajectory_server', 'adaptive_controller',
                      'pid_controller'):
-            procs.append(start_node(env, node, [sc]))
+            procs.append(start_node(env, node, [sc, 'play_scenario:=true']))
         bridge = start_node(env, 'hardware_bridge', [sc, f'port:={port}'])
         procs.append(bridge)
         # the bridge names both publishers on /diagnostics ...

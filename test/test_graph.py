@@ -77,7 +77,7 @@ def _lockstep_run(graph, out, controller='robust_controller', scenario=SCENARIO,
                   extra=(), timeout=120):
     graph.start('strain_torque_estimator', f'scenario:={scenario}')
     graph.start('payload_estimator', f'scenario:={scenario}')
-    graph.start('trajectory_server', f'scenario:={scenario}')
+    graph.start('trajectory_server', f'scenario:={scenario}', 'play_scenario:=true')
     graph.start(controller, f'scenario:={scenario}')
     # joint_states: payload estimator and controller (the strain estimator subscribes it
     # only for a listener of its tip estimate)
@@ -120,7 +120,7 @@ def test_lockstep_graph_with_the_wave_controller_reproduces_simulate(graph, tmp_
 def test_lockstep_graph_with_the_adaptive_controller_reproduces_simulate(graph, tmp_path):
     sc = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')
     graph.start('strain_torque_estimator', f'scenario:={sc}')
-    graph.start('trajectory_server', f'scenario:={sc}')
+    graph.start('trajectory_server', f'scenario:={sc}', 'play_scenario:=true')
     graph.start('adaptive_controller', f'scenario:={sc}', 'estimator_source:=internal')
     out = tmp_path / 'ad.npz'
     plant = graph.start('plant_sim', f'scenario:={sc}', f'record_path:={out}',
@@ -141,7 +141,7 @@ def _realtime_robust_loop(graph, probe, applied, out):
     until stopped, watchdog 0.05 s), once 0.5 s of samples were driven by the controller.
     """
     graph.start('strain_torque_estimator', f'scenario:={SCENARIO}')
-    graph.start('trajectory_server', f'scenario:={SCENARIO}')
+    graph.start('trajectory_server', f'scenario:={SCENARIO}', 'play_scenario:=true')
     ctrl = graph.start('robust_controller', f'scenario:={SCENARIO}')
     plant = graph.start('plant_sim', f'scenario:={SCENARIO}', f'record_path:={out}',
                         'mode:=realtime', 'duration:=90.0', 'watchdog_timeout:=0.05')
@@ -214,7 +214,7 @@ def test_a_mu_change_is_used_from_the_next_samples_of_a_running_loop(
     status = probe.collect(String, 'robust_controller/status', LATCHED)
     for node in ('strain_torque_estimator', 'payload_estimator', 'trajectory_server',
                  'robust_controller'):
-        graph.start(node, f'scenario:={SCENARIO}')
+        graph.start(node, f'scenario:={SCENARIO}', 'play_scenario:=true')
     plant = graph.start('plant_sim', f'scenario:={SCENARIO}', f'record_path:={out}',
                         'wait_for_subscribers:=2', 'duration:=30.0')       # lockstep
     assert probe.spin_until(lambda: len(applied) >= 600, 120, [plant])
@@ -299,7 +299,7 @@ def test_payload_change_mid_run_is_estimated_again_and_the_gains_follow(graph, p
     reset = probe.node.create_client(Trigger, 'payload_estimator/reset')
     graph.start('strain_torque_estimator', f'scenario:={sc}')
     graph.start('payload_estimator', f'scenario:={sc}')
-    graph.start('trajectory_server', f'scenario:={sc}')
+    graph.start('trajectory_server', f'scenario:={sc}', 'play_scenario:=true')
     graph.start('adaptive_controller', f'scenario:={sc}')
     plant = graph.start('plant_sim', f'scenario:={sc}', 'mode:=realtime', 'duration:=90.0',
                         'wait_for_subscribers:=2', 'watchdog_timeout:=0.1')

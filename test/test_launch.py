@@ -71,7 +71,7 @@ def test_the_sim_launch_file_runs_the_lockstep_graph_on_sim_time_and_reproduces_
     from flexarm_ros.domains import localhost_env
     out = tmp_path / 'run.npz'
     run = subprocess.run(_launch_cmd('flexarm_ros', 'sim.launch.yaml', 'mode:=lockstep',
-                                     'duration:=3.0', f'record_path:={out}',
+                                     'duration:=3.0', f'record_path:={out}', 'play_scenario:=true',
                                      f'scenario:={SCENARIO}'),
                          env=localhost_env(ros_domain), capture_output=True, text=True,
                          timeout=300)

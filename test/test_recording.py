@@ -56,8 +56,9 @@ def _recorded_run(env, bag, storage='mcap', stop_recorder=None, plant_extra=(), 
     sc = f'scenario:={SCENARIO}'
     procs = [_start(env, 'recorder', f'bag_path:={bag}', f'storage:={storage}', sc)]
     time.sleep(1.0)
-    procs += [_start(env, n, sc) for n in ('strain_torque_estimator', 'payload_estimator',
-                                           'trajectory_server', 'robust_controller')]
+    procs += [_start(env, n, sc, 'play_scenario:=true')
+              for n in ('strain_torque_estimator', 'payload_estimator', 'trajectory_server',
+                        'robust_controller')]
     plant = _start(env, 'plant_sim', sc, f'wait_for_subscribers:={subscribers}',
                    'wait_for_command_subscribers:=2', f'record_path:={bag}.npz', *plant_extra)
     try:
@@ -108,7 +109,7 @@ def test_a_single_process_graph_reproduces_simulate_and_reaches_an_outside_recor
     # through DDS), a recorder in another process: it gets every message of the run
     bag = tmp_path / 'bag'
     sc = {'scenario': SCENARIO}
-    nodes = [{'exec': n, 'params': sc} for n in
+    nodes = [{'exec': n, 'params': {**sc, 'play_scenario': True}} for n in
              ('strain_torque_estimator', 'payload_estimator', 'trajectory_server',
               'robust_controller')]
     nodes.append({'exec': 'plant_sim', 'shutdown': True, 'params': {

@@ -105,7 +105,7 @@ def test_the_installed_executables_run_the_lockstep_graph_and_reproduce_simulate
             if node == 'plant_sim':
                 args += ['-p', f'record_path:={out}', '-p', 'wait_for_subscribers:=2']
             else:
-                args += ['-p', 'use_sim_time:=true']
+                args += ['-p', 'use_sim_time:=true', '-p', 'play_scenario:=true']
             procs.append(subprocess.Popen([str(lib / node), *args], env=env, cwd=tmp_path,
                                           stdout=subprocess.DEVNULL,
                                           stderr=subprocess.DEVNULL))
@@ -133,7 +133,8 @@ def test_the_installed_launcher_starts_the_installed_executables(workspace, tmp_
     lib = workspace / 'install' / 'flexarm_ros' / 'lib' / 'flexarm_ros'
     out = tmp_path / 'run.npz'
     run = subprocess.run([str(lib / 'flexarm'), 'launch', 'flexarm_ros', 'sim.launch.yaml',
-                          'mode:=lockstep', 'duration:=0.5', f'record_path:={out}'],
+                          'mode:=lockstep', 'duration:=0.5', f'record_path:={out}',
+                          'play_scenario:=true'],
                          env=env, cwd=tmp_path, capture_output=True, text=True, timeout=240)
     assert run.returncode == 0, run.stderr[-3000:]
     assert len(np.load(out)['t']) == 251

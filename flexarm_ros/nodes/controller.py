@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 from typing import Any
 
 from geometry_msgs.msg import WrenchStamped
@@ -25,9 +26,13 @@ from flexarm_core.control.base import Measurement
 from flexarm_core.errors import FlexarmError
 from flexarm_core.scenario import ControllerContext, load_scenario
 from flexarm_ros import intra
-from flexarm_ros.common import (declare_value, FlexarmNode, joint_position, LATCHED, SAMPLES_IN,
+from flexarm_ros.common import (declare_value, FlexarmNode, InputMonitor, LATCHED, read_joint,
+                                SAMPLES_IN,
                                 SAMPLES_OUT, spin_node, stamp_ns, StampJoin, steady_timer)
 from flexarm_ros.nodes.trajectory_server import derivatives_from_message
+
+MAX_PAYLOAD = 100.0
+"""kg: a payload estimate beyond it is refused (counted); the gains keep the last one."""
 
 DEFAULTS = {
     'open_loop': {'type': 'open_loop', 'a': 0.00888, 'inversion': 'system',
@@ -88,6 +93,7 @@ class ControllerNode(FlexarmNode):
         if kind == 'adaptive' and self.estimator_source != 'internal':
             self.create_subscription(Float64, 'payload', self._on_payload, LATCHED)
         self.join = StampJoin(('m', 'g', 'r'))
+        self.inputs_bad = InputMonitor(self)
         self._answer: Float64 | None = None   # the command sent for join.last
         self.samples = 0
 
@@ -144,20 +150,28 @@ class ControllerNode(FlexarmNode):
         self.pub_status.publish(st)
 
     def _on_payload(self, msg: Float64) -> None:
-        self.payload = float(msg.data)
+        p = float(msg.data)
+        if not (math.isfinite(p) and 0.0 < p <= MAX_PAYLOAD):
+            self.inputs_bad.bad('payload', f'payload {p} kg outside (0, {MAX_PAYLOAD:g}]')
+            return
+        self.payload = p
         self.ctrl.set_payload(self.payload)
         self._publish_status()
 
     def _on_js(self, msg: JointState) -> None:
-        m = joint_position(msg, 'motor')
+        m = self.inputs_bad.take('joint_states', 'm', *read_joint(msg, 'motor'))
         if m is not None:
             self._try(stamp_ns(msg.header.stamp), 'm', m)
 
     def _on_g(self, msg: WrenchStamped) -> None:
-        self._try(stamp_ns(msg.header.stamp), 'g', float(msg.wrench.torque.z))
+        g = self.inputs_bad.take('coupling_torque', 'g', float(msg.wrench.torque.z))
+        if g is not None:
+            self._try(stamp_ns(msg.header.stamp), 'g', g)
 
     def _on_ref(self, msg: JointState) -> None:
-        self._try(stamp_ns(msg.header.stamp), 'r', derivatives_from_message(msg))
+        r = self.inputs_bad.take_all('reference', 'r', *derivatives_from_message(msg))
+        if r is not None:
+            self._try(stamp_ns(msg.header.stamp), 'r', r)
 
     def _try(self, key: int, name: str, value: Any) -> None:
         if self.join.repeated(key):
@@ -172,6 +186,13 @@ class ControllerNode(FlexarmNode):
                            g_coup=np.array([sample['g']]))
         out = Float64()
         out.data = float(self.ctrl.command(meas, np.asarray(sample['r']))[0])
+        if not math.isfinite(out.data):
+            # finite inputs gave a non-finite command (an overflowing loop): start the
+            # controller afresh rather than keep a poisoned state, and send 0 V
+            self.inputs_bad.bad('motor_command', 'non-finite command computed: controller '
+                                'state reset, 0 V sent')
+            self.ctrl.reset(1)
+            out.data = 0.0
         self.pub.publish(out)
         self._answer = out
         self.samples += 1

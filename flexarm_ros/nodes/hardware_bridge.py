@@ -27,7 +27,7 @@ from flexarm_core.errors import ConfigError
 from flexarm_core.rig import encode_command, FrameDecoder, MICROVOLT, Sample, SeqTracker
 from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
-from flexarm_ros.common import (CommandPublisherCheck, declare_value, Diagnostics,
+from flexarm_ros.common import (CommandPublisherCheck, declare_value, Diagnostics, EStop,
                                 FlexarmNode, SAMPLES_IN, SAMPLES_OUT, set_stamp, spin_node,
                                 steady_timer, to_stamp)
 
@@ -74,6 +74,11 @@ class HardwareBridge(FlexarmNode):
                                    read_only=True)
         self.timeout = declare_value(self, 'watchdog_timeout', 0.05,
                                      'wall time without a command before 0 V (s)', 1e-3, 60.0)
+        self.estop = EStop(self, plat.limits, self.dt)
+        cal = sc.sensors().calibration
+        self._gain, self._offset = float(cal.gain), float(cal.offset)
+        self._stiffness = float(plat.link.stiffness)
+        self._saturated = False          # the last command was beyond v_max
         self.declared()
         self.guard = CommandGuard(self.v_max)
         self.decoder = FrameDecoder()
@@ -108,6 +113,7 @@ class HardwareBridge(FlexarmNode):
         for p in params:
             if p.name == 'watchdog_timeout':
                 self.timeout = float(p.value)
+        self.estop.apply(params)
 
     # --- rig -> topics ----------------------------------------------------------------
     def _read_loop(self) -> None:
@@ -132,6 +138,12 @@ class HardwareBridge(FlexarmNode):
         t = s.seq * self.dt
         with self.lock:
             self.seq = s.seq
+        was = self.estop.monitor.tripped
+        deflection = (s.gauge_uv * MICROVOLT - self._offset) / self._gain / self._stiffness
+        if self.estop.monitor.update(s.encoder * self.resolution, deflection,
+                                     self._saturated) and not was:
+            self.get_logger().error(self.estop.monitor.tripped)
+            self._send(0.0)
         self.samples += 1
         if self.seqs.update(s.seq):
             self.get_logger().warn(f'{self.seqs.lost} rig samples lost so far',
@@ -166,7 +178,8 @@ class HardwareBridge(FlexarmNode):
 
     def _on_cmd(self, msg: Float64) -> None:
         self.last_cmd_wall = time.monotonic()
-        if self._pub_check.refused():
+        self._saturated = abs(msg.data) > self.v_max       # NaN: False (refused anyway)
+        if self.estop.monitor.tripped or self._pub_check.refused():
             self._send(0.0)
             return
         self._send(self.guard.apply(float(msg.data)))
@@ -181,7 +194,9 @@ class HardwareBridge(FlexarmNode):
     def _diagnose(self) -> None:
         g = self.guard
         lost = self.seqs.lost - self._lost_reported
-        if self.link_fault:
+        if self.estop.monitor.tripped:
+            level, message = 'error', self.estop.monitor.tripped
+        elif self.link_fault:
             level, message = 'error', self.link_fault
         elif g.fault:
             level, message = g.level, g.fault
@@ -193,7 +208,8 @@ class HardwareBridge(FlexarmNode):
         def values() -> dict[str, Any]:
             return {**g.counters(), **self.decoder.counters(), 'samples': self.samples,
                     'samples_lost': self.seqs.lost,
-                    'samples_out_of_order': self.seqs.out_of_order}
+                    'samples_out_of_order': self.seqs.out_of_order,
+                    'divergence_trips': self.estop.monitor.trips}
         if self.diag.update(level, message, values):
             self._lost_reported = self.seqs.lost
 

@@ -21,7 +21,8 @@ from flexarm_core.errors import FlexarmError
 from flexarm_core.estimation import estimator_from_config
 from flexarm_core.scenario import load_scenario
 from flexarm_ros import intra
-from flexarm_ros.common import (declare_value, FlexarmNode, joint_position, LATCHED, SAMPLES_IN,
+from flexarm_ros.common import (declare_value, FlexarmNode, InputMonitor, LATCHED, read_joint,
+                                SAMPLES_IN,
                                 SAMPLES_OUT, spin_node, stamp_ns, StampJoin)
 
 
@@ -54,6 +55,7 @@ class PayloadEstimatorNode(FlexarmNode):
         intra.subscription(self, WrenchStamped, 'coupling_torque', self._on_g, rel)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.join = StampJoin(('m', 'g'))
+        self.inputs_bad = InputMonitor(self)
         self._published = False
 
     def _build(self, cfg: dict[str, Any]) -> Any:
@@ -86,12 +88,14 @@ class PayloadEstimatorNode(FlexarmNode):
         return resp
 
     def _on_js(self, msg: JointState) -> None:
-        m = joint_position(msg, 'motor')
+        m = self.inputs_bad.take('joint_states', 'm', *read_joint(msg, 'motor'))
         if m is not None:
             self._try(stamp_ns(msg.header.stamp), 'm', m)
 
     def _on_g(self, msg: WrenchStamped) -> None:
-        self._try(stamp_ns(msg.header.stamp), 'g', float(msg.wrench.torque.z))
+        g = self.inputs_bad.take('coupling_torque', 'g', float(msg.wrench.torque.z))
+        if g is not None:
+            self._try(stamp_ns(msg.header.stamp), 'g', g)
 
     def _try(self, key: int, name: str, value: float) -> None:
         sample = self.join.add(name, key, value)   # a repeated sample is counted once

@@ -30,7 +30,7 @@ from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
 from flexarm_core.simulation import BatchPlant
 from flexarm_ros import intra
-from flexarm_ros.common import (CommandPublisherCheck, declare_value, Diagnostics,
+from flexarm_ros.common import (CommandPublisherCheck, declare_value, Diagnostics, EStop,
                                 FlexarmNode, SAMPLES_IN, SAMPLES_OUT, set_stamp, spin_node,
                                 to_stamp)
 
@@ -73,6 +73,7 @@ class PlantSim(FlexarmNode):
                                     'the other nodes to discover each other (s)', 0.0, 60.0,
                                     read_only=True)
         self._build()
+        self.estop = EStop(self, self.scenario.platform.limits, self.dt)
         self.declared()
         rel = SAMPLES_IN
         self.pub_js = intra.publisher(self, JointState, 'joint_states', SAMPLES_OUT)
@@ -126,6 +127,7 @@ class PlantSim(FlexarmNode):
                 self.batch_plant = BatchPlant([self.plant], 1, self.dt)
             elif p.name == 'watchdog_timeout':
                 self.timeout = float(p.value)
+        self.estop.apply(params)
 
     def _on_cmd(self, msg: Float64) -> None:
         self._cmd = float(msg.data)
@@ -183,7 +185,11 @@ class PlantSim(FlexarmNode):
 
     def advance(self, command: float | None) -> float:
         """Apply the guarded command over one sample; returns the applied voltage."""
-        if self._pub_check.refused():
+        y = self._y[0]
+        saturated = command is not None and abs(command) > self.guard.v_max
+        if self.estop.monitor.update(float(y[0]), float(y[0] - y[1]), saturated):
+            v = 0.0                   # tripped: 0 V until ~/reset
+        elif self._pub_check.refused():
             v = 0.0
         else:
             v = self.guard.apply(command)
@@ -204,11 +210,12 @@ class PlantSim(FlexarmNode):
 
     def diagnose(self, force: bool = False) -> None:
         """The safety state on /diagnostics: on change, and once a second."""
-        g = self.guard
+        g, trip = self.guard, self.estop.monitor.tripped
 
         def values() -> dict[str, Any]:
-            return {**g.counters(), 'overruns': self.overruns, 'sample': self.k}
-        self.diag.update(g.level, g.fault, values, force)
+            return {**g.counters(), 'overruns': self.overruns, 'sample': self.k,
+                    'divergence_trips': self.estop.monitor.trips}
+        self.diag.update('error' if trip else g.level, trip or g.fault, values, force)
 
     def start_conditions(self) -> list[str]:
         """What the start still waits for (empty: go)."""
@@ -233,6 +240,7 @@ class PlantSim(FlexarmNode):
             np.savez(self.record, **{k: np.asarray(v) for k, v in self.log.items()},
                      **{f'guard_{k}': v for k, v in self.guard.counters().items()},
                      start_retries=self.retries, overruns=self.overruns,
+                     divergence_trips=self.estop.monitor.trips,
                      command_wall=np.asarray(self._arrivals))
 
 

@@ -105,6 +105,11 @@ class Recorder(FlexarmNode):
 
     def _report(self) -> None:
         if self.counts != self._reported:
+            # sqlite3: commit what is written (rosbags commits only at close), so a killed
+            # recorder loses at most this half second; MCAP closes its own chunks (1 MiB)
+            conn = getattr(getattr(self.writer, 'storage', None), 'conn', None)
+            if conn is not None:
+                conn.commit()
             self._reported = dict(self.counts)
             self.pub_status.publish(String(data=json.dumps(self._reported)))
 

@@ -24,7 +24,7 @@ from flexarm_core.estimation import tip_estimate
 from flexarm_core.scenario import load_scenario
 from flexarm_core.sensors import StrainCalibration
 from flexarm_ros import intra
-from flexarm_ros.common import (declare_value, FlexarmNode, joint_position, SAMPLES_IN,
+from flexarm_ros.common import (declare_value, FlexarmNode, InputMonitor, read_joint, SAMPLES_IN,
                                 SAMPLES_OUT, spin_node, stamp_ns, StampJoin, steady_timer)
 
 
@@ -61,6 +61,7 @@ class StrainTorqueEstimator(FlexarmNode):
         self.create_service(Trigger, '~/tare', self._on_tare)
         self._raw: deque[float] = deque(maxlen=self.tare_n)
         self.join = StampJoin(('m', 'g'))
+        self.inputs_bad = InputMonitor(self)
         self._last: tuple[int, Any] | None = None     # (stamp, coupling_torque sent)
 
     def _check_tip_listeners(self) -> None:
@@ -108,10 +109,12 @@ class StrainTorqueEstimator(FlexarmNode):
 
     def _on_raw(self, msg: WrenchStamped) -> None:
         key = stamp_ns(msg.header.stamp)
+        raw = self.inputs_bad.take('strain_gauge/raw', 'raw', float(msg.wrench.torque.z))
         if self._last is not None and key == self._last[0]:
             self.pub_g.publish(self._last[1])  # the plant repeated a sample: same answer
             return
-        raw = float(msg.wrench.torque.z)
+        if raw is None:
+            return
         self._raw.append(raw)
         g = float(self.cal.torque(raw))
         if self.lowpass > 0:
@@ -127,7 +130,7 @@ class StrainTorqueEstimator(FlexarmNode):
         self._tip(key, 'g', g, msg.header)
 
     def _on_js(self, msg: JointState) -> None:
-        m = joint_position(msg, 'motor')
+        m = self.inputs_bad.take('joint_states', 'm', *read_joint(msg, 'motor'))
         if m is not None:
             self._tip(stamp_ns(msg.header.stamp), 'm', m, msg.header)
 

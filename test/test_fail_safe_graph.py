@@ -1,0 +1,222 @@
+"""Fail safe on the running graph: real node processes over DDS on a reserved domain."""
+
+import math
+from pathlib import Path
+import signal
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from flexarm_ros.processes import start_node, stop_all  # noqa: E402
+from rosprobe import isolated_env, Probe  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
+
+
+@pytest.fixture()
+def env(monkeypatch, ros_domain):
+    return isolated_env(monkeypatch, ros_domain)
+
+
+@pytest.fixture()
+def probe(env):
+    p = Probe()
+    yield p
+    p.close()
+
+
+@pytest.fixture()
+def procs():
+    running = []
+    yield running
+    stop_all(running, timeout=15)
+
+
+def _statuses(diags, name):
+    return [(st.level, st.message) for arr in diags for st in arr.status if st.name == name]
+
+
+def test_an_unstable_loop_trips_the_plant_to_0_v_latched_until_reset(env, probe, procs,
+                                                                     tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from std_srvs.srv import Trigger
+    out = tmp_path / 'trip.npz'
+    diags = probe.collect(DiagnosticArray, '/diagnostics', field=None)
+    sc = f'scenario:={SCENARIO}'
+    for node in ('strain_torque_estimator', 'payload_estimator', 'trajectory_server'):
+        procs.append(start_node(env, node, [sc, 'play_scenario:=true']))
+    # the chapter 4 PD on the tip with the wrong gain: kp = +3 diverges (tested offline)
+    procs.append(start_node(env, 'pid_controller', [sc, 'kp:=3.0']))
+    plant = start_node(env, 'plant_sim', [sc, f'record_path:={out}', 'wait_for_subscribers:=2',
+                                          'duration:=0.0'])
+    procs.append(plant)
+
+    def tripped():
+        return any(lv == DiagnosticStatus.ERROR and 'divergence' in msg
+                   for lv, msg in _statuses(diags, 'plant_sim: motor command'))
+    assert probe.spin_until(tripped, 120, [plant])
+    # latched: still ERROR 1.5 s later, the plant applying 0 V all that time
+    n = len(diags)
+    probe.spin_until(lambda: False, 1.5)
+    later = _statuses(diags[n:], 'plant_sim: motor command')
+    assert later and all(lv == DiagnosticStatus.ERROR for lv, _ in later)
+    cli = probe.node.create_client(Trigger, 'plant_sim/reset')
+    assert cli.wait_for_service(timeout_sec=20)
+    fut = cli.call_async(Trigger.Request())
+    assert probe.spin_until(fut.done, 20)
+    assert fut.result().success and fut.result().message.startswith('cleared: divergence')
+    plant.send_signal(signal.SIGINT)
+    plant.wait(30)
+    rec = np.load(out)
+    cmd = rec['command']
+    # the sample of the trip, from the first ERROR report (its values carry the sample
+    # count after the tripped one): from it on 0 V for as long as the trip was held
+    first = next(st for arr in diags for st in arr.status
+                 if st.name == 'plant_sim: motor command' and 'divergence' in st.message)
+    k = int(dict((kv.key, kv.value) for kv in first.values)['sample']) - 1
+    assert np.count_nonzero(cmd[:k]) > 10              # it was driving the arm ...
+    assert np.all(cmd[k:k + 300] == 0.0)                # ... then 0 V, latched
+    assert int(rec['divergence_trips']) >= 1
+    assert np.all(np.isfinite(rec['theta_m']))
+
+
+def test_bad_messages_on_a_running_graph_are_held_counted_and_nothing_dies(env, probe, procs):
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from geometry_msgs.msg import WrenchStamped
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    diags = probe.collect(DiagnosticArray, '/diagnostics', field=None)
+    applied = probe.collect(Float64, 'motor_command/applied')
+    sc = f'scenario:={SCENARIO}'
+    for node in ('strain_torque_estimator', 'payload_estimator', 'trajectory_server',
+                 'robust_controller'):
+        procs.append(start_node(env, node, [sc, 'play_scenario:=true']))
+    plant = start_node(env, 'plant_sim', [sc, 'mode:=realtime', 'duration:=0.0',
+                                          'wait_for_subscribers:=2'])
+    procs.append(plant)
+    assert probe.spin_until(lambda: len(applied) >= 500, 90, [plant])
+    js = probe.node.create_publisher(JointState, 'joint_states', 10)
+    raw = probe.node.create_publisher(WrenchStamped, 'strain_gauge/raw', 10)
+    ref = probe.node.create_publisher(JointState, 'reference', 10)
+    assert probe.spin_until(lambda: js.get_subscription_count() >= 3 and
+                            raw.get_subscription_count() >= 1, 30)
+    bad = [JointState(name=['motor'], position=[]),
+           JointState(name=['motor', 'x'], position=[0.1]),
+           JointState(name=['motor'], position=[math.nan]),
+           JointState(name=['motor'], position=[1e300])]
+    for m in bad:
+        js.publish(m)
+        ref.publish(JointState(name=['motor'], position=[0.0]))      # no joint tip
+    w = WrenchStamped()
+    w.wrench.torque.z = math.nan
+    raw.publish(w)
+    n0 = len(applied)
+    assert probe.spin_until(lambda: len(applied) >= n0 + 500, 60, [plant])
+    for p in procs:
+        assert p.poll() is None, p.args                 # every node still runs
+    assert all(math.isfinite(v) for v in applied)
+    assert any(v != 0.0 for v in applied[n0:])           # and still controls
+    for name in ('robust_controller: inputs', 'strain_torque_estimator: inputs',
+                 'payload_estimator: inputs'):
+        levels = _statuses(diags, name)
+        assert any(lv == DiagnosticStatus.WARN for lv, _ in levels), name
+
+
+def test_a_started_or_restarted_trajectory_server_holds_until_a_goal_without_gaps(
+        env, probe, procs):
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64, String
+    sc = f'scenario:={SCENARIO}'
+    refs = probe.collect(JointState, 'reference', field=None)
+    status = probe.collect(String, 'reference/status')
+    for node in ('strain_torque_estimator', 'payload_estimator', 'robust_controller'):
+        procs.append(start_node(env, node, [sc]))
+    server = start_node(env, 'trajectory_server', [sc])        # play_scenario: false
+    procs.append(server)
+    plant = start_node(env, 'plant_sim', [sc, 'mode:=realtime', 'duration:=0.0',
+                                          'wait_for_subscribers:=2'])
+    procs.append(plant)
+    assert probe.spin_until(lambda: len(refs) >= 1000, 90, [plant, server])
+    # no goal: the reference holds where the arm was (the scenario would move it to 1 rad)
+    assert max(abs(m.position[0]) for m in refs) < 1e-3
+    goal = probe.node.create_publisher(Float64, 'goal', 10)
+    assert probe.spin_until(lambda: goal.get_subscription_count() >= 1, 30)
+    n0 = len(refs)
+    sent = time.monotonic()
+    goal.publish(Float64(data=0.5))
+    assert probe.spin_until(lambda: bool(status), 20)
+    answered = time.monotonic() - sent
+    assert status[-1].startswith('accepted') and answered < 5.0
+    assert probe.spin_until(lambda: len(refs) >= n0 + 1500, 60, [plant, server])
+    during = refs[n0:]
+    k = [round((m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec) / 2e6) for m in during]
+    # never a gap in the reference stream while it planned and moved (stalls of the VM
+    # skip ticks in the plant itself: a gap of the reference is one the clock also has)
+    assert max(np.diff(k)) <= 50
+    assert abs(during[-1].position[0] - 0.5) < 1e-9
+    # a restarted server holds where the arm is: no replay of the scenario, no jump to 0
+    server.send_signal(signal.SIGINT)
+    server.wait(20)
+    procs.remove(server)
+    n1 = len(refs)
+    again = start_node(env, 'trajectory_server', [sc])
+    procs.append(again)
+    assert probe.spin_until(lambda: len(refs) >= n1 + 500, 60, [plant, again])
+    held = [m.position[0] for m in refs[n1:]]
+    assert max(abs(h - 0.5) for h in held) < 0.05          # the encoder angle at restart
+    assert max(held) - min(held) == 0.0                    # and it stays there
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_a_sigkilled_recorder_leaves_a_bag_that_reindex_makes_whole(env, probe, procs,
+                                                                    tmp_path, storage):
+    import json
+    from rosbags.rosbag2 import Reader
+    from std_msgs.msg import String
+    from flexarm_ros.bag_reindex import reindex
+    from flexarm_ros.common import LATCHED
+    bag = tmp_path / 'bag'
+    status = probe.collect(String, 'recorder/status', LATCHED)
+    sc = f'scenario:={SCENARIO}'
+    rec = start_node(env, 'recorder', [f'bag_path:={bag}', f'storage:={storage}', sc])
+    procs.append(rec)
+    for node in ('strain_torque_estimator', 'payload_estimator', 'trajectory_server',
+                 'robust_controller'):
+        procs.append(start_node(env, node, [sc, 'play_scenario:=true']))
+    procs.append(start_node(env, 'plant_sim', [sc, 'mode:=realtime', 'duration:=0.0',
+                                               'wait_for_subscribers:=3',
+                                               'wait_for_command_subscribers:=2']))
+
+    def written():
+        return json.loads(status[-1]).get('/flexarm/joint_states', 0) if status else 0
+    assert probe.spin_until(lambda: written() >= 2500, 120, [rec])      # 5 s of samples
+    at_kill = json.loads(status[-1])
+    rec.kill()
+    rec.wait(10)
+    assert not (bag / 'metadata.yaml').exists()          # what a SIGKILL leaves
+    with pytest.raises(Exception):
+        Reader(bag).open()
+    report = reindex(bag)
+    with Reader(bag) as reader:                           # a complete bag again
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        sizes = {}
+        for conn, _t, raw in reader.messages():
+            sizes.setdefault(conn.topic, []).append(len(raw))
+    assert counts == report['topics']
+    # the loss: what the recorder had reported written but the file did not keep; its
+    # bound is the writer's unflushed part (MCAP: one chunk of 1 MiB of records; sqlite3:
+    # the half second between commits); the status is up to 0.5 s old, so this is at most
+    # the true loss
+    lost = {t: n - counts.get(t, 0) for t, n in at_kill.items()}
+    lost_bytes = sum(max(n, 0) * (np.mean(sizes[t]) + 31) for t, n in lost.items() if t in sizes)
+    seconds = at_kill['/flexarm/joint_states'] / 500.0
+    per_second = sum(n * (np.mean(sizes[t]) + 31) for t, n in at_kill.items()
+                     if t in sizes) / seconds
+    bound = 2 ** 20 + 8192 if storage == 'mcap' else 0.5 * per_second
+    assert lost_bytes <= bound, (lost, lost_bytes, bound)
+    assert counts['/flexarm/joint_states'] >= 0.5 * at_kill['/flexarm/joint_states']
+    assert any(p.name.endswith('.unindexed') for p in bag.iterdir())
