@@ -175,9 +175,12 @@ def _topic_echo(args: argparse.Namespace) -> int:
             if args.field:
                 for part in args.field.split('.'):
                     data = data[part]
-            print(yaml.safe_dump(data, sort_keys=False, default_flow_style=False,
-                                 width=1 << 20).rstrip('\n').removesuffix('\n...'))
-            print('---', flush=True)
+            try:
+                print(yaml.safe_dump(data, sort_keys=False, default_flow_style=False,
+                                     width=1 << 20).rstrip('\n').removesuffix('\n...'))
+                print('---', flush=True)
+            except BrokenPipeError:            # `| head`: the reader has gone
+                stop.append(signal.SIGPIPE)
             count[0] += 1
         s.node.create_subscription(cls, args.topic, cb, _qos(args.qos_reliability, s, args.topic))
         end = time.monotonic() + args.timeout if args.timeout else math.inf
