@@ -96,10 +96,23 @@ def _visible(name: str) -> bool:
 def _node_list(args: argparse.Namespace) -> int:
     s = _Session('flexarm_node_list')
     try:
-        s.spin(args.spin_time)
         own = s.node.get_name()
-        names = sorted({f'{ns.rstrip("/")}/{n}' for n, ns in
-                        s.node.get_node_names_and_namespaces() if n != own})
+
+        def current() -> list[str]:
+            return sorted({f'{ns.rstrip("/")}/{n}' for n, ns in
+                           s.node.get_node_names_and_namespaces() if n != own})
+        # discovery of a busy graph can take longer than the spin time: go on (up to 5 s
+        # more) until the list has stayed the same for a second
+        start = time.monotonic()
+        names, since = current(), start
+        while True:
+            s.spin(0.1)
+            now, latest = time.monotonic(), current()
+            if latest != names:
+                names, since = latest, now
+            if now - start >= args.spin_time and (names and now - since >= 1.0 or
+                                                  now - start >= args.spin_time + 5.0):
+                break
         for n in names:
             print(n)
         return 0

@@ -102,7 +102,9 @@ def test_bad_messages_on_a_running_graph_are_held_counted_and_nothing_dies(env, 
     js = probe.node.create_publisher(JointState, 'joint_states', 10)
     raw = probe.node.create_publisher(WrenchStamped, 'strain_gauge/raw', 10)
     ref = probe.node.create_publisher(JointState, 'reference', 10)
-    assert probe.spin_until(lambda: js.get_subscription_count() >= 3 and
+    # joint_states: controller and payload estimator (the strain estimator takes it only
+    # for a tip listener, the trajectory server only to find its hold)
+    assert probe.spin_until(lambda: js.get_subscription_count() >= 2 and
                             raw.get_subscription_count() >= 1, 30)
     bad = [JointState(name=['motor'], position=[]),
            JointState(name=['motor', 'x'], position=[0.1]),
@@ -130,10 +132,13 @@ def test_a_started_or_restarted_trajectory_server_holds_until_a_goal_without_gap
         env, probe, procs):
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64, String
-    sc = f'scenario:={SCENARIO}'
+    # the adaptive PD (ts = 1 s): a loop that holds its position in realtime across
+    # processes (the carbon robust gains do not tolerate the extra delay, docs/chapter4.md)
+    sc = f'scenario:={ROOT / "config" / "scenarios" / "adaptive_carbon.yaml"}'
     refs = probe.collect(JointState, 'reference', field=None)
+    encoder = probe.collect(JointState, 'joint_states', field=None)
     status = probe.collect(String, 'reference/status')
-    for node in ('strain_torque_estimator', 'payload_estimator', 'robust_controller'):
+    for node in ('strain_torque_estimator', 'payload_estimator', 'adaptive_controller'):
         procs.append(start_node(env, node, [sc]))
     server = start_node(env, 'trajectory_server', [sc])        # play_scenario: false
     procs.append(server)
@@ -162,13 +167,19 @@ def test_a_started_or_restarted_trajectory_server_holds_until_a_goal_without_gap
     server.send_signal(signal.SIGINT)
     server.wait(20)
     procs.remove(server)
+    probe.spin_until(lambda: False, 0.5)          # its last messages in flight arrive
     n1 = len(refs)
     again = start_node(env, 'trajectory_server', [sc])
     procs.append(again)
     assert probe.spin_until(lambda: len(refs) >= n1 + 500, 60, [plant, again])
     held = [m.position[0] for m in refs[n1:]]
-    assert max(abs(h - 0.5) for h in held) < 0.05          # the encoder angle at restart
-    assert max(held) - min(held) == 0.0                    # and it stays there
+    assert max(held) - min(held) == 0.0                    # one position, held
+    # ... the encoder's angle when it came back (one of the last samples before its first
+    # reference), near the 0.5 rad it was left at (the arm drifts at 0 V meanwhile)
+    t1 = refs[n1].header.stamp.sec + refs[n1].header.stamp.nanosec * 1e-9
+    recent = [m.position[0] for m in encoder
+              if t1 - 1.0 <= m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 <= t1]
+    assert held[0] in recent and abs(held[0] - 0.5) < 0.2
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
@@ -220,3 +231,26 @@ def test_a_sigkilled_recorder_leaves_a_bag_that_reindex_makes_whole(env, probe, 
     assert lost_bytes <= bound, (lost, lost_bytes, bound)
     assert counts['/flexarm/joint_states'] >= 0.5 * at_kill['/flexarm/joint_states']
     assert any(p.name.endswith('.unindexed') for p in bag.iterdir())
+
+
+def test_nodes_of_another_namespace_or_domain_cannot_command_the_arm(env, probe, procs):
+    import subprocess
+    import sys
+    from sensor_msgs.msg import JointState
+    from flexarm_ros.domains import localhost_env, reserved_domain
+    seen = probe.collect(JointState, 'joint_states', field=None)
+    plant = start_node(env, 'plant_sim', [f'scenario:={SCENARIO}', 'mode:=realtime',
+                                          'duration:=0.0', 'wait_for_subscribers:=0'])
+    procs.append(plant)
+    pub = [sys.executable, '-m', 'flexarm_ros.cli', 'topic', 'pub', '-r', '100']
+    with reserved_domain() as other:
+        procs.append(subprocess.Popen(pub + ['/flexarm/motor_command', 'std_msgs/msg/Float64',
+                                             '{data: 1.5}'], env=localhost_env(other),
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        procs.append(subprocess.Popen(pub + ['/elsewhere/motor_command',
+                                             'std_msgs/msg/Float64', '{data: 1.5}'], env=env,
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        # neither is a command publisher of this arm: the plant never starts, nothing moves
+        probe.spin_until(lambda: False, 8.0)
+        assert seen == [] and plant.poll() is None
+        assert probe.node.count_publishers('/flexarm/motor_command') == 0

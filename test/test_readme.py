@@ -43,11 +43,11 @@ def test_the_readme_hand_start_section_runs_as_written(tmp_path, ros_domain):
     steps = [ln for ln in err.splitlines() if ln.startswith('+ ')]
     assert proc.returncode == 0, f'stopped at {steps[-1:]}:\n{out[-1500:]}\n{err[-2500:]}'
     for node in ('plant_sim', 'strain_torque_estimator', 'payload_estimator',
-                 'trajectory_server', 'robust_controller', 'recorder'):
+                 'trajectory_server', 'adaptive_controller', 'recorder'):
         assert f'/flexarm/{node}\n' in out
     assert re.search(r'^average rate: [1-9]', out, re.M)
     assert re.search(r'^- tip\n- tip_d34$', out, re.M)          # the hold's reference
     assert re.search(r'^accepted: .* -> 0\.5 rad', out, re.M)
-    assert 'Set parameter successful' in out and 'Double value is: 0.7' in out
-    assert re.search(r'^data: 0\.0[4-8]\d*$', out, re.M)          # the payload estimate, kg
+    assert 'Set parameter successful' in out and 'Double value is: 0.04' in out
+    assert 'std_srvs.srv.Trigger_Response(success=True' in out
     assert '/flexarm/joint_states' in out and (tmp_path / 'handrun').is_dir()
