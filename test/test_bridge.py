@@ -1,4 +1,5 @@
-"""The rig protocol, the rig emulator, and hardware_bridge over a real byte stream."""
+"""hardware_bridge over a real byte stream to the rig emulator (the protocol itself:
+test_rig_protocol.py)."""
 
 from pathlib import Path
 import signal
@@ -9,77 +10,11 @@ import time
 import numpy as np
 import pytest
 
-from flexarm_core.rig import (Command, crc16, encode_command, encode_sample, FLAG_WATCHDOG,
-                              FrameDecoder, RigEmulator, Sample, SeqTracker)
-from flexarm_core.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
 # the loop through the bridge: the chapter 5 PD (ts = 1 s) tolerates the realtime latency
 LOOP = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')
-
-
-def test_the_crc_is_ccitt_false_and_frames_round_trip():
-    assert crc16(b'123456789') == 0x29B1              # the CRC-16/CCITT-FALSE check value
-    s = Sample(7, -12345, 678901, FLAG_WATCHDOG)
-    dec = FrameDecoder()
-    assert dec.feed(encode_sample(s) + encode_command(7, -1.25)) == [s, Command(7, -1.25)]
-    assert dec.counters() == {'crc_errors': 0, 'dropped_bytes': 0, 'unknown_types': 0}
-
-
-def test_the_decoder_survives_split_frames_garbage_and_corruption():
-    frames = [Sample(k, k * 3, -k, 0) for k in range(50)]
-    stream = b''.join(encode_sample(f) for f in frames)
-    bad = bytearray(encode_sample(Sample(999, 1, 1, 0)))
-    bad[8] ^= 0x40                                       # one flipped bit in a payload
-    data = b'\x00\xf1garbage' + stream[:200] + bytes(bad) + stream[200:]
-    dec = FrameDecoder()
-    got = []
-    for i in range(0, len(data), 7):                     # arbitrary chunking
-        got += dec.feed(data[i:i + 7])
-    # the frame cut by the corrupted one is lost, every other frame is found, once
-    assert got[0] == frames[0] and got[-1] == frames[-1]
-    assert Sample(999, 1, 1, 0) not in got
-    assert len(got) >= len(frames) - 1 and len(set(got)) == len(got)
-    assert dec.crc_errors >= 1 and dec.dropped_bytes > 0
-
-
-def test_lost_and_repeated_rig_samples_are_counted_across_the_u32_wrap():
-    tr = SeqTracker()
-    # 12 and 13 lost; then 14 again and 13 late (out of order, not lost)
-    assert [tr.update(q) for q in (10, 11, 14, 14, 13)] == [0, 0, 2, 0, 0]
-    assert tr.lost == 2 and tr.out_of_order == 2
-    wrap = SeqTracker()
-    assert [wrap.update(q) for q in (0xFFFFFFFE, 0xFFFFFFFF, 0, 3)] == [0, 0, 0, 2]
-    assert wrap.lost == 2 and wrap.out_of_order == 0
-
-
-def test_non_finite_commands_cannot_be_encoded():
-    with pytest.raises(ValueError, match='command.volts'):
-        encode_command(1, float('nan'))
-
-
-def test_the_emulator_is_the_scenario_plant_and_its_firmware_watchdog_zeroes_the_motor():
-    sc = load_scenario(SCENARIO)
-    emu = RigEmulator(sc, watchdog=0.05)
-    dec = FrameDecoder()
-    t = 100.0
-    emu.receive([Command(0, 1.0)], t)
-    for k in range(10):                                # 1 V held: the motor turns
-        assert dec.feed(emu.sample_frame(t + k * 0.002))[0].flags == 0
-        assert emu.step(t + k * 0.002) == 1.0
-    frame = dec.feed(emu.sample_frame(t + 1.0))[0]
-    assert frame.flags & FLAG_WATCHDOG                  # 1 s without a command: flagged ...
-    assert emu.step(t + 1.0) == 0.0                    # ... and 0 V
-    assert emu.guard.watchdog == 1
-    # encoder counts are the link-side motor angle in units of the platform's resolution
-    res = sc.platform.sensors.encoder_resolution
-    assert abs(frame.encoder * res - emu.log['theta_m'][-1]) <= res / 2 + 1e-12
-    assert emu.log['theta_m'][-1] > 0
-    emu.receive([Command(12, float('inf'))], t + 1.0)
-    emu.sample_frame(t + 1.001)
-    assert emu.step(t + 1.001) == 0.0 and emu.guard.non_finite == 1
-
 
 rclpy = pytest.importorskip('rclpy')
 from flexarm_ros.launch_file import launch_text  # noqa: E402

@@ -180,7 +180,12 @@ def test_bag_info_lists_counts_and_rates(env, probe, tmp_path, capsys):
     assert main(['bag', 'info', str(bag), '--json']) == 0
     info = json.loads(capsys.readouterr().out)
     js = [t for t in info['topics'] if t['topic'] == '/flexarm/joint_states'][0]
-    assert js['count'] == 1501 and js['rate_hz'] > 0
+    # 3 s at 2 ms: 1501 samples, and each copy of sample 0 the plant resent at the start
+    resent = int(np.load(f'{bag}.npz')['start_retries'])
+    assert js['count'] == 1501 + resent
+    # bag info's rate is over the bag's wall-time span (recorder receive times): the graph
+    # runs lockstep, so only its sign is a property of the run
+    assert js['rate_hz'] > 0
 
 
 def test_flexarm_demo_writes_its_files(env, tmp_path):

@@ -1,5 +1,7 @@
 """Chapter 4: robust strain-feedback loop, its analysis, and the PD/PID baselines."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -182,29 +184,47 @@ def test_two_mass_plant_needs_the_variant_4_41_4_42():
         assert np.max(np.abs(res.theta_t[0] - res.reference[:, 0])) < 0.08
 
 
-def _digital(platform, m, **ctrl):
+def _digital(platform, m, duration=0.1, deflection=0.0, **ctrl):
     sc = scenario_from_dict(dict(platform=platform, km='thesis', payload=m,
                                  model={'type': 'single_mass'}, sample_time=0.002,
-                                 duration=0.1, reference={'type': 'step', 'target': 0.0},
+                                 duration=duration, reference={'type': 'step', 'target': 0.0},
+                                 initial={'deflection': deflection},
                                  controller=dict(ctrl, type='robust',
                                                  compensate_coupling=True)))
     plant = sc.build_plant()
     return sc, plant, sc.build_controller(plant)
 
 
-def test_digital_loop_stability_predicts_the_simulated_divergence():
+def _envelope_rate(x, first, last, w=50):
+    """ln of the envelope growth per sample between windows ``first`` and ``last``."""
+    env = [np.abs(x[i * w:(i + 1) * w]).max() for i in (first, last)]
+    return math.log(env[1] / env[0]) / ((last - first) * w), env
+
+
+def test_digital_loop_stability_predicts_the_simulated_divergence_and_decay():
     from flexarm_core.simulation import digital_spectral_radius
+    # released from a deflection, a loop's free response grows or decays at the rate of
+    # its dominant pole: |x| ~ rho^k (the envelope of a sum of modes: the second mode's
+    # beating makes the fitted rate a few % off, the tolerances below)
     # the chapter 4 design cannot run digitally at 2 ms: stable only for delta << 5e-4 s
-    sc, plant, ctrl = _digital('duraluminium_ch4', 3.0, a=A, beta=0.029, mu=0.89)
-    assert digital_spectral_radius(plant, ctrl) > 1
+    sc, plant, ctrl = _digital('duraluminium_ch4', 3.0, 0.6, 1e-6, a=A, beta=0.029, mu=0.89)
+    rho = digital_spectral_radius(plant, ctrl)
+    assert rho > 1
+    res, _ = sc.run()
+    x = res.theta_t[0]
+    assert np.abs(res.command[0, :300]).max() < 6.0          # linear: not saturated yet
+    rate, env = _envelope_rate(x, 1, 5)
+    assert env[1] > 50 * env[0]                              # it diverges ...
+    assert rate == pytest.approx(math.log(rho), rel=0.15)    # ... at its pole's rate
     # a design for the 2 ms loop on the carbon rig: beta > a + delta leaves a margin
-    sc, plant, ctrl = _digital('carbon_fibre', 0.06082, a=0.02, beta=0.03, mu=0.85,
-                               delta=0.006)
+    sc, plant, ctrl = _digital('carbon_fibre', 0.06082, 3.0, 1e-2, a=0.02, beta=0.03,
+                               mu=0.85, delta=0.006)
     rho = digital_spectral_radius(plant, ctrl)
     assert rho < 1
     res, _ = sc.run()
-    x = np.abs(res.theta_t[0])
-    assert np.all(np.isfinite(x)) and x.max() < 1e-9      # rest stays rest
+    rate, env = _envelope_rate(res.theta_t[0], 4, 29)
+    assert env[1] < 0.75 * env[0]                            # it decays ...
+    assert rate == pytest.approx(math.log(rho), rel=0.2)     # ... at its pole's rate
 
 
 def test_cli_robust_design_prints_beta_mu_and_margins(capsys):
