@@ -69,10 +69,8 @@ def main(argv: list) -> int:
         return 0
     if cmd == 'test':
         report = ROOT / '.pytest-report.xml'
-        # line coverage of the core (coverage.py), printed at the end of the run
-        cov = ['--cov=flexarm_core', '--cov-report=term:skip-covered']
         rc = subprocess.run([str(PY), '-m', 'pytest', '-q', '-rs', f'--junitxml={report}',
-                             *cov, *rest], cwd=ROOT, env=env).returncode
+                             *rest], cwd=ROOT, env=env).returncode
         if rc == 5:
             print('pytest collected no tests: failing', file=sys.stderr)
             return 1
