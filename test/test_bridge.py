@@ -1,5 +1,7 @@
-"""hardware_bridge over a real byte stream to the rig emulator (the protocol itself:
-test_rig_protocol.py)."""
+"""hardware_bridge over a real byte stream to the rig emulator.
+
+The protocol itself: test_rig_protocol.py.
+"""
 
 from pathlib import Path
 import signal
