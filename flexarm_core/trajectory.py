@@ -42,7 +42,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq, minimize_scalar
 
-from flexarm_core.errors import InfeasibleError
+from flexarm_core.errors import FlexarmError, InfeasibleError
 from flexarm_core.validate import as_float, non_negative, positive
 
 Array = NDArray[np.float64]
@@ -566,3 +566,18 @@ def _min_energy(reg: Region, reading: str) -> tuple[float, float]:
     lo = delta_min(a, th, tf)[0]
     hi = delta_max(a, th, tf, lim)
     return a, float(np.clip(res.x[1], lo, hi))
+
+
+def design_move(platform: Any, payload: float, vt: float, theta_f: float, t_f: float,
+                rule: str) -> tuple[str, Any, float]:
+    """:func:`design` for a planner process (the trajectory server's): plain results.
+
+    Returns ``('ok', alphaM, deltaM)``, or ``('refused', reason, 0.0)`` with the violated
+    constraint when no feasible trajectory exists; ``vt`` 0 = 60 % of the command range.
+    """
+    try:
+        lim = ArmLimits.for_platform(platform, payload, vt if vt > 0 else None)
+        d = design(theta_f, t_f, lim, rule)
+    except FlexarmError as exc:
+        return ('refused', str(exc), 0.0)
+    return ('ok', float(d.alpha), float(d.delta))

@@ -174,11 +174,14 @@ def test_a_started_or_restarted_trajectory_server_holds_until_a_goal_without_gap
     assert probe.spin_until(lambda: len(refs) >= n1 + 500, 60, [plant, again])
     held = [m.position[0] for m in refs[n1:]]
     assert max(held) - min(held) == 0.0                    # one position, held
+
     # ... the encoder's angle when it came back (one of the last samples before its first
     # reference), near the 0.5 rad it was left at (the arm drifts at 0 V meanwhile)
-    t1 = refs[n1].header.stamp.sec + refs[n1].header.stamp.nanosec * 1e-9
+    def stamp(m):
+        return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+    # the samples between the old server's last reference and the new one's first
     recent = [m.position[0] for m in encoder
-              if t1 - 1.0 <= m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 <= t1]
+              if stamp(refs[n1 - 1]) <= stamp(m) <= stamp(refs[n1])]
     assert held[0] in recent and abs(held[0] - 0.5) < 0.2
 
 

@@ -178,17 +178,20 @@ class HardwareBridge(FlexarmNode):
 
     def _on_cmd(self, msg: Float64) -> None:
         self.last_cmd_wall = time.monotonic()
-        self._saturated = abs(msg.data) > self.v_max       # NaN: False (refused anyway)
         if self.estop.monitor.tripped or self._pub_check.refused():
+            self._saturated = False
             self._send(0.0)
             return
-        self._send(self.guard.apply(float(msg.data)))
+        cmd = float(msg.data)
+        self._saturated = abs(cmd) > self.v_max      # NaN: False (refused: 0 V)
+        self._send(self.guard.apply(cmd))
 
     def _watchdog(self) -> None:
         if time.monotonic() - self.last_cmd_wall > self.timeout and self.samples:
             self.guard.watchdog_fault(self.timeout)
             self.get_logger().warn(f'no command within {self.timeout:g} s: sending 0 V',
                                    throttle_duration_sec=1.0)
+            self._saturated = False
             self._send(0.0)
 
     def _diagnose(self) -> None:

@@ -9,7 +9,7 @@ No motion without a goal: a server that starts (or restarts) holds the motor ang
 first ``joint_states`` it receives (until then it publishes nothing and the plant's
 watchdog holds 0 V); ``play_scenario: true`` plays the scenario's reference instead
 (lockstep runs, the demo).  A goal (std_msgs/Float64 target angle on ``goal``) is planned in
-a worker thread with the parameters ``t_f``, ``alpha``, ``delta`` (rad/s^2, rad/s^4; 0 = use
+a planner process with the parameters ``t_f``, ``alpha``, ``delta`` (rad/s^2, rad/s^4; 0 = use
 ``rule``) and ``rule`` while the current reference (or the hold) goes on without a gap; the
 move starts at the first sample at which the current motion has ended, from where it
 ended (the rest-to-rest family of section 3.3 joins smoothly there); a newer goal
@@ -21,7 +21,9 @@ inverted motor reference (3.6)/(3.8) for the scenario's payload and ``a``.
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ProcessPoolExecutor
+import math
+import multiprocessing
 import threading
 from typing import Any
 
@@ -34,7 +36,7 @@ from flexarm_core.inversion import invert
 from flexarm_core.reference import Step
 from flexarm_core.safety import HoldLast, INPUT_BOUND
 from flexarm_core.scenario import load_scenario
-from flexarm_core.trajectory import ArmLimits, design, PolynomialTrajectory, RULES
+from flexarm_core.trajectory import design_move, PolynomialTrajectory, RULES
 from flexarm_ros import intra
 from flexarm_ros.common import (declare_value, FlexarmNode, read_joint, SAMPLES_IN, SAMPLES_OUT,
                                 set_stamp, spin_node, stamp_ns)
@@ -107,7 +109,12 @@ class TrajectoryServer(FlexarmNode):
         # the encoder reports first (None until then: no reference, the plant holds 0 V)
         self.reference: Any = self.scenario.build_reference() if self.play else None
         self._next: tuple[Any, str] | None = None      # a planned move waiting for rest
-        self._planner = ThreadPoolExecutor(max_workers=1, thread_name_prefix='planner')
+        # the design (~0.5 s of Python) runs in a process of its own: a thread would take the
+        # GIL from the control loop of a single-process graph for that long
+        self._planner = ProcessPoolExecutor(max_workers=1,
+                                            mp_context=multiprocessing.get_context('spawn'))
+        self._planner.submit(math.sqrt, 1.0)       # start the planner process now
+        self._closed = False
         self._lock = threading.Lock()
         rel = SAMPLES_IN
         self.pub = intra.publisher(self, JointState, 'reference', SAMPLES_OUT)
@@ -158,7 +165,7 @@ class TrajectoryServer(FlexarmNode):
         self.pub.publish(msg)
 
     def _on_goal(self, msg: Float64) -> None:
-        """Plan a goal off the sample path (in the planner thread)."""
+        """Plan a goal off the sample path (in the planner process)."""
         target = float(msg.data)
         if not HoldLast().good(target):
             self._answer(f'refused: goal must be a finite angle within +-{INPUT_BOUND:g} '
@@ -169,22 +176,37 @@ class TrajectoryServer(FlexarmNode):
             return
         ref = self.reference
         start = float(ref.derivatives(ref.end_time)[0])
-        p = self.get_parameters(['t_f', 'alpha', 'delta', 'rule', 'vt'])
-        self._planner.submit(self._plan, start, target, *(x.value for x in p))
+        t_f, alpha, delta, rule, vt = (x.value for x in self.get_parameters(
+            ['t_f', 'alpha', 'delta', 'rule', 'vt']))
+        if target == start or (alpha > 0 and delta > 0):
+            self._plan(start, target, t_f, alpha, delta)      # nothing to design
+            return
+        sc = self.scenario
+        fut = self._planner.submit(design_move, sc.platform, sc.payload, vt, target - start,
+                                   t_f, rule)
+        fut.add_done_callback(lambda f: self._designed(f, start, target, t_f))
 
-    def _plan(self, start: float, target: float, t_f: float, alpha: float, delta: float,
-              rule: str, vt: float) -> None:
+    def _designed(self, fut: Any, start: float, target: float, t_f: float) -> None:
+        if self._closed or fut.cancelled():
+            return
+        try:
+            kind, alpha, delta = fut.result()
+        except Exception as exc:              # the planner process is gone (shutdown)
+            self._answer(f'refused: planner unavailable ({exc})')
+            return
+        if kind != 'ok':
+            self._answer(f'refused: {alpha}')
+            return
+        self._plan(start, target, t_f, alpha, delta)
+
+    def _plan(self, start: float, target: float, t_f: float, alpha: float,
+              delta: float) -> None:
         try:
             if target == start:
                 def build(t0: float) -> Any:
                     return Step(target, start, t0)
                 text = f'accepted: {start:.6g} -> {target:.6g} rad (already there)'
             else:
-                if not (alpha > 0 and delta > 0):
-                    lim = ArmLimits.for_platform(self.scenario.platform, self.scenario.payload,
-                                                 vt if vt > 0 else None)
-                    d = design(target - start, t_f, lim, rule)
-                    alpha, delta = d.alpha, d.delta
                 PolynomialTrajectory(alpha, delta, target - start, t_f, start, 0.0)  # checks
 
                 def build(t0: float) -> Any:
@@ -203,12 +225,15 @@ class TrajectoryServer(FlexarmNode):
     def _answer(self, text: str) -> None:
         status = String()
         status.data = text
-        (self.get_logger().info if text.startswith('accepted') else
-         self.get_logger().error)(text)
+        if text.startswith('accepted'):       # one call site per severity (rcutils)
+            self.get_logger().info(text)
+        else:
+            self.get_logger().error(text)
         self.pub_status.publish(status)
 
     def close(self) -> None:
-        """Stop the planner thread."""
+        """Stop the planner process."""
+        self._closed = True
         self._planner.shutdown(wait=False, cancel_futures=True)
 
 
