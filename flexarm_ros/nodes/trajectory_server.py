@@ -9,10 +9,11 @@ No motion without a goal: a server that starts (or restarts) holds the motor ang
 first ``joint_states`` it receives (until then it publishes nothing and the plant's
 watchdog holds 0 V); ``play_scenario: true`` plays the scenario's reference instead
 (lockstep runs, the demo).  A goal (std_msgs/Float64 target angle on ``goal``) is planned in
-a planner process with the parameters ``t_f``, ``alpha``, ``delta`` (rad/s^2, rad/s^4; 0 = use
-``rule``) and ``rule`` while the current reference (or the hold) goes on without a gap; the
-move starts at the first sample at which the current motion has ended, from where it
-ended (the rest-to-rest family of section 3.3 joins smoothly there); a newer goal
+its callback with the parameters ``t_f``, ``alpha``, ``delta`` (rad/s^2, rad/s^4; 0 = use
+``rule``) and ``rule`` (0.3-0.5 s: the reference pauses that long, the plant's watchdog
+holding 0 V; planning off the sample path is not done yet); the move starts at the first
+sample at which the current motion has ended, from where it ended (the rest-to-rest
+family of section 3.3 joins smoothly there); a newer goal
 supersedes a planned move that has not started.  The answer, ``accepted: ...`` or
 ``refused: <the violated constraint>``, goes on ``reference/status`` (std_msgs/String) once
 planned.  With ``inversion`` = beam | system the message also carries joint ``motor``: the
@@ -21,9 +22,6 @@ inverted motor reference (3.6)/(3.8) for the scenario's payload and ``a``.
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
-import math
-import multiprocessing
 import threading
 from typing import Any
 
@@ -109,11 +107,6 @@ class TrajectoryServer(FlexarmNode):
         # the encoder reports first (None until then: no reference, the plant holds 0 V)
         self.reference: Any = self.scenario.build_reference() if self.play else None
         self._next: tuple[Any, str] | None = None      # a planned move waiting for rest
-        # the design (~0.5 s of Python) runs in a process of its own: a thread would take the
-        # GIL from the control loop of a single-process graph for that long
-        self._planner = ProcessPoolExecutor(max_workers=1,
-                                            mp_context=multiprocessing.get_context('spawn'))
-        self._planner.submit(math.sqrt, 1.0)       # start the planner process now
         self._closed = False
         self._lock = threading.Lock()
         rel = SAMPLES_IN
@@ -165,7 +158,7 @@ class TrajectoryServer(FlexarmNode):
         self.pub.publish(msg)
 
     def _on_goal(self, msg: Float64) -> None:
-        """Plan a goal off the sample path (in the planner process)."""
+        """Plan a goal: design it now, start it when the current motion ends."""
         target = float(msg.data)
         if not HoldLast().good(target):
             self._answer(f'refused: goal must be a finite angle within +-{INPUT_BOUND:g} '
@@ -181,19 +174,12 @@ class TrajectoryServer(FlexarmNode):
         if target == start or (alpha > 0 and delta > 0):
             self._plan(start, target, t_f, alpha, delta)      # nothing to design
             return
+        # designed in this callback (~0.3-0.5 s): the reference stops for that long and the
+        # plant's watchdog holds 0 V meanwhile.  A planner thread took the GIL from the
+        # control loop of a single-process graph, a planner process the CPU at start: both
+        # made the one-process bridge loop unstable (see the session notes)
         sc = self.scenario
-        fut = self._planner.submit(design_move, sc.platform, sc.payload, vt, target - start,
-                                   t_f, rule)
-        fut.add_done_callback(lambda f: self._designed(f, start, target, t_f))
-
-    def _designed(self, fut: Any, start: float, target: float, t_f: float) -> None:
-        if self._closed or fut.cancelled():
-            return
-        try:
-            kind, alpha, delta = fut.result()
-        except Exception as exc:              # the planner process is gone (shutdown)
-            self._answer(f'refused: planner unavailable ({exc})')
-            return
+        kind, alpha, delta = design_move(sc.platform, sc.payload, vt, target - start, t_f, rule)
         if kind != 'ok':
             self._answer(f'refused: {alpha}')
             return
@@ -232,9 +218,8 @@ class TrajectoryServer(FlexarmNode):
         self.pub_status.publish(status)
 
     def close(self) -> None:
-        """Stop the planner process."""
+        """Nothing to stop (the design runs in the goal callback)."""
         self._closed = True
-        self._planner.shutdown(wait=False, cancel_futures=True)
 
 
 def main(args: list[str] | None = None) -> int:
