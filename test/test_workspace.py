@@ -164,14 +164,23 @@ def test_colcon_build_with_symlink_install_reads_the_source_data(tmp_path):
     assert json.loads(out.stdout)['scenario'] == 'default'
 
 
+# the node-graph modules (realtime loops over DDS) run in the outer suite already; run twice
+# they only double CI's time and its exposure to this VM's stalls
+GRAPH_MODULES = ('test_bridge.py', 'test_graph.py', 'test_recording.py', 'test_launch.py',
+                 'test_fail_safe_graph.py', 'test_readme.py')
+
+
 def test_colcon_test_runs_the_suite_and_colcon_test_result_reports_it(workspace):
-    # the whole suite but this file (which would build a workspace inside the workspace)
+    # the suite but this file (it would build a workspace inside the workspace) and the
+    # node-graph modules above: the lint tests, the core, the nodes built in-process
+    # (colcon takes arguments that look like its own options with a leading space)
+    ignore = [f' --ignore=test/{m}' for m in GRAPH_MODULES]
     res = _colcon(workspace, 'test', '--event-handlers', 'console_direct-',
-                  '--pytest-args', '-m', 'not workspace', '-p', 'no:cacheprovider',
+                  '--pytest-args', '-m', 'not workspace', '-p', 'no:cacheprovider', *ignore,
                   timeout=3600)
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     summary = _colcon(workspace, 'test-result', '--all', '--verbose')
     assert summary.returncode == 0, summary.stdout[-3000:]
     line = [ln for ln in summary.stdout.splitlines() if ln.startswith('Summary:')][-1]
     tests, errors, failures = (int(line.split()[i]) for i in (1, 3, 5))
-    assert tests > 100 and errors == 0 and failures == 0, line
+    assert tests > 80 and errors == 0 and failures == 0, line
