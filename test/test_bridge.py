@@ -21,19 +21,7 @@ LOOP = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')
 rclpy = pytest.importorskip('rclpy')
 from flexarm_ros.launch_file import launch_text  # noqa: E402
 from flexarm_ros.processes import start_node, stop_all  # noqa: E402
-from rosprobe import isolated_env, nonzero_count, Probe  # noqa: E402
-
-
-@pytest.fixture()
-def env(monkeypatch, ros_domain):
-    return isolated_env(monkeypatch, ros_domain)
-
-
-@pytest.fixture()
-def probe(env):
-    p = Probe()
-    yield p
-    p.close()
+from rosprobe import nonzero_count  # noqa: E402
 
 
 def _emulator(env, tmp_path, *extra, scenario=SCENARIO):

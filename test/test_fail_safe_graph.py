@@ -11,22 +11,9 @@ import pytest
 rclpy = pytest.importorskip('rclpy')
 
 from flexarm_ros.processes import start_node, stop_all  # noqa: E402
-from rosprobe import isolated_env, Probe  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
-
-
-@pytest.fixture()
-def env(monkeypatch, ros_domain):
-    return isolated_env(monkeypatch, ros_domain)
-
-
-@pytest.fixture()
-def probe(env):
-    p = Probe()
-    yield p
-    p.close()
 
 
 @pytest.fixture()
@@ -175,14 +162,10 @@ def test_a_started_or_restarted_trajectory_server_holds_until_a_goal_without_gap
     held = [m.position[0] for m in refs[n1:]]
     assert max(held) - min(held) == 0.0                    # one position, held
 
-    # ... the encoder's angle when it came back (one of the last samples before its first
-    # reference), near the 0.5 rad it was left at (the arm drifts at 0 V meanwhile)
-    def stamp(m):
-        return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
-    # the samples between the old server's last reference and the new one's first
-    recent = [m.position[0] for m in encoder
-              if stamp(refs[n1 - 1]) <= stamp(m) <= stamp(refs[n1])]
-    assert held[0] in recent and abs(held[0] - 0.5) < 0.2
+    # ... an encoder angle the plant published (the first the new server received; which
+    # one depends on when its subscription matched), near the 0.5 rad the arm was left at
+    # (it drifts at 0 V while no server runs)
+    assert held[0] in {m.position[0] for m in encoder} and abs(held[0] - 0.5) < 0.2
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])

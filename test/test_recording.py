@@ -18,22 +18,9 @@ from flexarm_core.scenario import load_scenario  # noqa: E402
 from flexarm_ros.cli import main  # noqa: E402
 from flexarm_ros.launch_file import launch_text  # noqa: E402
 from flexarm_ros.processes import start_node, stop_all  # noqa: E402
-from rosprobe import isolated_env, Probe  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
-
-
-@pytest.fixture()
-def env(monkeypatch, ros_domain):
-    return isolated_env(monkeypatch, ros_domain)
-
-
-@pytest.fixture()
-def probe(env):
-    p = Probe()
-    yield p
-    p.close()
 
 
 def _start(env, node, *params):

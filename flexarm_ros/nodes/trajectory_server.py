@@ -22,7 +22,6 @@ inverted motor reference (3.6)/(3.8) for the scenario's payload and ``a``.
 
 from __future__ import annotations
 
-import threading
 from typing import Any
 
 from rosgraph_msgs.msg import Clock
@@ -107,8 +106,6 @@ class TrajectoryServer(FlexarmNode):
         # the encoder reports first (None until then: no reference, the plant holds 0 V)
         self.reference: Any = self.scenario.build_reference() if self.play else None
         self._next: tuple[Any, str] | None = None      # a planned move waiting for rest
-        self._closed = False
-        self._lock = threading.Lock()
         rel = SAMPLES_IN
         self.pub = intra.publisher(self, JointState, 'reference', SAMPLES_OUT)
         self.pub_status = self.create_publisher(String, 'reference/status', 10)
@@ -141,9 +138,8 @@ class TrajectoryServer(FlexarmNode):
         if self.reference is None:
             return
         if self._next is not None and t >= self.reference.end_time:
-            with self._lock:
-                build, text = self._next
-                self._next = None
+            build, text = self._next
+            self._next = None
             self.reference = build(t)                # the move starts at this sample
             self.get_logger().info(f'{text}: starting at {t:.6g} s')
         d = self.reference.derivatives(t)
@@ -202,10 +198,9 @@ class TrajectoryServer(FlexarmNode):
         except FlexarmError as exc:
             self._answer(f'refused: {exc}')
             return
-        with self._lock:
-            if self._next is not None:
-                self.get_logger().info(f'superseded: {self._next[1]}')
-            self._next = (build, text)
+        if self._next is not None:
+            self.get_logger().info(f'superseded: {self._next[1]}')
+        self._next = (build, text)
         self._answer(text)
 
     def _answer(self, text: str) -> None:
@@ -216,10 +211,6 @@ class TrajectoryServer(FlexarmNode):
         else:
             self.get_logger().error(text)
         self.pub_status.publish(status)
-
-    def close(self) -> None:
-        """Nothing to stop (the design runs in the goal callback)."""
-        self._closed = True
 
 
 def main(args: list[str] | None = None) -> int:
