@@ -6,7 +6,27 @@ from pathlib import Path
 import signal
 import subprocess
 import sys
-from typing import Sequence
+from typing import Any, Sequence
+
+# where quiet processes write their output (the tests set it: a failing test shows the
+# logs of the processes it started); None: discarded
+LOG_DIR: Path | None = None
+
+
+def popen(cmd: Sequence[str], env: dict[str, str], name: str, quiet: bool = True,
+          **kwargs: Any) -> subprocess.Popen:
+    """Start ``cmd``; when quiet, its output goes to ``LOG_DIR/<name>.log`` (or nowhere)."""
+    if not quiet:
+        return subprocess.Popen(list(cmd), env=env, **kwargs)
+    if LOG_DIR is None:
+        return subprocess.Popen(list(cmd), env=env, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL, **kwargs)
+    LOG_DIR.mkdir(parents=True, exist_ok=True)
+    n = sum(1 for _ in LOG_DIR.glob(f'{name}*.log'))
+    path = LOG_DIR / (f'{name}.log' if n == 0 else f'{name}-{n + 1}.log')
+    with open(path, 'ab') as out:          # the child keeps its own descriptor
+        return subprocess.Popen(list(cmd), env=env, stdout=out, stderr=subprocess.STDOUT,
+                                **kwargs)
 
 
 def start_node(env: dict[str, str], node: str, params: Sequence[str] = (),
@@ -19,8 +39,7 @@ def start_node(env: dict[str, str], node: str, params: Sequence[str] = (),
         cmd += ['--params-file', str(params_file)]
     for p in params:
         cmd += ['-p', p]
-    out = subprocess.DEVNULL if quiet else None
-    return subprocess.Popen(cmd, env=env, stdout=out, stderr=out)
+    return popen(cmd, env, node, quiet)
 
 
 def stop_all(procs: Sequence[subprocess.Popen], timeout: float = 15.0) -> None:

@@ -5,7 +5,6 @@ The protocol itself: test_rig_protocol.py.
 
 from pathlib import Path
 import signal
-import subprocess
 import sys
 import time
 
@@ -20,16 +19,15 @@ LOOP = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')
 
 rclpy = pytest.importorskip('rclpy')
 from flexarm_ros.launch_file import launch_text  # noqa: E402
-from flexarm_ros.processes import start_node, stop_all  # noqa: E402
+from flexarm_ros.processes import popen, start_node, stop_all  # noqa: E402
 from rosprobe import nonzero_count  # noqa: E402
 
 
 def _emulator(env, tmp_path, *extra, scenario=SCENARIO):
     port_file = tmp_path / 'port'
-    proc = subprocess.Popen([sys.executable, '-m', 'flexarm_ros.cli', 'rig-emulator', scenario,
-                             '--port-file', str(port_file), '--record',
-                             str(tmp_path / 'rig.npz'), *extra], env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = popen([sys.executable, '-m', 'flexarm_ros.cli', 'rig-emulator', scenario,
+                  '--port-file', str(port_file), '--record', str(tmp_path / 'rig.npz'),
+                  *extra], env, 'rig-emulator')
     deadline = time.monotonic() + 60
     while not port_file.exists() and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.05)
@@ -59,9 +57,8 @@ def test_the_graph_drives_the_emulated_rig_through_the_bridge(env, probe, tmp_pa
                 *({'exec': n, 'params': {'scenario': LOOP, 'play_scenario': True}}
                   for n in nodes),
                 {'exec': 'hardware_bridge', 'params': {'scenario': LOOP, 'port': port}}]))
-            bridge = subprocess.Popen([sys.executable, '-m', 'flexarm_ros.cli', 'launch',
-                                       str(desc), '--single-process'], env=env,
-                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            bridge = popen([sys.executable, '-m', 'flexarm_ros.cli', 'launch', str(desc),
+                            '--single-process'], env, 'launch')
         else:
             for node in nodes:
                 procs.append(start_node(env, node, [sc, 'play_scenario:=true']))

@@ -13,6 +13,7 @@ import pytest
 from flexarm_core.errors import ConfigError
 from flexarm_core.scenario import load_scenario
 from flexarm_ros.launch_file import load_launch
+from flexarm_ros.processes import popen
 
 ROOT = Path(__file__).resolve().parent.parent
 LAUNCH = sorted((ROOT / 'launch').glob('*.launch.yaml'))
@@ -144,9 +145,8 @@ def test_the_rig_launch_file_closes_the_loop_through_the_bridge_on_the_emulated_
     env = isolated_env(monkeypatch, ros_domain)
     scenario = ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml'
     port_file = tmp_path / 'port'
-    emu = subprocess.Popen([sys.executable, '-m', 'flexarm_ros.cli', 'rig-emulator',
-                            str(scenario), '--port-file', str(port_file)], env=env,
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    emu = popen([sys.executable, '-m', 'flexarm_ros.cli', 'rig-emulator', str(scenario),
+                 '--port-file', str(port_file)], env, 'rig-emulator')
     launch = None
     probe = Probe()
     try:
@@ -154,10 +154,9 @@ def test_the_rig_launch_file_closes_the_loop_through_the_bridge_on_the_emulated_
         while not port_file.exists() and time.monotonic() < end:
             time.sleep(0.05)
         applied = probe.collect(Float64, 'motor_command/applied')
-        launch = subprocess.Popen(_launch_cmd('flexarm_ros', 'rig.launch.yaml',
-                                              f'port:={port_file.read_text().strip()}',
-                                              f'scenario:={scenario}'), env=env,
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        launch = popen(_launch_cmd('flexarm_ros', 'rig.launch.yaml',
+                                   f'port:={port_file.read_text().strip()}',
+                                   f'scenario:={scenario}'), env, 'launch')
         # the controller's commands reach the rig: the graph runs on the rig's /clock
         assert probe.spin_until(lambda: nonzero_count(applied) >= 200, 90, [emu, launch])
         launch.send_signal(signal.SIGINT)

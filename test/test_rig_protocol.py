@@ -74,3 +74,64 @@ def test_the_emulator_is_the_scenario_plant_and_its_firmware_watchdog_zeroes_the
     emu.receive([Command(12, float('inf'))], t + 1.0)
     emu.sample_frame(t + 1.001)
     assert emu.step(t + 1.001) == 0.0 and emu.guard.non_finite == 1
+
+
+def test_the_emulator_runs_on_a_serial_line_nobody_reads_and_loses_the_frames_it_cannot_send():
+    # a UART without flow control: the firmware never waits for the host (the old emulator
+    # blocked in write() once the pty's buffer was full, then stepped the backlog at once)
+    import os
+    import threading
+    import tty
+    from flexarm_core.rig import serve
+    emu = RigEmulator(load_scenario(LOOP))
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    out = {}
+    th = threading.Thread(target=lambda: out.update(serve(emu, master, 3.0)), daemon=True)
+    th.start()
+    th.join(60)                                        # 3 s of rig time; generous for load
+    try:
+        assert not th.is_alive(), 'the emulator blocked on a line nobody reads'
+        assert emu.k == 1500                           # every sample of the 3 s was stepped
+        assert out['tx_dropped'] > 0            # 1500 x 19 B > a Linux pty's ~20 KB buffer
+        # what a host opening the line late finds: at most the buffer, frames decode
+        os.set_blocking(slave, False)
+        backlog = bytearray()
+        while True:
+            try:
+                chunk = os.read(slave, 65536)
+            except BlockingIOError:
+                break
+            if not chunk:
+                break
+            backlog += chunk
+        frames = FrameDecoder().feed(bytes(backlog))
+        assert 0 < len(frames) == 1500 - out['tx_dropped'] and len(backlog) < 1500 * 19
+        assert [f.seq for f in frames] == list(range(len(frames)))   # the oldest ones
+    finally:
+        os.close(slave)
+        os.close(master)
+
+
+def test_a_stalled_emulator_restarts_its_clock_instead_of_stepping_the_backlog():
+    import socket
+    import time
+    from flexarm_core.rig import serve
+    emu = RigEmulator(load_scenario(LOOP))
+    a, b = socket.socketpair()
+    calls = {'n': 0}
+
+    def stall_once() -> bool:                          # the process descheduled for 0.2 s
+        calls['n'] += 1
+        if calls['n'] == 50:
+            time.sleep(0.2)
+        return False
+    try:
+        out = serve(emu, a, 0.3, stall_once)
+    finally:
+        a.close()
+        b.close()
+    assert emu.k == 150
+    # 0.2 s = 100 samples behind > max_lag (5): counted, not caught up (a busy machine
+    # may add stalls of its own, never fewer)
+    assert out['overruns'] >= 1

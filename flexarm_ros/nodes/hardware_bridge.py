@@ -47,6 +47,7 @@ def open_stream(port: str, baud: int) -> Any:
     sock = getattr(stream, '_socket', None)          # one small frame per sample each way
     if sock is not None:
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+    stream.reset_input_buffer()          # frames the rig sent before we listened are stale
     return stream
 
 
