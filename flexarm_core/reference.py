@@ -100,6 +100,57 @@ class Ramp:
         return out
 
 
+@dataclass(frozen=True)
+class Superposition:
+    """A reference plus moves added to it: how a goal joins a motion in progress.
+
+    ``derivatives = base.derivatives + sum(m.derivatives for m in moves)``: each move is a
+    displacement (``start`` 0) that is at rest before its own start time, so the sum has
+    the base's position, velocity, acceleration and jerk at the instant a move joins (the
+    joint is as smooth as the move's start), and ends at rest at ``base.target +
+    sum(m.target)`` once every part has ended.
+    """
+
+    base: Reference
+    moves: tuple[Reference, ...]
+
+    def __post_init__(self) -> None:
+        for i, m in enumerate(self.moves):
+            if m.start != 0.0:
+                raise ConfigError(f'a displacement starts at 0, got {m.start!r}', None,
+                                  f'moves[{i}].start')
+
+    @property
+    def start(self) -> float:
+        """Initial angle (rad): the base's."""
+        return self.base.start
+
+    @property
+    def target(self) -> float:
+        """Final angle (rad)."""
+        return self.base.target + sum(m.target for m in self.moves)
+
+    @property
+    def end_time(self) -> float:
+        """Time (s) after which every part is constant."""
+        return max([self.base.end_time, *(m.end_time for m in self.moves)])
+
+    @property
+    def breakpoints(self) -> list[float]:
+        """Times where a part is not smooth (s)."""
+        out: list[float] = []
+        for part in (self.base, *self.moves):
+            out += list(getattr(part, 'breakpoints', [part.end_time]))
+        return sorted(out)
+
+    def derivatives(self, t: ArrayLike) -> NDArray[np.float64]:
+        """Position..snap of the sum at ``t``, shape ``(..., 5)``."""
+        out = np.array(self.base.derivatives(t), dtype=float)
+        for m in self.moves:
+            out = out + m.derivatives(t)
+        return out
+
+
 REFERENCE_TYPES = ('step', 'ramp')
 
 

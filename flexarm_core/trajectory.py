@@ -581,3 +581,37 @@ def design_move(platform: Any, payload: float, vt: float, theta_f: float, t_f: f
     except FlexarmError as exc:
         return ('refused', str(exc), 0.0)
     return ('ok', float(d.alpha), float(d.delta))
+
+
+def join_move(current: Any, alpha: float, delta: float, theta_f: float, t_f: float, t0: float,
+              lim: ArmLimits, points: int = 64) -> tuple[Any, str]:
+    """A move of ``theta_f`` (rad) from ``current``'s end, joined to it at ``t0`` (s).
+
+    The goal of a trajectory server that arrives during a motion: the reference in force
+    plus the rest-to-rest move (3.15) of the remaining displacement started at ``t0``
+    (:class:`flexarm_core.reference.Superposition`).  The move is at rest at its start, so
+    the sum keeps the reference's position, velocity, acceleration and jerk at ``t0`` and
+    ends at rest at ``current.target + theta_f``.  Each part meets the limits of section
+    3.3.5 alone; their sum is checked from ``t0`` on: the command (3.27) within the budget
+    ``Vt`` and the acceleration within the material limit (3.25)/(3.26).
+
+    Returns ``(reference, '')``, or ``(None, reason)`` naming the limit the sum would
+    exceed (then the move can start when the current motion has ended instead).
+    """
+    from flexarm_core.reference import Superposition
+    if t0 >= current.end_time:                      # nothing in motion: a plain move
+        return PolynomialTrajectory(alpha, delta, theta_f, t_f, current.target, t0), ''
+    ref = Superposition(current, (PolynomialTrajectory(alpha, delta, theta_f, t_f, 0.0, t0),))
+    cuts = sorted({t0, ref.end_time, *(b for b in ref.breakpoints if t0 < b < ref.end_time)})
+    grid = [np.linspace(a, b, points) for a, b in zip(cuts[:-1], cuts[1:]) if b > a]
+    pts = np.concatenate(grid + [np.array(cuts[1:]) - 1e-12])
+    peak_v = float(np.max(np.abs(voltage(ref, lim, pts))))
+    peak_a = float(np.max(np.abs(ref.derivatives(pts)[..., 2])))
+    if peak_v > lim.vt * (1 + 1e-9):
+        return None, (f'joined to the motion in progress the command would reach '
+                      f'{peak_v:.4g} V > the budget Vt = {lim.vt:.4g} V (3.27)')
+    if peak_a > lim.alpha_material * (1 + 1e-9):
+        return None, (f'joined to the motion in progress the acceleration would reach '
+                      f'{peak_a:.4g} rad/s^2 > the material limit {lim.alpha_material:.4g} '
+                      f'rad/s^2 (3.25)/(3.26)')
+    return ref, ''

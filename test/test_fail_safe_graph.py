@@ -16,6 +16,11 @@ ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
 
 
+def stamp_s(stamp) -> float:
+    """A builtin_interfaces Time in seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
 @pytest.fixture()
 def procs():
     running = []
@@ -117,6 +122,7 @@ def test_bad_messages_on_a_running_graph_are_held_counted_and_nothing_dies(env, 
 
 def test_a_started_or_restarted_trajectory_server_holds_until_a_goal_without_gaps(
         env, probe, procs):
+    from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64, String
     # the adaptive PD (ts = 1 s): a loop that holds its position in realtime across
@@ -137,19 +143,36 @@ def test_a_started_or_restarted_trajectory_server_holds_until_a_goal_without_gap
     assert max(abs(m.position[0]) for m in refs) < 1e-3
     goal = probe.node.create_publisher(Float64, 'goal', 10)
     assert probe.spin_until(lambda: goal.get_subscription_count() >= 1, 30)
+    clock = probe.collect(Clock, '/clock', field='clock')
     n0 = len(refs)
     sent = time.monotonic()
     goal.publish(Float64(data=0.5))
     assert probe.spin_until(lambda: bool(status), 20)
     answered = time.monotonic() - sent
     assert status[-1].startswith('accepted') and answered < 5.0
+    # a second goal while the arm moves: joined to the motion (or, if the sum would exceed
+    # the command budget, started where the motion ends: the status says which)
+    assert probe.spin_until(lambda: len(refs) >= n0 + 150, 30, [plant, server])
+    goal.publish(Float64(data=0.2))
+    assert probe.spin_until(lambda: len(status) >= 2, 20)
+    assert status[-1].startswith('accepted: 0.5 -> 0.2 rad'), status
     assert probe.spin_until(lambda: len(refs) >= n0 + 1500, 60, [plant, server])
     during = refs[n0:]
-    k = [round((m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec) / 2e6) for m in during]
-    # the reference pauses while the goal is designed in its callback (0.3-0.5 s here, the
-    # plant's watchdog holding 0 V), not longer: 1 s bounds it with the VM's stalls
-    assert max(np.diff(k)) <= 500
-    assert abs(during[-1].position[0] - 0.5) < 1e-9
+    k = [round(stamp_s(m.header.stamp) / 2e-3) for m in during]
+    # planning off the sample path: the reference never stops for a design (it did for
+    # 0.3-0.5 s when the design ran in the callback).  A gap is possible only where the
+    # server's process did not run for 50 samples (its /clock queue), so 0.1 s bounds it
+    assert max(np.diff(k)) <= 50
+    ticks = {j for j in (round(stamp_s(c) / 2e-3) for c in clock) if k[0] <= j <= k[-1]}
+    assert len(ticks - set(k)) <= len(ticks) * 0.02       # every tick answered, bar stalls
+    pos = np.array([m.position[0] for m in during])
+    vel = np.array([m.velocity[0] for m in during])
+    steps = np.maximum(np.diff(k), 1)
+    # smooth through both goals: no jump in angle or velocity at a join (a 0.5 rad move
+    # in 1 s stays below 2 rad/s and 20 rad/s^2 on the carbon arm's budget)
+    assert np.max(np.abs(np.diff(pos)) / steps) < 2.0 * 2e-3
+    assert np.max(np.abs(np.diff(vel)) / steps) < 20.0 * 2e-3
+    assert abs(during[-1].position[0] - 0.2) < 1e-9
     # a restarted server holds where the arm is: no replay of the scenario, no jump to 0
     server.send_signal(signal.SIGINT)
     server.wait(20)
@@ -163,9 +186,9 @@ def test_a_started_or_restarted_trajectory_server_holds_until_a_goal_without_gap
     assert max(held) - min(held) == 0.0                    # one position, held
 
     # ... an encoder angle the plant published (the first the new server received; which
-    # one depends on when its subscription matched), near the 0.5 rad the arm was left at
+    # one depends on when its subscription matched), near the 0.2 rad the arm was left at
     # (it drifts at 0 V while no server runs)
-    assert held[0] in {m.position[0] for m in encoder} and abs(held[0] - 0.5) < 0.2
+    assert held[0] in {m.position[0] for m in encoder} and abs(held[0] - 0.2) < 0.2
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])

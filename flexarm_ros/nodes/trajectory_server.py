@@ -8,13 +8,16 @@ rad/s^2) and joint ``tip_d34`` with position = theta''' (rad/s^3), velocity = th
 No motion without a goal: a server that starts (or restarts) holds the motor angle of the
 first ``joint_states`` it receives (until then it publishes nothing and the plant's
 watchdog holds 0 V); ``play_scenario: true`` plays the scenario's reference instead
-(lockstep runs, the demo).  A goal (std_msgs/Float64 target angle on ``goal``) is planned in
-its callback with the parameters ``t_f``, ``alpha``, ``delta`` (rad/s^2, rad/s^4; 0 = use
-``rule``) and ``rule`` (0.3-0.5 s: the reference pauses that long, the plant's watchdog
-holding 0 V; planning off the sample path is not done yet); the move starts at the first
-sample at which the current motion has ended, from where it ended (the rest-to-rest
-family of section 3.3 joins smoothly there); a newer goal
-supersedes a planned move that has not started.  The answer, ``accepted: ...`` or
+(lockstep runs, the demo).  A goal (std_msgs/Float64 target angle on ``goal``) is designed
+off the sample path, in a planner process the server starts with itself
+(:mod:`flexarm_core.planner`), with the parameters ``t_f``, ``alpha``, ``delta`` (rad/s^2,
+rad/s^4; both > 0: used as given, nothing to design) and ``rule``; meanwhile the reference in
+force (or the hold) goes on, one message per tick.  The plan starts at the first tick after
+its design arrived: from rest, or, during a motion, joined to it
+(:func:`flexarm_core.trajectory.join_move`: the motion plus the move of the remaining
+displacement, as smooth as the motion at the joint) when the sum stays within the command
+budget and the material limit, else at the end of the motion.  A newer goal supersedes one
+being designed or waiting.  The answer, ``accepted: ...`` (saying when it starts) or
 ``refused: <the violated constraint>``, goes on ``reference/status`` (std_msgs/String) once
 planned.  With ``inversion`` = beam | system the message also carries joint ``motor``: the
 inverted motor reference (3.6)/(3.8) for the scenario's payload and ``a``.
@@ -22,7 +25,7 @@ inverted motor reference (3.6)/(3.8) for the scenario's payload and ``a``.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -30,16 +33,27 @@ from std_msgs.msg import Float64, String
 
 from flexarm_core.errors import FlexarmError
 from flexarm_core.inversion import invert
-from flexarm_core.reference import Step
+from flexarm_core.planner import PlannerProcess, Reply
+from flexarm_core.reference import Step, Superposition
 from flexarm_core.safety import HoldLast, INPUT_BOUND
 from flexarm_core.scenario import load_scenario
-from flexarm_core.trajectory import design_move, PolynomialTrajectory, RULES
+from flexarm_core.trajectory import ArmLimits, join_move, PolynomialTrajectory, RULES
 from flexarm_ros import intra
 from flexarm_ros.common import (declare_value, FlexarmNode, read_joint, SAMPLES_IN, SAMPLES_OUT,
                                 set_stamp, spin_node, stamp_ns)
 
 NS = 1e-9
 INVERSIONS = ('none', 'beam', 'system')
+
+
+class _Goal(NamedTuple):
+    """A goal taken: request id, final angle of the reference then (rad), target, t_f, vt."""
+
+    id: int
+    start: float
+    target: float
+    t_f: float
+    vt: float
 
 
 def reference_message(derivs: Any, t: float) -> JointState:
@@ -106,6 +120,10 @@ class TrajectoryServer(FlexarmNode):
         # the encoder reports first (None until then: no reference, the plant holds 0 V)
         self.reference: Any = self.scenario.build_reference() if self.play else None
         self._next: tuple[Any, str] | None = None      # a planned move waiting for rest
+        self._requests = 0
+        self._wanted: _Goal | None = None              # the goal being designed
+        self._ready: tuple[_Goal, float, float] | None = None    # planned: starts next tick
+        self.planner = PlannerProcess()                # warm before the first goal
         rel = SAMPLES_IN
         self.pub = intra.publisher(self, JointState, 'reference', SAMPLES_OUT)
         self.pub_status = self.create_publisher(String, 'reference/status', 10)
@@ -137,11 +155,19 @@ class TrajectoryServer(FlexarmNode):
         self._now = t
         if self.reference is None:
             return
+        for reply in self.planner.poll():            # designs that arrived since the last tick
+            self._on_design(reply)
+        if self._ready is not None:                  # a plan starts at this sample
+            goal, alpha, delta = self._ready
+            self._ready = None
+            self._start(goal, alpha, delta, t)
         if self._next is not None and t >= self.reference.end_time:
             build, text = self._next
             self._next = None
             self.reference = build(t)                # the move starts at this sample
             self.get_logger().info(f'{text}: starting at {t:.6g} s')
+        if isinstance(self.reference, Superposition) and t >= self.reference.end_time:
+            self.reference = Step(self.reference.target, self.reference.target)   # at rest
         d = self.reference.derivatives(t)
         msg = reference_message(d, t)
         inv = self.get_parameter('inversion').value
@@ -154,7 +180,7 @@ class TrajectoryServer(FlexarmNode):
         self.pub.publish(msg)
 
     def _on_goal(self, msg: Float64) -> None:
-        """Plan a goal: design it now, start it when the current motion ends."""
+        """Take a goal: designed by the planner process, started at a later sample."""
         target = float(msg.data)
         if not HoldLast().good(target):
             self._answer(f'refused: goal must be a finite angle within +-{INPUT_BOUND:g} '
@@ -163,45 +189,66 @@ class TrajectoryServer(FlexarmNode):
         if self.reference is None:
             self._answer('refused: no position known yet (no joint_states received)')
             return
-        ref = self.reference
-        start = float(ref.derivatives(ref.end_time)[0])
         t_f, alpha, delta, rule, vt = (x.value for x in self.get_parameters(
             ['t_f', 'alpha', 'delta', 'rule', 'vt']))
-        if target == start or (alpha > 0 and delta > 0):
-            self._plan(start, target, t_f, alpha, delta)      # nothing to design
+        if self._next is not None:                   # a move waiting for rest: replaced
+            self.get_logger().info(f'superseded: {self._next[1]}')
+            self._next = None
+        self._requests += 1
+        goal = _Goal(self._requests, float(self.reference.target), target, float(t_f),
+                     float(vt))
+        self._wanted = goal                          # older designs in flight are dropped
+        if target == goal.start or (alpha > 0 and delta > 0):
+            self._ready = (goal, float(alpha), float(delta))     # nothing to design
             return
-        # designed in this callback (~0.3-0.5 s): the reference stops for that long and the
-        # plant's watchdog holds 0 V meanwhile.  A planner thread took the GIL from the
-        # control loop of a single-process graph, a planner process the CPU at start: both
-        # made the one-process bridge loop unstable (see the session notes)
+        self._ready = None
         sc = self.scenario
-        kind, alpha, delta = design_move(sc.platform, sc.payload, vt, target - start, t_f, rule)
-        if kind != 'ok':
-            self._answer(f'refused: {alpha}')
+        self.planner.submit(goal.id, sc.platform, sc.payload, goal.vt, target - goal.start,
+                            goal.t_f, rule)
+
+    def _on_design(self, reply: Reply) -> None:
+        goal = self._wanted
+        if goal is None or reply.id != goal.id:
+            return                                   # a superseded goal's design
+        if reply.kind != 'ok':
+            self._wanted = None
+            self._answer(f'refused: {reply.alpha}')
             return
-        self._plan(start, target, t_f, alpha, delta)
+        self.get_logger().debug(f'goal {goal.id} designed in {reply.seconds:.3g} s')
+        self._ready = (goal, float(reply.alpha), reply.delta)
 
-    def _plan(self, start: float, target: float, t_f: float, alpha: float,
-              delta: float) -> None:
+    def _start(self, goal: '_Goal', alpha: float, delta: float, t: float) -> None:
+        """Start (or queue) a planned goal at the sample ``t`` (s)."""
+        self._wanted = None
+        ref, start, target = self.reference, goal.start, goal.target
+        if target == start:
+            self._answer(f'accepted: {start:.6g} -> {target:.6g} rad (already there)')
+            return
+        head = (f'accepted: {start:.6g} -> {target:.6g} rad in {goal.t_f:g} s '
+                f'(alphaM {alpha:.6g}, deltaM {delta:.6g})')
         try:
-            if target == start:
-                def build(t0: float) -> Any:
-                    return Step(target, start, t0)
-                text = f'accepted: {start:.6g} -> {target:.6g} rad (already there)'
-            else:
-                PolynomialTrajectory(alpha, delta, target - start, t_f, start, 0.0)  # checks
-
-                def build(t0: float) -> Any:
-                    return PolynomialTrajectory(alpha, delta, target - start, t_f, start, t0)
-                text = (f'accepted: {start:.6g} -> {target:.6g} rad in {t_f:g} s '
-                        f'(alphaM {alpha:.6g}, deltaM {delta:.6g})')
+            sc = self.scenario
+            lim = ArmLimits.for_platform(sc.platform, sc.payload, goal.vt or None)
+            joined, why = join_move(ref, alpha, delta, target - start, goal.t_f, t, lim)
         except FlexarmError as exc:
             self._answer(f'refused: {exc}')
             return
-        if self._next is not None:
-            self.get_logger().info(f'superseded: {self._next[1]}')
-        self._next = (build, text)
-        self._answer(text)
+        if joined is not None:
+            self.reference = joined
+            moving = t < ref.end_time
+            self._answer(f'{head}, {"joined to the motion" if moving else "starting"} at '
+                         f'{t:.6g} s')
+            return
+
+        def build(t0: float) -> Any:
+            return PolynomialTrajectory(alpha, delta, target - start, goal.t_f, start, t0)
+        self._next = (build, head)
+        self._answer(f'{head}, starting when the current motion ends ({why})')
+
+    def destroy_node(self) -> None:
+        """End the planner process with the node."""
+        self.planner.close()
+        super().destroy_node()
 
     def _answer(self, text: str) -> None:
         status = String()

@@ -1,0 +1,92 @@
+"""The planner process and joining a goal to a motion in progress (no ROS)."""
+
+import time
+
+import numpy as np
+import pytest
+
+from flexarm_core.planner import PlannerProcess
+from flexarm_core.reference import Step, Superposition
+from flexarm_core.trajectory import (ArmLimits, feasibility, join_move, PolynomialTrajectory,
+                                     voltage)
+
+
+def _wait(planner, n, timeout=60.0):
+    out = []
+    deadline = time.monotonic() + timeout
+    while len(out) < n and time.monotonic() < deadline:
+        out += planner.poll()
+        time.sleep(0.01)
+    return out
+
+
+def test_the_planner_process_designs_in_order_and_names_the_constraint_it_refuses(carbon):
+    planner = PlannerProcess()
+    try:
+        planner.submit(1, carbon, 0.06082, 0.0, 1.0, 1.0, 'min-snap')
+        planner.submit(2, carbon, 0.06082, 0.0, 1.0, 0.1, 'max-accel')    # 400 rad/s^2 needed
+        replies = _wait(planner, 2)
+    finally:
+        planner.close()
+    assert [r.id for r in replies] == [1, 2]
+    ok, refused = replies
+    # the lowest snap: the three kinematic bounds (3.19)-(3.21) meet at (8 rad/s^2, 512)
+    assert ok.kind == 'ok'
+    assert (ok.alpha, ok.delta) == (pytest.approx(8.0, rel=1e-6), pytest.approx(512, rel=1e-6))
+    # 4 theta_f / t_f^2 = 400 rad/s^2 > the (3.26) limit c 0.2 / (m l^2) of the carbon arm
+    assert refused.kind == 'refused'
+    assert 'material limit' in refused.alpha and '400 rad/s^2' in refused.alpha
+
+
+def test_a_dead_planner_reports_its_request_and_the_next_request_starts_a_new_one(carbon):
+    planner = PlannerProcess()
+    try:
+        planner.submit(7, carbon, 0.06082, 0.0, 1.0, 1.0, 'min-energy')   # ~2 s of design
+        planner._proc.kill()                                            # ... cut short
+        died = _wait(planner, 1)
+        assert [(r.id, r.kind) for r in died] == [(7, 'died')]
+        planner.submit(8, carbon, 0.06082, 0.0, 1.0, 1.0, 'min-snap')   # a new child
+        assert [(r.id, r.kind) for r in _wait(planner, 1)] == [(8, 'ok')]
+        assert planner.alive
+    finally:
+        planner.close()
+    assert not planner.alive
+
+
+@pytest.fixture()
+def lim226(carbon):
+    return ArmLimits.for_platform(carbon, 0.06082, vt=1.2, km=0.226)
+
+
+def test_a_joined_move_keeps_the_motion_smooth_and_ends_at_rest_on_the_new_target(lim226):
+    current = PolynomialTrajectory(8.0, 600.0, 1.0, 1.0, 0.2, 3.0)      # 0.2 -> 1.2 rad
+    t0 = 3.6                                    # mid-move: moving, decelerating
+    small = PolynomialTrajectory(2.4, 300.0, -0.3, 1.0)
+    # the parts' peak commands add up to less than the budget: the sum cannot exceed it
+    assert (np.max(np.abs(voltage(current, lim226, np.linspace(3, 4, 4001))))
+            + np.max(np.abs(voltage(small, lim226, np.linspace(0, 1, 4001))))) < 1.2
+    ref, why = join_move(current, 2.4, 300.0, -0.3, 1.0, t0, lim226)
+    assert why == '' and isinstance(ref, Superposition)
+    # the move is at rest at its start: position..jerk of the motion are kept at t0
+    np.testing.assert_allclose(ref.derivatives(t0)[:4], current.derivatives(t0)[:4],
+                               atol=1e-12)
+    assert ref.derivatives(t0)[1] > 0.1                # it was moving
+    assert ref.end_time == pytest.approx(4.6)
+    np.testing.assert_allclose(ref.derivatives(4.6 + 1e-9), [0.9, 0, 0, 0, 0], atol=1e-9)
+    np.testing.assert_allclose(ref.derivatives(100.0), [0.9, 0, 0, 0, 0], atol=1e-12)
+
+
+def test_a_move_joined_at_the_peak_command_is_refused_naming_the_budget(lim226):
+    # both on the (3.27) boundary: V = Vt at the end of segment 1 of the first, and the
+    # second starts with snap +deltaM (V > 0): the sum exceeds Vt just after t0
+    row = feasibility(9.0, 1.0, 1.0, lim226)
+    current = PolynomialTrajectory(9.0, row.delta_max, 1.0, 1.0)
+    t1 = current.segment_times[1]
+    ref, why = join_move(current, 9.0, row.delta_max, 1.0, 1.0, t1, lim226)
+    assert ref is None and 'budget Vt = 1.2 V' in why
+
+
+def test_a_move_after_the_motion_is_a_plain_move_from_its_end(lim226):
+    ref, why = join_move(Step(0.5, 0.0, 1.0), 9.0, 1500.0, 1.0, 1.0, 2.0, lim226)
+    assert why == '' and isinstance(ref, PolynomialTrajectory)
+    assert (ref.start, ref.target, ref.t0) == (0.5, 1.5, 2.0)
