@@ -38,6 +38,10 @@ TOPICS = {
     '/clock': 'rosgraph_msgs/msg/Clock',
 }
 """Default topics (relative to the namespace) and their types."""
+OTHER_TOPICS = {
+    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+}
+"""Topics the recorder knows the type of, recorded when ``topics`` names them."""
 
 PY_TYPES = {
     'sensor_msgs/msg/JointState': ('sensor_msgs.msg', 'JointState'),
@@ -45,6 +49,7 @@ PY_TYPES = {
     'std_msgs/msg/Float64': ('std_msgs.msg', 'Float64'),
     'rosgraph_msgs/msg/Clock': ('rosgraph_msgs.msg', 'Clock'),
     'std_msgs/msg/String': ('std_msgs.msg', 'String'),
+    'diagnostic_msgs/msg/DiagnosticArray': ('diagnostic_msgs.msg', 'DiagnosticArray'),
 }
 
 
@@ -91,7 +96,8 @@ class Recorder(FlexarmNode):
         rel = QoSProfile(depth=RECORDER_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         import importlib
         for topic in topics:
-            msgtype = TOPICS.get(topic) or TOPICS.get(topic.lstrip('/'))
+            msgtype = (TOPICS.get(topic) or TOPICS.get(topic.lstrip('/'))
+                       or OTHER_TOPICS.get(topic))
             if msgtype is None:
                 self.get_logger().error(f'unknown type for topic {topic!r}: skipped')
                 continue
