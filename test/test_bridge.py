@@ -155,3 +155,56 @@ def test_two_controllers_on_the_bridge_get_0_v_sent(env, probe, tmp_path):
     cmd = np.load(tmp_path / 'rig.npz')['command']
     last = np.nonzero(cmd)[0]
     assert len(cmd) - (last[-1] + 1 if len(last) else 0) >= 1000     # >= 2 s at 0 V
+
+
+def test_an_unstable_loop_trips_the_bridge_to_0_v_on_the_rig_latched_until_reset(
+        env, probe, tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from std_srvs.srv import Trigger
+    diags = probe.collect(DiagnosticArray, '/diagnostics', field=None)
+
+    def link():
+        return [(st.level, st.message) for arr in diags for st in arr.status
+                if st.name == 'hardware_bridge: rig link']
+    procs = []
+    try:
+        emu, port = _emulator(env, tmp_path, '--duration', '0')
+        procs.append(emu)
+        sc = f'scenario:={SCENARIO}'
+        for node in ('strain_torque_estimator', 'trajectory_server'):
+            procs.append(start_node(env, node, [sc, 'play_scenario:=true']))
+        # the chapter 4 PD on the tip with the wrong sign of gain: kp = +3 diverges
+        procs.append(start_node(env, 'pid_controller', [sc, 'kp:=3.0']))
+        bridge = start_node(env, 'hardware_bridge', [sc, f'port:={port}'])
+        procs.append(bridge)
+
+        def tripped():
+            return any(lv == DiagnosticStatus.ERROR and msg.startswith('divergence')
+                       for lv, msg in link())
+        assert probe.spin_until(tripped, 120, [emu, bridge])
+        # latched: still ERROR 1.5 s later (the bridge answering every sample with 0 V)
+        n = len(diags)
+        probe.spin_until(lambda: False, 1.5)
+        later = [st for arr in diags[n:] for st in arr.status
+                 if st.name == 'hardware_bridge: rig link']
+        assert later and all(st.level == DiagnosticStatus.ERROR for st in later)
+        cli = probe.node.create_client(Trigger, 'hardware_bridge/reset')
+        assert cli.wait_for_service(timeout_sec=20)
+        fut = cli.call_async(Trigger.Request())
+        assert probe.spin_until(fut.done, 20)
+        assert fut.result().success and fut.result().message.startswith('cleared: divergence')
+        emu.send_signal(signal.SIGINT)
+        emu.wait(30)
+    finally:
+        stop_all(procs)
+    rec = np.load(tmp_path / 'rig.npz')
+    cmd = rec['command']
+    # on the rig: driven (saturating) before the trip, 0 V for the 1.5 s it was held
+    assert np.count_nonzero(cmd) > 10
+    first = next(st for arr in diags for st in arr.status
+                 if st.name == 'hardware_bridge: rig link' and st.message.startswith('divergence'))
+    samples = int(dict((kv.key, kv.value) for kv in first.values)['samples'])
+    # (the report's sample count is at or after the trip: the rig's index of that sample,
+    # over TCP the emulator serves from the bridge's connection on, so the two counts agree)
+    held = cmd[samples:samples + 700]                 # 1.4 s from the first ERROR report
+    assert len(held) == 700 and np.all(held == 0.0)

@@ -76,17 +76,23 @@ def test_an_unstable_loop_trips_the_plant_to_0_v_latched_until_reset(env, probe,
     assert np.all(np.isfinite(rec['theta_m']))
 
 
-def test_bad_messages_on_a_running_graph_are_held_counted_and_nothing_dies(env, probe, procs):
+@pytest.mark.parametrize('lowpass', [0.0, 100.0])
+def test_bad_messages_on_a_running_graph_are_held_counted_and_nothing_dies(env, probe, procs,
+                                                                           lowpass):
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
     from geometry_msgs.msg import WrenchStamped
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64
     diags = probe.collect(DiagnosticArray, '/diagnostics', field=None)
     applied = probe.collect(Float64, 'motor_command/applied')
+    torque = probe.collect(WrenchStamped, 'coupling_torque', field='wrench')
     sc = f'scenario:={SCENARIO}'
+    # with the strain estimator's low-pass on, one NaN raw sample once poisoned its filter
+    # state and every command after it (7084 of 7776 NaN, the issue's live run)
     for node in ('strain_torque_estimator', 'payload_estimator', 'trajectory_server',
                  'robust_controller'):
-        procs.append(start_node(env, node, [sc, 'play_scenario:=true']))
+        extra = [f'lowpass_cutoff:={lowpass}'] if node == 'strain_torque_estimator' else []
+        procs.append(start_node(env, node, [sc, 'play_scenario:=true', *extra]))
     plant = start_node(env, 'plant_sim', [sc, 'mode:=realtime', 'duration:=0.0',
                                           'wait_for_subscribers:=2'])
     procs.append(plant)
@@ -114,6 +120,7 @@ def test_bad_messages_on_a_running_graph_are_held_counted_and_nothing_dies(env, 
         assert p.poll() is None, p.args                 # every node still runs
     assert all(math.isfinite(v) for v in applied)
     assert any(v != 0.0 for v in applied[n0:])           # and still controls
+    assert len(torque) > 500 and all(math.isfinite(w.torque.z) for w in torque)
     for name in ('robust_controller: inputs', 'strain_torque_estimator: inputs',
                  'payload_estimator: inputs'):
         levels = _statuses(diags, name)
