@@ -19,7 +19,7 @@ from flexarm_core.reference import Ramp, Step
 from flexarm_core.sensors import Encoder, StrainCalibration, StrainGauge
 from flexarm_core.simulation import SensorSetup, simulate
 
-from helpers import zero_crossing_frequency
+from helpers import cantilever_tip, zero_crossing_frequency
 
 
 def _ideal_sensors(platform):
@@ -37,9 +37,15 @@ def _pd(platform, a, compensate=True, dt=0.002):
 @pytest.mark.parametrize('name,payload', [('carbon_fibre', 0.06082), ('glass_fibre', 0.04376)])
 def test_single_mass_free_oscillation_has_the_frequency_of_2_41(name, payload):
     p = load_platform(name)
-    w0 = math.sqrt(3 * p.link.youngs_modulus * p.link.iz / (payload * p.link.length ** 3))
+    # the tip stiffness from the elastica under a small tip force (numerical integration,
+    # not the closed form 3 E Iz / l^3): its deflection is linear in the load to 1e-8
+    load = 1e-4
+    _, y = cantilever_tip(load)
+    ei, length = p.link.youngs_modulus * p.link.iz, p.link.length
+    stiffness = (load * ei / length ** 2) / (y * length)             # F / tip deflection
+    w0 = math.sqrt(stiffness / payload)
     model = single_mass_model(p, payload)
-    assert model.info['omega0'] == pytest.approx(w0, rel=1e-12)
+    assert model.info['omega0'] == pytest.approx(w0, rel=1e-7)
     # the motor loop with coupling compensation (2.4) holds theta_m exactly at rest, so the
     # tip released from a 0.05 rad deflection oscillates at w0 of (2.40)
     x0 = model.initial_state(0.0, 0.05)
@@ -179,11 +185,18 @@ def test_nonlinear_rk4_agrees_with_a_tight_adaptive_integrator(glass):
     np.testing.assert_allclose(x, sol.y[:, -1], rtol=0, atol=1e-9)
 
 
-def test_nonlinear_tip_radius_follows_2_66(glass):
+@pytest.mark.parametrize('load,tol', [(0.3, 1e-5), (0.6, 3e-5), (1.0, 3e-4), (1.5, 1e-3)])
+def test_nonlinear_tip_radius_follows_the_elastica_as_2_66_claims(glass, load, tol):
+    # (2.66) is the thesis' fit of its own simulations of the large-deflection beam: the
+    # elastica (helpers.cantilever_tip) at the tip angle d it gives must have the radius
+    # l cos(0.4462 d) of the model; the fit's error grows with d (1e-5 at 0.1 rad, 7e-4 at
+    # 0.43 rad: the tolerances, per load)
+    x, y = cantilever_tip(load)
+    d, rho = math.atan2(y, x), math.hypot(x, y)
     nl = nonlinear_model(glass)
-    x = nl.initial_state(0.0, 0.4)
-    y = nl.output(x, np.zeros(2))
-    assert y[5] == pytest.approx(glass.link.length * math.cos(0.4462 * 0.4), rel=1e-12)
+    out = nl.output(nl.initial_state(0.0, d), np.zeros(2))
+    assert abs(out[1] - out[0]) == pytest.approx(d, rel=1e-12)       # the state asked for
+    assert out[5] / glass.link.length == pytest.approx(rho, rel=tol)
 
 
 @pytest.mark.parametrize('a', [0.00888, 0.02])

@@ -48,17 +48,29 @@ def test_open_loop_ramp_estimates_each_payload_within_1_percent_before_04_s(carb
     assert filt.payload[0] == pytest.approx(m, rel=0.02)
 
 
-def test_two_mass_plant_with_the_corrected_single_mass_estimator(carbon):
+TABLE_5_2 = [9.47, 2.60, 2.03, 0.82, 0.08]
+"""Table 5.2: relative error (%) of the single-mass estimator on the two-mass plant."""
+
+
+def _single_mass_errors(carbon, plant, **extra):
     model = EstimatorModel.single_mass(carbon.link.length, carbon.link.stiffness)
     errors = []
     for m in PAYLOADS:
-        res = _open_loop_ramp(m, model='two_mass')
-        st = _estimate(res, model, wf=10.0, beam_mass=carbon.link.mass)
+        st = _estimate(_open_loop_ramp(m, model=plant, **extra), model, wf=10.0,
+                       beam_mass=carbon.link.mass)
         assert st.accepted[0]
-        errors.append(st.payload[0] / m - 1)
-    # of the order of Table 5.2 (a few %), largest for the lightest payload
-    assert max(abs(e) for e in errors) < 0.1
-    assert abs(errors[0]) == max(abs(e) for e in errors)
+        errors.append(100 * (st.payload[0] / m - 1))
+    return np.array(errors)
+
+
+def test_two_mass_plant_with_the_corrected_single_mass_estimator_reproduces_table_5_2(carbon):
+    errors = _single_mass_errors(carbon, 'two_mass')
+    # row by row within 2.5 percentage points of Table 5.2 (8.5, 4.2, 2.6, 0.3, 1.9 % here):
+    # the composite beam's mass is not tabulated (THESIS-NOTES: ~6.9 g assumed), and the
+    # correction m = m_e - m_b/4 and the plant's tip mass both depend on it
+    np.testing.assert_allclose(errors, TABLE_5_2, rtol=0, atol=2.5)
+    # largest for the lightest payload, as the thesis says (the beam mass interferes most)
+    assert abs(errors[0]) == max(abs(errors))
 
 
 def test_two_mass_estimator_5_33_is_exact_on_the_two_mass_plant(carbon):
@@ -70,15 +82,14 @@ def test_two_mass_estimator_5_33_is_exact_on_the_two_mass_plant(carbon):
         assert st.payload[0] == pytest.approx(m + carbon.link.mass / 4, rel=0.02)
 
 
-def test_distributed_plant_with_the_single_mass_estimator(carbon):
-    model = EstimatorModel.single_mass(carbon.link.length, carbon.link.stiffness)
-    errors = []
-    for m in PAYLOADS:
-        res = _open_loop_ramp(m, model='distributed', modes=2)
-        st = _estimate(res, model, wf=10.0, beam_mass=carbon.link.mass)
-        assert st.accepted[0]
-        errors.append(st.payload[0] / m - 1)
-    assert max(abs(e) for e in errors) < 0.1
+def test_the_distributed_plant_gives_the_estimates_of_the_lumped_two_mass_plant(carbon):
+    # two models of the same beam (modal, two modes, against two lumped masses): the
+    # single-mass estimator reads both alike, within 1 percentage point per payload (0.1-0.7
+    # apart here).  Table 5.4's ~10 % for every payload does not reproduce: here the error
+    # falls with the payload as on the two-mass plant (8.1 % at 21 g, 1-2.6 % from 150 g)
+    distributed = _single_mass_errors(carbon, 'distributed', modes=2)
+    lumped = _single_mass_errors(carbon, 'two_mass')
+    np.testing.assert_allclose(distributed, lumped, rtol=0, atol=1.0)
 
 
 def test_tip_estimate_is_2_68():

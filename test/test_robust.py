@@ -105,12 +105,24 @@ def test_robust_responses_differ_across_payloads_by_less_than_001_rad_pd_is_wors
     assert max_real(pid_characteristic(*kpi, A, dural.omega0(1.0))) > 0
     stable = [m for m in PAYLOADS if max_real(pd_characteristic(kp, kv, A, dural.omega0(m)))
               < 0]
-    assert stable == [3.0, 4.0, 5.0]
+    # the same set from python-control's closed loop of the blocks (motor loop 1/(1 + a s)^2,
+    # beam w0^2/(s^2 + w0^2), PD Kpe + Kve s on the tip): not the code's polynomial
+    import control
+    s = control.tf('s')
+
+    def stable_blocks(m):
+        w0 = dural.omega0(m)
+        loop = control.feedback(w0 ** 2 / ((1 + A * s) ** 2 * (s ** 2 + w0 ** 2)), kp + kv * s)
+        return max(control.poles(loop).real) < 0
+    assert stable == [m for m in PAYLOADS if stable_blocks(m)]
+    assert 3.0 in stable and 1.0 not in stable      # tuned at the nominal 3 kg; 1 kg: thesis
     pd = _spread({'type': 'pid', 'kp': kp, 'kv': kv, 'tau': 1e-4}, stable)
     pid = _spread({'type': 'pid', 'kp': kpi[0], 'kv': kpi[1], 'ki': kpi[2], 'tau': 1e-4},
                   stable)
     robust_same = _spread({'type': 'robust', 'beta': 0.029, 'mu': 0.89}, stable)
-    # several times larger (measured: 4x and 7x)
+    # regression guard beside the anchored bound above (robust < 0.01 rad): the baselines
+    # spread several times more (4x and 7x measured; the thesis shows it only as curves,
+    # Figs. 4.7-4.9)
     assert pd > 3 * robust_same
     assert pid > 3 * robust_same
 
@@ -132,8 +144,10 @@ def test_strain_noise_leaves_the_response_close_to_the_noise_free_one():
     ctrl = {'type': 'robust', 'beta': 0.029, 'mu': 0.89}
     clean = _trajectory_scenario(ctrl, 3.0, hold='zoh').run()[0].theta_t[0]
     noisy = _trajectory_scenario(ctrl, 3.0, noise=0.4476, hold='zoh').run()[0].theta_t[0]
-    # 0.4476 N m on a ~1059 N m/rad beam: the tip moves by a few mrad at most
-    assert np.max(np.abs(noisy - clean)) < 5e-3
+    # 0.4476 N m of strain noise (std) on the c_e = 1059 N m/rad beam: 4.2e-4 rad of noise
+    # on the tip estimate; the loop passes no more than its 3 sigma to the tip (6.9e-4 rad
+    # max here)
+    assert np.max(np.abs(noisy - clean)) < 3 * 0.4476 / 1059
 
 
 def test_an_initial_tip_deflection_of_0_0872_rad_is_absorbed(dural):

@@ -1,6 +1,7 @@
 """Chapter 3: the 12-segment trajectory, its feasibility region and the design rules."""
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -10,6 +11,7 @@ from flexarm_core.errors import InfeasibleError
 from flexarm_core.trajectory import (ArmLimits, delta_min, design, feasibility, material_limit,
                                      PolynomialTrajectory, region, voltage, voltage_at_changes)
 from flexarm_ros.cli import main
+from helpers import cantilever_tip
 
 
 @pytest.mark.parametrize('theta_f,start', [(1.0, 0.0), (-0.7, 0.3), (2.5, -1.0)])
@@ -128,19 +130,34 @@ def test_peak_voltage_of_the_boundary_is_at_the_end_of_segment_1(lim226):
     assert np.max(np.abs(dense)) == pytest.approx(1.2, rel=1e-4)
 
 
-def test_composite_material_limit_follows_3_26(carbon):
-    # c * 0.2 rad / (m l^2) at 60.82 g: 10.65 rad/s^2 (the thesis prints 21.65)
-    c = 3 * 122.7e9 * 3.017e-12 / 0.7
-    expected = c * 0.2 / (0.06082 * 0.49)
-    assert material_limit(carbon, 0.06082) == pytest.approx(expected, rel=1e-12)
-    assert material_limit(carbon, 0.06082) == pytest.approx(10.65, abs=5e-3)
+def test_composite_material_limit_is_the_acceleration_that_bends_the_tip_0_2_rad(carbon):
+    # (3.26) at 60.82 g: 10.65 rad/s^2 (THESIS-NOTES; the thesis prints 21.65)
+    alpha = material_limit(carbon, 0.06082)
+    assert alpha == pytest.approx(10.65, abs=5e-3)
+    # its meaning: the payload's inertial force m l alpha on the tip of the carbon rod
+    # (Table 2.5: E = 122.7e9 Pa, Iz = 3.017e-12 m^4, l = 0.7 m) bends it by the large
+    # deflection limit 0.2 rad.  The elastica gives 0.1943 rad there: (3.26) rests on the
+    # linear deflection model (2.61), 2.9 % stiffer-looking than the real beam at 0.2 rad
+    force = 0.06082 * 0.7 * alpha
+    x, y = cantilever_tip(force * 0.7 ** 2 / (122.7e9 * 3.017e-12))
+    assert math.atan2(y, x) == pytest.approx(0.2, rel=0.035)
 
 
-def test_metal_material_limit_follows_3_25():
+def test_metal_material_limit_is_the_acceleration_that_yields_the_root_3_25():
     from flexarm_core.platforms import load_platform
     p = load_platform('duraluminium')
-    expected = p.link.yield_strength * p.link.iz / (1.9 * 0.87 ** 2 * p.link.diameter / 2)
-    assert material_limit(p, 1.9) == pytest.approx(expected, rel=1e-12)
+    alpha = material_limit(p, 1.9)
+    # Tables 2.1-2.2: sigma_e = 1.45e8 Pa, Iz = 1.858e-9 m^4, l = 0.87 m; the outer fibre of a
+    # round section of that Iz at y_M = (64 Iz / pi)^(1/4) / 2.  The root moment of the
+    # 1.9 kg tip mass at alpha is F x_L (x_L: the deflected tip's lever arm, elastica);
+    # the bending stress there M y_M / Iz is the yield stress, within the arm's shortening
+    # 1 - x_L (the linear model takes x_L = l)
+    force = 1.9 * 0.87 * alpha
+    x, _ = cantilever_tip(force * 0.87 ** 2 / (6.89e10 * 1.858e-9))
+    y_m = (64 * 1.858e-9 / math.pi) ** 0.25 / 2
+    stress = force * 0.87 * x * y_m / 1.858e-9
+    assert stress == pytest.approx(1.45e8, rel=max(1 - x, 1e-9) * 1.01)
+    assert 1 - x < 0.01
 
 
 def test_infeasible_requests_name_the_constraint_and_its_bound(lim226):

@@ -1,9 +1,12 @@
 """Chapter 6: wave-absorb and force-wave control, linear and nonlinear arms."""
 
+import math
+
 import pytest
 
 from flexarm_core.control.wave import WaveConfig
 from flexarm_core.errors import ConfigError
+from flexarm_core.platforms import load_platform
 from flexarm_core.scenario import scenario_from_dict
 
 
@@ -66,19 +69,27 @@ def test_a_second_manoeuvre_removes_the_wave_absorb_error():
     assert abs(two['steady_state_error'][0]) < 0.05 * abs(one['steady_state_error'][0])
 
 
+def _settling_bound(platform, payload):
+    # the 1 s ramp, then the wave absorbed within about a period of the first mode: 1.25
+    # periods of w0 (2.41) at the actual payload bound it (0.3-1.06 used here)
+    w0 = load_platform(platform).omega0(payload)
+    return 1.0 + 1.25 * 2 * math.pi / w0
+
+
 @pytest.mark.parametrize('payload', [0.02, 0.0438, 0.1, 0.2])
 def test_force_waves_designed_for_43_8_g_reach_the_target_for_20_to_200_g(payload):
     m = _run(*LINEAR[:2], payload, RAMP1, {'mode': 'force', 'model_payload': 0.0438}, 20.0)
-    assert abs(m['steady_state_error'][0]) < 1e-6
-    assert m['settling_time'][0] < 5.0
+    # no steady-state error (Fig. 6.15): what remains is float rounding (1e-13 here)
+    assert abs(m['steady_state_error'][0]) < 1e-10
+    assert m['settling_time'][0] < _settling_bound('carbon_fibre', payload)
 
 
 @pytest.mark.parametrize('payload', [0.044, 0.07, 0.101])
 def test_force_waves_on_the_nonlinear_arm_for_44_to_101_g(payload):
     m = _glass({'mode': 'force', 'model_payload': 0.0438}, 1.0, payload=payload,
                duration=30.0)
-    assert abs(m['steady_state_error'][0]) < 1e-6
-    assert m['settling_time'][0] < 5.0
+    assert abs(m['steady_state_error'][0]) < 1e-10
+    assert m['settling_time'][0] < _settling_bound('glass_fibre', payload)
 
 
 def test_impedance_sweep_is_best_near_sqrt_km():
