@@ -160,9 +160,18 @@ def test_table_5_6_gains_give_no_overshoot_for_every_payload(carbon):
         den = pd_characteristic(kp, kv, 0.02, carbon.omega0(m))
         _, y = signal.step(([1 + kp], den), T=t)
         assert y.max() < 1 + 1e-4                       # Mp = 0 (to 0.01 %)
-    kp, kv = interpolate_gains(0.08)
-    assert kp == pytest.approx(-0.7963 + (0.08 - 0.06082) / (0.09982 - 0.06082)
-                               * (-0.6697 + 0.7963))
+
+
+def test_table_5_6_gains_between_rows_are_numpys_linear_interpolation_and_rows_are_exact():
+    rows = np.array(TABLE_5_6)
+    for m, kp, kv in rows:                             # the printed rows, as printed
+        assert interpolate_gains(m) == (pytest.approx(kp, abs=1e-12),
+                                        pytest.approx(kv, abs=1e-12))
+    # between rows: numpy.interp of the printed columns (another implementation)
+    for m in np.linspace(rows[0, 0], rows[-1, 0], 41):
+        kp, kv = interpolate_gains(float(m))
+        assert kp == pytest.approx(np.interp(m, rows[:, 0], rows[:, 1]), abs=1e-12)
+        assert kv == pytest.approx(np.interp(m, rows[:, 0], rows[:, 2]), abs=1e-12)
 
 
 def test_every_row_of_table_5_6_is_a_double_pole_at_ln_50_the_2_percent_one_second_rule():
@@ -171,10 +180,23 @@ def test_every_row_of_table_5_6_is_a_double_pole_at_ln_50_the_2_percent_one_seco
         w0, sigma = recover_design(kp, kv, 0.02)
         # the table's gains, rounded to 4 digits, agree with sigma = ln(1/0.02)/1 s to 0.05 %
         assert sigma == pytest.approx(np.log(50.0), rel=5e-4)
-        # and design_pd (Mp = 0, ts = 1 s) at that frequency gives the row within 1 %
-        kp_d, kv_d = design_pd(0.02, w0, ts=1.0)
-        assert kp_d == pytest.approx(kp, rel=1e-2)
-        assert kv_d == pytest.approx(kv, rel=1e-2)
+
+
+@pytest.mark.parametrize('m', [0.02134, 0.06082, 0.2, 0.5])
+def test_design_pd_puts_a_double_pole_at_minus_ln_50_on_the_block_diagram_loop(carbon, m):
+    # checked on python-control's closed loop of the blocks (motor loop 1/(1 + a s)^2,
+    # beam w0^2/(s^2 + w0^2), the PD Kpe + Kve s on the tip), not on the code's polynomial:
+    # Mp = 0 and 2 % settling in 1 s means the slowest poles a double real pair at -ln 50
+    import control
+    s = control.tf('s')
+    w0 = carbon.omega0(m)
+    kp, kv = design_pd(0.02, w0, ts=1.0)
+    poles = control.poles(control.feedback(w0 ** 2 / ((1 + 0.02 * s) ** 2 * (s ** 2 + w0 ** 2)),
+                                           kp + kv * s))
+    slow = poles[np.argsort(-poles.real)][:2]
+    # a double root splits by ~sqrt(eps) in floating point
+    np.testing.assert_allclose(slow, [-np.log(50.0)] * 2, atol=1e-5)
+    assert np.all(poles.real < 0)
 
 
 def test_design_pd_at_the_listed_payloads_and_the_masses_table_5_6_was_computed_for(carbon):
@@ -187,6 +209,8 @@ def test_design_pd_at_the_listed_payloads_and_the_masses_table_5_6_was_computed_
         assert kp_d == pytest.approx(kp, rel=0.04) and kv_d == pytest.approx(kv, rel=0.04)
         w0, _ = recover_design(kp, kv, 0.02)
         masses.append(carbon.link.stiffness / (w0 * carbon.link.length) ** 2)
+    # regression guard (a snapshot of recover_design, docs/chapter5.md), beside the anchored
+    # light row above and the double-pole test: the masses the rows were computed for
     np.testing.assert_allclose(masses, [0.02135, 0.05926, 0.09722, 0.15471, 0.20202],
                                rtol=1e-3)
     # vectorised over payloads, and the bad inputs named
