@@ -1,0 +1,218 @@
+"""What the README promises of single nodes, over real DDS in one process.
+
+Each test builds a node and a probe node in this process on the module's private domain
+and spins them together; messages go through DDS.  Expected numbers come from the
+definitions the README states (the gauge calibration, a first-order low-pass, (3.6)), not
+from the node's code.
+"""
+
+import math
+from pathlib import Path
+import time
+
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+from geometry_msgs.msg import WrenchStamped  # noqa: E402, I100
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64, String  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
+REL = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class _Graph:
+    """A node under test and a probe, spun together."""
+
+    def __init__(self, node_cls, **params):
+        from rclpy.parameter import Parameter
+        self.ctx = rclpy.context.Context()
+        rclpy.init(context=self.ctx)
+        self.node = node_cls(context=self.ctx, namespace='/flexarm', parameter_overrides=[
+            Parameter(k, value=v) for k, v in {'scenario': SCENARIO, **params}.items()])
+        self.probe = rclpy.create_node('probe', namespace='/flexarm', context=self.ctx)
+        self.ex = SingleThreadedExecutor(context=self.ctx)
+        self.ex.add_node(self.node)
+        self.ex.add_node(self.probe)
+
+    def collect(self, msg_type, topic, qos=REL):
+        out = []
+        self.probe.create_subscription(msg_type, topic, out.append, qos)
+        return out
+
+    def spin_until(self, cond, timeout=20.0):
+        end = time.monotonic() + timeout
+        while not cond() and time.monotonic() < end:
+            self.ex.spin_once(timeout_sec=0.01)
+        return cond()
+
+    def call(self, srv_type, name, request, timeout=20.0):
+        cli = self.probe.create_client(srv_type, name)
+        assert cli.wait_for_service(timeout_sec=timeout)
+        fut = cli.call_async(request)
+        assert self.spin_until(fut.done, timeout)
+        return fut.result()
+
+    def close(self):
+        self.ex.shutdown()
+        self.node.destroy_node()
+        self.probe.destroy_node()
+        rclpy.try_shutdown(context=self.ctx)
+
+
+@pytest.fixture()
+def graph(env):
+    made = []
+
+    def make(node_cls, **params):
+        g = _Graph(node_cls, **params)
+        made.append(g)
+        return g
+    yield make
+    for g in made:
+        g.close()
+
+
+def _raw(k, volts):
+    w = WrenchStamped()
+    w.header.stamp.sec, w.header.stamp.nanosec = divmod(k * 2_000_000, 1_000_000_000)
+    w.wrench.torque.z = volts
+    return w
+
+
+def _feed(g, pub, out, msgs):
+    for i, m in enumerate(msgs):
+        assert g.spin_until(lambda: pub.get_subscription_count() >= 1)
+        pub.publish(m)
+        assert g.spin_until(lambda: len(out) >= i + 1), f'no answer to message {i}'
+
+
+def test_the_strain_estimator_applies_gain_and_offset_as_the_calibration_defines(graph):
+    from flexarm_ros.nodes.strain_torque_estimator import StrainTorqueEstimator
+    g = graph(StrainTorqueEstimator, gain=2.0, offset=0.1)
+    out = g.collect(WrenchStamped, 'coupling_torque')
+    pub = g.probe.create_publisher(WrenchStamped, 'strain_gauge/raw', REL)
+    # raw volts = gain x torque + offset: 0.5 V -> 0.2 N m, -0.3 V -> -0.2 N m
+    _feed(g, pub, out, [_raw(0, 0.5), _raw(1, -0.3)])
+    torques = [m.wrench.torque.z for m in out]
+    assert torques == [pytest.approx(0.2, abs=1e-15), pytest.approx(-0.2, abs=1e-15)]
+    assert out[0].header.frame_id == 'beam_root'
+
+
+def test_the_strain_low_pass_has_the_step_response_of_a_first_order_lag(graph):
+    from flexarm_ros.nodes.strain_torque_estimator import StrainTorqueEstimator
+    w = 50.0                                          # rad/s
+    g = graph(StrainTorqueEstimator, gain=1.0, offset=0.0, lowpass_cutoff=w)
+    out = g.collect(WrenchStamped, 'coupling_torque')
+    pub = g.probe.create_publisher(WrenchStamped, 'strain_gauge/raw', REL)
+    _feed(g, pub, out, [_raw(0, 0.0)] + [_raw(k, 1.0) for k in range(1, 41)])
+    # 1 - exp(-w t) at the samples t = k T after the step (the lag's exact sampled response)
+    for k in range(1, 41):
+        assert out[k].wrench.torque.z == pytest.approx(1 - math.exp(-w * 0.002 * k), abs=1e-12)
+
+
+def test_tare_sets_the_offset_to_the_mean_raw_reading_at_rest(graph):
+    from std_srvs.srv import Trigger
+    from flexarm_ros.nodes.strain_torque_estimator import StrainTorqueEstimator
+    g = graph(StrainTorqueEstimator, gain=2.0, offset=0.0, tare_samples=4)
+    out = g.collect(WrenchStamped, 'coupling_torque')
+    pub = g.probe.create_publisher(WrenchStamped, 'strain_gauge/raw', REL)
+    assert not g.call(Trigger, 'strain_torque_estimator/tare', Trigger.Request()).success
+    _feed(g, pub, out, [_raw(k, v) for k, v in enumerate([0.9, 0.31, 0.29, 0.32, 0.28])])
+    res = g.call(Trigger, 'strain_torque_estimator/tare', Trigger.Request())
+    assert res.success and 'from 4 samples' in res.message       # the last 4 of 5
+    assert g.node.get_parameter('offset').value == pytest.approx(0.3, abs=1e-15)
+    n = len(out)
+    pub.publish(_raw(5, 0.3))
+    assert g.spin_until(lambda: len(out) > n)
+    assert out[-1].wrench.torque.z == pytest.approx(0.0, abs=1e-15)
+
+
+class _Texts:
+    """The ``data`` of collected String messages, as a list view."""
+
+    def __init__(self, msgs):
+        self.msgs = msgs
+
+    def __len__(self):
+        return len(self.msgs)
+
+    def __getitem__(self, i):
+        return self.msgs[i].data
+
+    def __repr__(self):
+        return repr([m.data for m in self.msgs])
+
+
+def _reference_server(graph, **params):
+    from rosgraph_msgs.msg import Clock
+    from flexarm_ros.nodes.trajectory_server import TrajectoryServer
+    g = graph(TrajectoryServer, play_scenario=True, **params)
+    clock = g.probe.create_publisher(Clock, '/clock', REL)
+    return g, clock
+
+
+def _tick(g, clock, refs, k):
+    from rosgraph_msgs.msg import Clock
+    c = Clock()
+    c.clock.sec, c.clock.nanosec = divmod(k * 2_000_000, 1_000_000_000)
+    n = len(refs)
+    assert g.spin_until(lambda: clock.get_subscription_count() >= 1)
+    clock.publish(c)
+    assert g.spin_until(lambda: len(refs) > n)
+    return refs[-1]
+
+
+@pytest.mark.parametrize('inversion', ['beam', 'system'])
+def test_the_reference_carries_the_inverted_motor_reference_3_6_and_3_8(graph, inversion):
+    from flexarm_core.platforms import load_platform
+    # the scenario's move: 1 rad in 1 s from t = 0.1 s on the (9, 1600) trajectory
+    g, clock = _reference_server(graph, inversion=inversion, a=0.02)
+    refs = g.collect(JointState, 'reference')
+    p = load_platform('carbon_fibre')
+    # w0^2 = 3 E Iz / (m l^3) of the scenario's arm (Table 2.5, 60.82 g)
+    w2 = 3 * 122.7e9 * 3.017e-12 / (0.06082 * 0.7 ** 3)
+    assert p.omega0(0.06082) ** 2 == pytest.approx(w2, rel=1e-12)
+    a = 0.02
+    moving = 0
+    for k in range(40, 600, 7):
+        m = _tick(g, clock, refs, k)
+        names = list(m.name)
+        i, d34, mot = names.index('tip'), names.index('tip_d34'), names.index('motor')
+        th, v, acc = m.position[i], m.velocity[i], m.effort[i]
+        jerk, snap = m.position[d34], m.velocity[d34]
+        moving += v > 0.1
+        if inversion == 'beam':                       # (3.6)
+            want = th + acc / w2
+        else:                                         # (3.8): (1 + a s)^2 (1 + s^2/w0^2)
+            want = (th + 2 * a * v + (a * a + 1 / w2) * acc + 2 * a / w2 * jerk
+                    + a * a / w2 * snap)
+        assert m.position[mot] == pytest.approx(want, rel=1e-12, abs=1e-15)
+    assert moving > 40
+
+
+def test_goals_that_cannot_be_met_are_refused_naming_the_constraint(graph):
+    g, clock = _reference_server(graph, t_f=0.05)
+    refs = g.collect(JointState, 'reference')
+    goal = g.probe.create_publisher(Float64, 'goal', 10)
+    answers = g.collect(String, 'reference/status', 10)
+    status = _Texts(answers)
+    _tick(g, clock, refs, 0)
+    assert g.spin_until(lambda: goal.get_subscription_count() >= 1)
+    goal.publish(Float64(data=math.nan))
+    assert g.spin_until(lambda: len(status) >= 1)
+    assert status[0].startswith('refused: goal must be a finite angle')
+    # 1 rad in 50 ms: the bang-bang acceleration 4 theta_f / t_f^2 = 1600 rad/s^2 is beyond
+    # the carbon arm's material limit (3.26), 10.65 rad/s^2
+    goal.publish(Float64(data=2.0))
+    k = 1
+    while len(status) < 2 and k < 5000:
+        _tick(g, clock, refs, k)
+        k += 1
+    assert status[1].startswith('refused:') and 'material limit' in status[1], status
+    assert '1600 rad/s^2' in status[1]
+    # nothing started: the scenario's move ends on its 1 rad
+    assert _tick(g, clock, refs, max(k + 1, 1000)).position[0] == 1.0
