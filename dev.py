@@ -69,8 +69,12 @@ def main(argv: list) -> int:
         return 0
     if cmd == 'test':
         report = ROOT / '.pytest-report.xml'
+        # under CI: the core's line coverage in the output (pytest-cov, the test process;
+        # the node processes the graph tests start are not measured)
+        cov = (['--cov=flexarm_core', '--cov-report=term']
+               if os.environ.get('CI') and not any(a.startswith('--cov') for a in rest) else [])
         rc = subprocess.run([str(PY), '-m', 'pytest', '-q', '-rs', f'--junitxml={report}',
-                             *rest], cwd=ROOT, env=env).returncode
+                             *cov, *rest], cwd=ROOT, env=env).returncode
         if rc == 5:
             print('pytest collected no tests: failing', file=sys.stderr)
             return 1

@@ -206,9 +206,10 @@ class RigEmulator:
         self.x = self.plant.initial_state(ref.start)[None, :]
         self.k = 0
         self.command: float | None = None
+        self.command_seq = -1            # the sample the command in force answered
         self.last_command_wall = -math.inf
         self.log: dict[str, list[float]] = {'t': [], 'theta_m': [], 'theta_t': [],
-                                            'g_coup': [], 'command': []}
+                                            'g_coup': [], 'command': [], 'lag': []}
 
     def sample_frame(self, now: float | None = None) -> bytes:
         """The SAMPLE frame of sample k (the state at wall time ``now``, monotonic s)."""
@@ -225,6 +226,7 @@ class RigEmulator:
         for f in frames:
             if isinstance(f, Command):
                 self.command = f.volts
+                self.command_seq = f.seq
                 self.last_command_wall = now
 
     def _stale(self, now: float | None = None) -> bool:
@@ -241,8 +243,11 @@ class RigEmulator:
             v = self.guard.apply(self.command)
         self.x = self.stepper.step(self.x, np.array([[v, 0.0]]))
         y = self._y
+        # lag: samples between this one and the one the command in force answered (0 when
+        # the host answers each sample within its period; -1 before any command)
+        lag = self.k - self.command_seq if self.command_seq >= 0 else -1
         for key, val in (('t', self.k * self.dt), ('theta_m', y[0, 0]), ('theta_t', y[0, 1]),
-                         ('g_coup', y[0, 2]), ('command', v)):
+                         ('g_coup', y[0, 2]), ('command', v), ('lag', lag)):
             self.log[key].append(float(val))
         self.k += 1
         return v

@@ -35,10 +35,24 @@ def _emulator(env, tmp_path, *extra, scenario=SCENARIO):
     return proc, port_file.read_text().strip()
 
 
+LATE = 5
+"""Samples (10 ms) after which the command in force on the rig counts as late."""
+
+
+def _divergence_reports(diags):
+    return [st for arr in diags for st in arr.status
+            if st.name == 'hardware_bridge: rig link' and st.message.startswith('divergence')]
+
+
 @pytest.mark.parametrize('link', ['tcp', 'pty', 'tcp-one-process'])
 def test_the_graph_drives_the_emulated_rig_through_the_bridge(env, probe, tmp_path, link):
+    from diagnostic_msgs.msg import DiagnosticArray
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64
+    diags = probe.collect(DiagnosticArray, '/diagnostics', field=None)
+
+    def tripped():
+        return bool(_divergence_reports(diags))
     procs = []
     try:
         emu, port = _emulator(env, tmp_path, *(['--pty'] if link == 'pty' else []),
@@ -65,26 +79,40 @@ def test_the_graph_drives_the_emulated_rig_through_the_bridge(env, probe, tmp_pa
             bridge = start_node(env, 'hardware_bridge', [sc, f'port:={port}'])
         procs.append(bridge)
         # the loop closes (the controller's commands reach the rig) ...
-        assert probe.spin_until(lambda: nonzero_count(applied) >= 500, 90, [emu, bridge])
-        assert probe.spin_until(lambda: goal.get_subscription_count() >= 1, 30)
-        msg = Float64()
-        msg.data = 0.5
-        goal.publish(msg)                  # ... then a new goal: 1 rad -> 0.5 rad in 1 s
-        n0 = len(applied)
-        # 5 s of rig time, then (stalls of this VM can delay the move) until the tip
-        # estimate (2.68) has been within the band for the last 0.5 s
-        assert probe.spin_until(lambda: len(applied) >= n0 + 2500, 60, [emu, bridge])
-        probe.spin_until(lambda: len(tip) > 250 and
-                         max(abs(v - 0.5) for v in tip[-250:]) < 0.01, 30, [emu, bridge])
+        assert probe.spin_until(lambda: nonzero_count(applied) >= 500 or tripped(), 90,
+                                [emu, bridge])
+        if not tripped():
+            assert probe.spin_until(lambda: goal.get_subscription_count() >= 1, 30)
+            goal.publish(Float64(data=0.5))   # ... then a new goal: 1 rad -> 0.5 rad in 1 s
+            n0 = len(applied)
+            # 5 s of rig time, then (stalls of this VM can delay the move) until the tip
+            # estimate (2.68) has been within the band for the last 0.5 s
+            assert probe.spin_until(lambda: len(applied) >= n0 + 2500, 60, [emu, bridge])
+            probe.spin_until(lambda: tripped() or len(tip) > 250 and
+                             max(abs(v - 0.5) for v in tip[-250:]) < 0.01, 30, [emu, bridge])
+        probe.spin_until(lambda: False, 1.0)  # a second of rig time after a trip, if any
         emu.send_signal(signal.SIGINT)
         emu.wait(30)
     finally:
         stop_all(procs)
     rec = np.load(tmp_path / 'rig.npz')
-    tail = rec['theta_t'][-250:]                      # the last 0.5 s of rig time
-    assert np.all(np.abs(tail - 0.5) < 0.02)           # the tip settled on the new goal
     assert np.max(np.abs(rec['command'])) <= 2.0        # within the platform's range
     assert int(rec['guard_non_finite']) == 0
+    lag = rec['lag'][rec['lag'] >= 0]
+    late = float(np.mean(lag > LATE))
+    if not tripped():
+        tail = rec['theta_t'][-250:]                  # the last 0.5 s of rig time
+        assert np.all(np.abs(tail - 0.5) < 0.02)       # the tip settled on the new goal
+        return
+    # realtime promises safety, not tracking, on a machine that cannot serve the loop in
+    # time: the bridge's divergence trip (seen at 3x CPU overload, the loop unstable on
+    # late commands) put 0 V on the rig, latched to the end.  Accepted only where the rig
+    # saw the loop served late: more than 10 % of its samples under a command older than
+    # 10 ms (measured: 5-10 % here when quiet, 5-20 % with a CPU hog per core, 19-26 % at
+    # 3x overload); a divergence without that is a failure of the loop
+    assert np.all(rec['command'][-400:] == 0.0)
+    assert late > 0.10, (f'diverged with {late:.1%} of the commands later than {LATE} '
+                         f'samples: {_divergence_reports(diags)[0].message}')
 
 
 def test_the_bridge_never_sends_nan_and_the_rig_stops_when_the_bridge_dies(env, probe,

@@ -163,7 +163,9 @@ def test_a_started_or_restarted_trajectory_server_holds_until_a_goal_without_gap
     goal.publish(Float64(data=0.2))
     assert probe.spin_until(lambda: len(status) >= 2, 20)
     assert status[-1].startswith('accepted: 0.5 -> 0.2 rad'), status
-    assert probe.spin_until(lambda: len(refs) >= n0 + 1500, 60, [plant, server])
+    # both moves done (how soon depends on the designs: the planner runs beside the graph)
+    assert probe.spin_until(lambda: len(refs) >= n0 + 1500 and
+                            abs(refs[-1].position[0] - 0.2) < 1e-9, 90, [plant, server])
     during = refs[n0:]
     k = [round(stamp_s(m.header.stamp) / 2e-3) for m in during]
     # planning off the sample path: the reference never stops for a design (it did for
