@@ -208,3 +208,36 @@ def test_inner_pd_tuned_with_a_gives_a_critically_damped_response(carbon, a):
     t = res.t
     expected = 0.5 * (1 - (1 + t / a) * np.exp(-t / a))
     np.testing.assert_allclose(res.theta_m[0], expected, rtol=0, atol=1e-6)
+
+
+def _coulomb_run(tmp_path, friction, compensation):
+    import yaml
+    from flexarm_core.paths import config_dir
+    from flexarm_core.scenario import scenario_from_dict
+    data = yaml.safe_load((config_dir() / 'platforms' / 'carbon_fibre.yaml').read_text())
+    data['actuator']['coulomb'] = friction
+    path = tmp_path / f'carbon_{friction}.yaml'
+    path.write_text(yaml.safe_dump(data))
+    sc = scenario_from_dict(dict(
+        platform=str(path), km='thesis', payload=0.06082, model={'type': 'single_mass'},
+        sample_time=0.002, duration=2.0, sensors={'encoder': False},
+        reference=dict(type='ramp', target=5.0, slope=1.0),
+        controller=dict(type='motor_pd', a=0.02, compensate_coupling=True,
+                        coulomb=compensation)))
+    res, _ = sc.run()
+    return res.t, res.theta_m[0]
+
+
+def test_coulomb_compensation_2_3_cancels_the_friction_of_a_moving_motor(tmp_path):
+    # section 3.5: the rig's Coulomb friction counterbalanced by V_Coul = 0.5 V, i.e. a
+    # friction torque of 0.5 V x Km = 0.113 N m (motor side, Km = 0.226 as the thesis)
+    tc = 0.5 * 0.226
+    t, ideal = _coulomb_run(tmp_path, 0.0, 0.0)
+    _, raw = _coulomb_run(tmp_path, tc, 0.0)
+    _, comp = _coulomb_run(tmp_path, tc, tc)
+    # uncompensated, the friction torque adds a steady ramp lag Tc / (nr Km Kpm): with the
+    # thesis' Kpm = 0.760 at a = 0.02 s (chapter 3) 0.01316 rad (to the 3 printed digits)
+    assert ideal[-1] - raw[-1] == pytest.approx(tc / (50 * 0.226 * 0.760), rel=1e-3)
+    # compensated, the motor moves as without friction: the same run to rounding (at rest,
+    # the first sample, neither friction nor compensation has a sign)
+    np.testing.assert_allclose(comp, ideal, rtol=0, atol=1e-12)
