@@ -249,3 +249,19 @@ def test_cli_robust_design_prints_beta_mu_and_margins(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out['beta'] >= A and 0 < out['mu'] < 1
     assert out['mu'] / 0.9 < 1 and out['worst_real_part'] < 0
+
+
+def test_the_split_reference_part_differs_from_the_filtered_one_by_the_2_delta_delay():
+    # split (Fig. 4.16): (1 + beta s)^2 theta_rt from the analytic derivatives, without the
+    # implementation filter 1/(1 + delta s)^2 that the unsplit Re applies to the reference.
+    # To first order in delta that filter is a delay of 2 delta, so the tips differ by
+    # 2 delta max |d/dt (1 + beta s)^2 theta_rt| (the loop passes the reference with unit
+    # gain); the first-order error is of the order delta/beta = 0.3 %
+    ctrl = {'type': 'robust', 'beta': 0.029, 'mu': 0.89, 'delta': 1e-4}
+    tips = {s: _trajectory_scenario(dict(ctrl, split=s), 3.0).run()[0].theta_t[0]
+            for s in (True, False)}
+    ref = _trajectory_scenario(dict(ctrl, split=True), 3.0).build_reference()
+    d = ref.derivatives(np.linspace(0.0, 3.0, 30001))
+    rate = d[:, 1] + 2 * 0.029 * d[:, 2] + 0.029 ** 2 * d[:, 3]
+    expected = 2 * 1e-4 * np.max(np.abs(rate))
+    assert np.max(np.abs(tips[True] - tips[False])) == pytest.approx(expected, rel=0.02)
