@@ -17,7 +17,7 @@ from flexarm_core.metrics import to_jsonable  # noqa: E402
 from flexarm_core.scenario import load_scenario  # noqa: E402
 from flexarm_ros.cli import main  # noqa: E402
 from flexarm_ros.launch_file import launch_text  # noqa: E402
-from flexarm_ros.processes import start_node, stop_all  # noqa: E402
+from flexarm_ros.processes import popen, start_node, stop_all  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
@@ -39,9 +39,13 @@ def _wait_recorded(probe, n, proc, timeout=60):
 
 
 def _recorded_run(env, bag, storage='mcap', stop_recorder=None, plant_extra=(), subscribers=4,
-                  probe=None):
+                  probe=None, via_cli=False):
     sc = f'scenario:={SCENARIO}'
-    procs = [_start(env, 'recorder', f'bag_path:={bag}', f'storage:={storage}', sc)]
+    if via_cli:                          # the README's `flexarm bag record -o BAG`
+        procs = [popen([sys.executable, '-m', 'flexarm_ros.cli', 'bag', 'record', '-o',
+                        str(bag), '--storage', storage], env, 'bag-record')]
+    else:
+        procs = [_start(env, 'recorder', f'bag_path:={bag}', f'storage:={storage}', sc)]
     time.sleep(1.0)
     procs += [_start(env, n, sc, 'play_scenario:=true')
               for n in ('strain_torque_estimator', 'payload_estimator', 'trajectory_server',
@@ -186,3 +190,21 @@ def test_flexarm_demo_writes_its_files(env, tmp_path):
     assert report['part2_adaptive']['payload_estimate'] == pytest.approx(0.15023, rel=0.25)
     assert len(list(out.glob('*.png'))) >= 3
     assert (out / 'part1_robust_bag' / 'metadata.yaml').exists()
+
+
+def test_flexarm_bag_record_writes_zstd_mcap_that_analyze_plots(env, probe, tmp_path, capsys):
+    bag = _recorded_run(env, tmp_path / 'bag', probe=probe, via_cli=True)
+    n = len(np.load(f'{bag}.npz')['t'])
+    with Reader(bag) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert n <= counts['/flexarm/joint_states'] <= n + 20
+    # the recorder's default compression: zstd chunks (MCAP names each chunk's compression)
+    data = b''.join(f.read_bytes() for f in bag.glob('*.mcap'))
+    assert b'zstd' in data
+    plots = tmp_path / 'plots'
+    assert main(['analyze', str(bag), '--platform', 'carbon_fibre', '--plot', str(plots),
+                 '--json']) == 0
+    metrics = json.loads(capsys.readouterr().out)
+    assert metrics['settling_time'] is not None
+    pngs = sorted(plots.glob('*.png'))
+    assert pngs and all(p.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' for p in pngs)
