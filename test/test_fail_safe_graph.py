@@ -14,6 +14,9 @@ from flexarm_ros.processes import start_node, stop_all  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
+# a loop that holds in realtime across processes on a loaded machine: the chapter 5 PD
+# (ts = 1 s); the carbon robust gains do not tolerate the extra delay (docs/chapter4.md)
+REALTIME = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')
 
 
 def stamp_s(stamp) -> float:
@@ -86,11 +89,11 @@ def test_bad_messages_on_a_running_graph_are_held_counted_and_nothing_dies(env, 
     diags = probe.collect(DiagnosticArray, '/diagnostics', field=None)
     applied = probe.collect(Float64, 'motor_command/applied')
     torque = probe.collect(WrenchStamped, 'coupling_torque', field='wrench')
-    sc = f'scenario:={SCENARIO}'
+    sc = f'scenario:={REALTIME}'
     # with the strain estimator's low-pass on, one NaN raw sample once poisoned its filter
     # state and every command after it (7084 of 7776 NaN, the issue's live run)
     for node in ('strain_torque_estimator', 'payload_estimator', 'trajectory_server',
-                 'robust_controller'):
+                 'adaptive_controller'):
         extra = [f'lowpass_cutoff:={lowpass}'] if node == 'strain_torque_estimator' else []
         procs.append(start_node(env, node, [sc, 'play_scenario:=true', *extra]))
     plant = start_node(env, 'plant_sim', [sc, 'mode:=realtime', 'duration:=0.0',
@@ -121,7 +124,7 @@ def test_bad_messages_on_a_running_graph_are_held_counted_and_nothing_dies(env, 
     assert all(math.isfinite(v) for v in applied)
     assert any(v != 0.0 for v in applied[n0:])           # and still controls
     assert len(torque) > 500 and all(math.isfinite(w.torque.z) for w in torque)
-    for name in ('robust_controller: inputs', 'strain_torque_estimator: inputs',
+    for name in ('adaptive_controller: inputs', 'strain_torque_estimator: inputs',
                  'payload_estimator: inputs'):
         levels = _statuses(diags, name)
         assert any(lv == DiagnosticStatus.WARN for lv, _ in levels), name
@@ -132,9 +135,7 @@ def test_a_started_or_restarted_trajectory_server_holds_until_a_goal_without_gap
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64, String
-    # the adaptive PD (ts = 1 s): a loop that holds its position in realtime across
-    # processes (the carbon robust gains do not tolerate the extra delay, docs/chapter4.md)
-    sc = f'scenario:={ROOT / "config" / "scenarios" / "adaptive_carbon.yaml"}'
+    sc = f'scenario:={REALTIME}'
     refs = probe.collect(JointState, 'reference', field=None)
     encoder = probe.collect(JointState, 'joint_states', field=None)
     status = probe.collect(String, 'reference/status')
@@ -187,17 +188,17 @@ def test_a_started_or_restarted_trajectory_server_holds_until_a_goal_without_gap
     server.wait(20)
     procs.remove(server)
     probe.spin_until(lambda: False, 0.5)          # its last messages in flight arrive
-    n1 = len(refs)
+    n1, e1 = len(refs), len(encoder)
     again = start_node(env, 'trajectory_server', [sc])
     procs.append(again)
     assert probe.spin_until(lambda: len(refs) >= n1 + 500, 60, [plant, again])
     held = [m.position[0] for m in refs[n1:]]
     assert max(held) - min(held) == 0.0                    # one position, held
 
-    # ... an encoder angle the plant published (the first the new server received; which
-    # one depends on when its subscription matched), near the 0.2 rad the arm was left at
-    # (it drifts at 0 V while no server runs)
-    assert held[0] in {m.position[0] for m in encoder} and abs(held[0] - 0.2) < 0.2
+    # ... where the arm is: an encoder angle the plant published once the old server had
+    # stopped (the first the new server received; which one depends on when its
+    # subscription matched; the arm drifts at 0 V while no server runs)
+    assert held[0] in {m.position[0] for m in encoder[e1:]}
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
