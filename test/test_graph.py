@@ -457,8 +457,12 @@ def test_a_stalled_realtime_plant_skips_the_lost_ticks_instead_of_bursting(graph
     gaps = np.diff(rec['wall'])
     assert int(rec['overruns']) >= 1 and gaps.max() >= 0.25
     # after the stall the ticks go on at the sample rate: no burst of the ~150 lost ticks
-    # (a catching-up loop would publish them back to back, < 0.2 ms apart)
-    assert np.count_nonzero(gaps < 0.25 * dt) < 10
+    # (a catching-up loop would publish them back to back, < 0.5 ms apart).  A tick woken
+    # late by a busy machine is followed by one short gap; a burst is a run of them
+    short = np.concatenate([[0], (gaps < 0.25 * dt).astype(int), [0]])
+    edges = np.flatnonzero(np.diff(short))
+    longest = int(np.max(edges[1::2] - edges[::2])) if len(edges) else 0
+    assert longest < 10, f'{longest} ticks back to back'
 
 
 def test_the_strain_estimator_takes_joint_states_only_for_a_tip_listener(graph, probe):
@@ -470,3 +474,32 @@ def test_the_strain_estimator_takes_joint_states_only_for_a_tip_listener(graph, 
     assert probe.subscribers('joint_states') == 0        # has no joint_states subscription
     probe.collect(JointState, 'tip/joint_states', field=None)
     assert probe.spin_until(lambda: probe.subscribers('joint_states') == 1, 30, [strain])
+
+
+def test_the_open_loop_controller_on_the_graph_and_the_plants_seeded_gauge_noise(graph, tmp_path):
+    sc = str(ROOT / 'config' / 'scenarios' / 'ch3_inversion_digital.yaml')
+    runs = {}
+    for name, noise in (('a', 0.0), ('b', 0.01), ('c', 0.01)):
+        graph.start('strain_torque_estimator', f'scenario:={sc}')
+        graph.start('trajectory_server', f'scenario:={sc}', 'play_scenario:=true')
+        graph.start('open_loop_controller', f'scenario:={sc}')
+        plant = graph.start('plant_sim', f'scenario:={sc}', f'record_path:={tmp_path / name}.npz',
+                            'wait_for_subscribers:=1', f'noise_std:={noise}', 'seed:=7')
+        plant.wait(120)
+        graph.stop()
+        runs[name] = np.load(tmp_path / f'{name}.npz')
+    # noise-free: the open-loop system inversion on the graph is flexarm simulate's run
+    res, _ = load_scenario(sc, ['noise.strain_std=0.0']).run()
+    np.testing.assert_allclose(runs['a']['theta_t'], res.theta_t[0], rtol=0, atol=1e-9)
+    # noise_std on the gauge: the reading less its noise-free part (gain x torque + offset,
+    # fitted here by least squares on run a) has the std asked for, within 3/sqrt(2N) of it
+    g, raw = runs['a']['g_coup'], runs['a']['gauge']
+    gain, offset = np.polyfit(g, raw, 1)
+    assert np.max(np.abs(raw - (gain * g + offset))) < 1e-9 * abs(gain)
+    b = runs['b']
+    noise = (b['gauge'] - (gain * b['g_coup'] + offset)) / gain
+    n = len(noise)
+    assert np.std(noise) == pytest.approx(0.01, rel=3 / np.sqrt(2 * n))
+    assert abs(np.mean(noise)) < 3 * 0.01 / np.sqrt(n)
+    # the seed makes the noise reproducible: the same seed, the same readings
+    np.testing.assert_array_equal(b['gauge'], runs['c']['gauge'])

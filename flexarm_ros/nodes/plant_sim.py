@@ -88,7 +88,9 @@ class PlantSim(FlexarmNode):
         self._last_cmd_wall = time.monotonic()
         self.k = 0
         self.log: dict[str, list[float]] = {'t': [], 'theta_m': [], 'theta_t': [],
-                                            'g_coup': [], 'command': [], 'wall': []}
+                                            'g_coup': [], 'command': [], 'wall': [],
+                                            'gauge': []}
+        self._gauge = 0.0
         self._arrivals: list[float] = []        # monotonic time of every command received
         self._pub_wall = 0.0
         self._sent: list[tuple[Any, Any]] = []
@@ -147,7 +149,7 @@ class PlantSim(FlexarmNode):
         w = WrenchStamped()
         set_stamp(w.header, t)
         w.header.frame_id = 'strain_gauge'
-        w.wrench.torque.z = float(raw_v[0])
+        w.wrench.torque.z = self._gauge = float(raw_v[0])
         self.pub_raw.publish(w)
         self._sent = [(self.pub_raw, w)]
         clock = Clock()
@@ -199,7 +201,8 @@ class PlantSim(FlexarmNode):
         self.x = self.batch_plant.step(self.x, u)
         t = (self.k * int(round(self.dt * 1e9))) * 1e-9
         for key, val in (('t', t), ('theta_m', self._y[0, 0]), ('theta_t', self._y[0, 1]),
-                         ('g_coup', self._y[0, 2]), ('command', v), ('wall', self._pub_wall)):
+                         ('g_coup', self._y[0, 2]), ('command', v), ('wall', self._pub_wall),
+                         ('gauge', self._gauge)):
             self.log[key].append(float(val))
         if self.pub_applied.get_subscription_count():
             applied = Float64()
