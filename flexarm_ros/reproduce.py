@@ -53,6 +53,8 @@ def chapter3(out: Path) -> str:
     g2 = gains_from_a(act.jm, act.nu, 0.226, 0.02)
     tip = design(1.0, 1.0, lim, 'min-energy')
     mot = design(1.0, 1.0, lim, 'min-energy-motor')
+    centre = design(1.0, 1.0, lim, 'centre')
+    snap = design(1.0, 1.0, lim, 'min-snap')
     for rule in ('min-accel', 'max-accel', 'centre'):
         d = design(1.0, 1.0, lim, rule)
         plot_trajectory(PolynomialTrajectory(d.alpha, d.delta, 1.0, 1.0), lim,
@@ -65,8 +67,12 @@ def chapter3(out: Path) -> str:
             ('deltaM max at alphaM = 9', 1899.0, row.delta_max),
             ('max-acceleration corner alphaM', 9.69, hi[0]),
             ('max-acceleration corner deltaM', 1829.0, hi[1]),
-            ('min-acceleration corner alphaM', 4.5, lo[0]),
-            ('min-acceleration corner deltaM', '-', round(lo[1], 1)),
+            ('min-acceleration corner alphaM', 4.88, lo[0]),
+            ('min-acceleration corner deltaM', 2401.2, lo[1]),
+            ('centre rule alphaM', 7.0, centre.alpha),
+            ('centre rule deltaM', 1400.0, centre.delta),
+            ('lowest snap (Fig. 3.10: three bounds meet) alphaM', 8.0, snap.alpha),
+            ('lowest snap deltaM', 512.0, snap.delta),
             ('material limit (3.26) (rad/s²)', 21.65, material_limit(p, 0.06082)),
             ('min-energy (tip reading) alphaM', 9.69, tip.alpha),
             ('min-energy (printed motor reading) alphaM', '-', round(mot.alpha, 3)),
@@ -169,10 +175,14 @@ def chapter5(out: Path, seeds: int = 200) -> str:
     payloads = [0.02134, 0.06082, 0.09982, 0.15023, 0.19992]
     rows = []
     model = EstimatorModel.single_mass(p.link.length, p.link.stiffness)
+    printed = {  # the thesis' estimates (g), as printed
+        'single_mass': [20.66, 59.54, 98.16, 148.16, 197.55],        # Table 5.1
+        'two_mass': [23.36, 62.40, 101.85, 151.46, 200.07],          # Table 5.2
+        'distributed': [23.75, 67.11, 109.48, 164.13, 217.94]}       # Table 5.4
     for plant, label, bm in (('single_mass', 'Table 5.1 (single mass, open loop)', 0.0),
                              ('two_mass', 'Table 5.2 (two-mass plant)', p.link.mass),
                              ('distributed', 'Table 5.4 (2-mode plant)', p.link.mass)):
-        for m in payloads:
+        for m, thesis_g in zip(payloads, printed[plant]):
             spec = {'type': plant}
             if plant == 'distributed':
                 spec['modes'] = 2
@@ -189,8 +199,9 @@ def chapter5(out: Path, seeds: int = 200) -> str:
             for k in range(len(res.t)):
                 st = est.update(res.measured_theta_m[:, k], res.measured_g_coup[:, k],
                                 res.t[k])
-            rows.append((f'{label}: {m * 1e3:.2f} g, error (%), accepted at (s)', 'few %',
-                         f'{(st.payload[0] / m - 1) * 100:+.2f} %, {st.time_accepted[0]:.3f}'))
+            rows.append((f'{label}: {m * 1e3:.2f} g, estimate (g) [accepted at '
+                         f'{st.time_accepted[0]:.3f} s; {(st.payload[0] / m - 1) * 100:+.2f} % '
+                         f'of the payload]', thesis_g, round(float(st.payload[0]) * 1e3, 2)))
     sc = scenario_from_dict(dict(
         platform='carbon_fibre', km='thesis', payload=0.06082, payloads=payloads,
         batch=seeds, model={'type': 'single_mass'}, sample_time=0.002, duration=4.0,
@@ -201,12 +212,20 @@ def chapter5(out: Path, seeds: int = 200) -> str:
     res, metrics = sc.run()
     pl = np.array(sc.run_payloads())
     acc = res.logs['payload'][:, -1]
-    for m in payloads:
+    for m, thesis_g in zip(payloads, [19.60, 56.90, 93.62, 148.60, 192.87]):   # Table 5.7
         a = acc[pl == m]
-        rows.append((f'Table 5.7 ({seeds} seeds): {m * 1e3:.2f} g mean estimate (g), '
-                     'accepted', '-', f'{np.nanmean(a) * 1e3:.2f}, '
-                     f'{np.mean(np.isfinite(a)) * 100:.1f} %'))
-    return '# Chapter 5\n\n' + _table(rows)
+        rows.append((f'Table 5.7 ({seeds} seeds): {m * 1e3:.2f} g, mean estimate (g) '
+                     f'[{np.mean(np.isfinite(a)) * 100:.1f} % of the runs accepted]', thesis_g,
+                     round(float(np.nanmean(a)) * 1e3, 2)))
+    setup = ('Setups (not those of the thesis in every respect): open-loop ramp of 1 rad/s '
+             'under the motor PD (a = 0.02 s), no strain noise; the estimator with its '
+             'low-pass filter on (wf = 10 rad/s; the thesis runs Tables 5.1-5.4 without it); '
+             'Table 5.1 with '
+             'the printed acceptance rule (window 40, sigma_m = 1 g), Tables 5.2 and 5.4 with '
+             'the relative rule (window 100, std < 15 % of the mean) and the beam correction '
+             'm = m_e - m_b/4 (m_b assumed, THESIS-NOTES); Table 5.7: closed loop, a step '
+             'of 1 rad, strain noise of variance 1e-5, the relative rule.\n\n')
+    return '# Chapter 5\n\n' + setup + _table(rows)
 
 
 def chapter6(out: Path) -> str:

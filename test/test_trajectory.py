@@ -207,4 +207,11 @@ def test_flexarm_reproduce_writes_the_chapter_3_tables_and_figures(tmp_path, cap
     assert main(['reproduce', '--chapter', '3', '--out', str(tmp_path)]) == 0
     text = (tmp_path / 'chapter3.md').read_text()
     assert '| deltaM min at alphaM = 9 | 1296 | 1296 |' in text
+    rows = {r.split('|')[1].strip(): r.split('|')[2:5] for r in text.splitlines()
+            if r.startswith('| ') and r.count('|') == 5}
+    # the corners the thesis prints (4.88, 2401.2) and the lowest snap (8, 512) of Fig. 3.10
+    for name in ('min-acceleration corner alphaM', 'min-acceleration corner deltaM',
+                 'lowest snap (Fig. 3.10: three bounds meet) alphaM', 'lowest snap deltaM'):
+        thesis, ours, _ = (c.strip() for c in rows[name])
+        assert float(ours) == pytest.approx(float(thesis), rel=5e-3), name
     assert (tmp_path / 'ch3_feasibility_region.png').stat().st_size > 10_000
