@@ -216,3 +216,100 @@ def test_goals_that_cannot_be_met_are_refused_naming_the_constraint(graph):
     assert '1600 rad/s^2' in status[1]
     # nothing started: the scenario's move ends on its 1 rad
     assert _tick(g, clock, refs, max(k + 1, 1000)).position[0] == 1.0
+
+
+def test_physical_and_start_parameters_are_read_only_and_a_refusal_says_so(graph):
+    from rclpy.parameter import Parameter
+    from flexarm_ros.nodes.plant_sim import PlantSim
+    g = graph(PlantSim)
+    for name, value in (('sample_time', 0.001), ('mode', 'realtime'), ('seed', 3)):
+        before = g.node.get_parameter(name).value
+        res = g.node.set_parameters([Parameter(name, value=value)])[0]
+        assert not res.successful and 'read-only' in res.reason, (name, res.reason)
+        assert g.node.get_parameter(name).value == before
+    # a live one is taken
+    assert g.node.set_parameters([Parameter('watchdog_timeout', value=0.2)])[0].successful
+
+
+class _Rig:
+    """The test as the rig: a TCP server speaking the frame protocol to the bridge."""
+
+    def __init__(self):
+        import socket
+        self.srv = socket.socket()
+        self.srv.bind(('127.0.0.1', 0))
+        self.srv.listen(1)
+        self.port = f'tcp://127.0.0.1:{self.srv.getsockname()[1]}'
+        self.conn = None
+
+    def accept(self):
+        self.srv.settimeout(20)
+        self.conn, _ = self.srv.accept()
+        self.conn.setblocking(False)
+
+    def send(self, data):
+        self.conn.sendall(data)
+
+    def received(self, decoder):
+        out = []
+        while True:
+            try:
+                chunk = self.conn.recv(65536)
+            except BlockingIOError:
+                return out
+            if not chunk:
+                return out
+            out += decoder.feed(chunk)
+
+    def close(self):
+        for s in (self.conn, self.srv):
+            if s is not None:
+                s.close()
+
+
+def test_the_bridge_sends_0_v_on_its_own_watchdog_and_counts_link_errors(graph):
+    import threading
+    from diagnostic_msgs.msg import DiagnosticArray
+    from flexarm_core.rig import Command, encode_sample, FrameDecoder, Sample
+    from flexarm_ros.nodes.hardware_bridge import HardwareBridge
+    rig = _Rig()
+    t = threading.Thread(target=rig.accept, daemon=True)
+    t.start()
+    try:
+        g = graph(HardwareBridge, port=rig.port, watchdog_timeout=0.05)
+        t.join(20)
+        assert rig.conn is not None
+        diags = g.collect(DiagnosticArray, '/diagnostics', 10)
+        dec = FrameDecoder()
+        # no controller: samples come in, and after 0.05 s without a command the bridge
+        # answers with 0 V itself
+        frames = []
+        for k in range(60):                           # 60 samples, ~0.3 s
+            rig.send(encode_sample(Sample(k, 1000, 0)))
+            g.spin_until(lambda: False, 0.005)
+            frames += rig.received(dec)
+        g.spin_until(lambda: False, 0.2)
+        frames += rig.received(dec)
+        commands = [f for f in frames if isinstance(f, Command)]
+        assert commands and all(c.volts == 0.0 for c in commands)
+        # link errors: 7 bytes of garbage and one frame with a broken CRC, then good frames
+        bad = bytearray(encode_sample(Sample(60, 1000, 0)))
+        bad[-1] ^= 0xFF
+        rig.send(b'\x00garbag' + bytes(bad) + encode_sample(Sample(61, 1000, 0)))
+
+        def link_values():
+            for arr in diags:
+                for st in arr.status:
+                    if st.name == 'hardware_bridge: rig link':
+                        v = {kv.key: kv.value for kv in st.values}
+                        if int(v.get('crc_errors', 0)) >= 1:
+                            return v
+            return None
+        assert g.spin_until(lambda: link_values() is not None, 10)
+        v = link_values()
+        assert int(v['crc_errors']) == 1
+        assert int(v['dropped_bytes']) >= 7                 # the garbage, and the bad sync
+        assert int(v['watchdog']) >= 1
+        assert int(v['samples']) >= 61
+    finally:
+        rig.close()
