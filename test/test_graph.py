@@ -393,13 +393,41 @@ def test_an_unanswered_sample_0_is_published_again_and_answered_once(graph, prob
     assert len(torques) == 100 + len(g0)
 
 
-def test_two_controllers_at_once_are_refused(graph, tmp_path):
+def test_two_controllers_at_once_are_refused_naming_both(graph, probe, tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray
+    diags = probe.collect(DiagnosticArray, '/diagnostics', field=None)
     out = tmp_path / 'two.npz'
     graph.start('robust_controller', f'scenario:={SCENARIO}')
     graph.start('pid_controller', f'scenario:={SCENARIO}')
     rec = _lockstep_run(graph, out, extra=('duration:=0.2', 'watchdog_timeout:=0.2'))
     assert np.all(rec['command'] == 0.0)
     assert int(rec['guard_refused_multiple_publishers']) == len(rec['t'])
+    probe.spin_until(lambda: any('more than one' in m for _, m in _plant_levels(diags)), 10)
+    refusals = [m for _, m in _plant_levels(diags) if 'more than one' in m]
+    assert refusals and all(n in refusals[0] for n in
+                            ('/flexarm/robust_controller', '/flexarm/pid_controller'))
+
+
+def test_a_command_beyond_the_range_is_saturated_and_counted(graph, probe):
+    from diagnostic_msgs.msg import DiagnosticArray
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    diags = probe.collect(DiagnosticArray, '/diagnostics', field=None)
+    applied = probe.collect(Float64, 'motor_command/applied')
+    cmd = probe.node.create_publisher(Float64, 'motor_command', 10)
+    # the probe is the controller: 5 V on the carbon rig's +-2 V motor at every sample
+    probe.node.create_subscription(JointState, 'joint_states',
+                                   lambda _m: cmd.publish(Float64(data=5.0)), 10)
+    plant = graph.start('plant_sim', f'scenario:={SCENARIO}', 'mode:=realtime',
+                        'duration:=0.0', 'wait_for_subscribers:=1',
+                        'limit_saturation_time:=1000.0', 'limit_motor_angle:=1000.0',
+                        'limit_deflection:=10.0')
+    assert probe.spin_until(lambda: sum(v == 2.0 for v in applied) >= 200, 60, [plant])
+    assert all(v in (0.0, 2.0) for v in applied)          # 2 V, or 0 V before a command
+    probe.spin_until(lambda: False, 1.5)                  # a 1 Hz report with the count
+    counts = [int({kv.key: kv.value for kv in st.values}['saturated'])
+              for arr in diags for st in arr.status if st.name == 'plant_sim: motor command']
+    assert max(counts) >= 100
 
 
 def _plant_levels(diags):
