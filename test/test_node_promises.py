@@ -313,3 +313,46 @@ def test_the_bridge_sends_0_v_on_its_own_watchdog_and_counts_link_errors(graph):
         assert int(v['samples']) >= 61
     finally:
         rig.close()
+
+
+def test_the_payload_estimator_publishes_the_window_std_and_accepts_by_its_rule(graph):
+    from rclpy.qos import DurabilityPolicy
+    from flexarm_core.scenario import scenario_from_dict
+    from flexarm_ros.nodes.payload_estimator import PayloadEstimatorNode
+    # an open-loop ramp of the motor (Table 5.1's experiment) on the single-mass arm, 60.82 g
+    sc = scenario_from_dict(dict(
+        platform='carbon_fibre', km='thesis', payload=0.06082, model={'type': 'single_mass'},
+        sample_time=0.002, duration=0.6, reference=dict(type='ramp', target=5.0, slope=1.0),
+        controller=dict(type='motor_pd', a=0.02, compensate_coupling=True),
+        sensors={'encoder': False}))
+    res, _ = sc.run()
+    g = graph(PayloadEstimatorNode, wf=10.0, rule='relative', window=100, rel_tol=0.15)
+    stds = g.collect(Float64, 'payload/std')
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    payload = g.collect(Float64, 'payload', latched)
+    js = g.probe.create_publisher(JointState, 'joint_states', REL)
+    gc = g.probe.create_publisher(WrenchStamped, 'coupling_torque', REL)
+    assert g.spin_until(lambda: js.get_subscription_count() and gc.get_subscription_count()
+                        and g.node.pub_std.get_subscription_count())
+    for k in range(len(res.t)):
+        m = JointState(name=['motor'], position=[float(res.measured_theta_m[0, k])])
+        m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 2_000_000, 1_000_000_000)
+        js.publish(m)
+        gc.publish(_torque(k, float(res.measured_g_coup[0, k])))
+        g.spin_until(lambda: len(stds) > k, 5)
+    assert g.spin_until(lambda: bool(payload), 5)
+    # the relative rule: accepted when the window's std falls below 15 % of its mean, so
+    # the std published with the accepting sample is below 0.15 x the estimate
+    est = payload[0].data
+    assert est == pytest.approx(0.06082, rel=0.015)     # Table 5.1: within a few %
+    finite = [s.data for s in stds if s.data >= 0]
+    assert finite and min(finite) < 0.15 * est
+    assert len(stds) == len(res.t)                      # one std per joined sample
+
+
+def _torque(k, value):
+    w = WrenchStamped()
+    w.header.stamp.sec, w.header.stamp.nanosec = divmod(k * 2_000_000, 1_000_000_000)
+    w.wrench.torque.z = value
+    return w
