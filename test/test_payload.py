@@ -291,3 +291,19 @@ def test_the_window_statistics_are_numpys_mean_and_std_bit_for_bit():
     for scale in (1e-3, 0.1, 1.0, 1e3):
         w = scale * (0.05 + 0.01 * rng.standard_normal(100))
         assert _mean_std(w) == (float(np.mean(w)), float(np.std(w)))
+
+
+def test_flexarm_reproduce_chapter_5_puts_each_printed_estimate_beside_ours(tmp_path, capsys):
+    from flexarm_ros.cli import main
+    assert main(['reproduce', '--chapter', '5', '--out', str(tmp_path)]) == 0
+    text = (tmp_path / 'chapter5.md').read_text()
+    assert 'Setups' in text and 'few %' not in text
+    rows = [r.split('|')[1:5] for r in text.splitlines() if r.startswith('| Table 5.')]
+    assert len(rows) == 20                      # Tables 5.1, 5.2, 5.4, 5.7 x 5 payloads
+    diff = {}
+    for name, thesis, ours, _ in rows:
+        table = name.strip().split()[1]
+        diff.setdefault(table, []).append(float(ours) / float(thesis) - 1)
+    # Tables 5.1 and 5.2 reproduce within 2.5 % of the printed estimates (the beam mass,
+    # not tabulated, and the filter the thesis leaves out); 5.4 and 5.7 do not (documented)
+    assert max(abs(d) for d in diff['5.1'] + diff['5.2']) < 0.025
