@@ -531,3 +531,28 @@ def test_the_open_loop_controller_on_the_graph_and_the_plants_seeded_gauge_noise
     assert abs(np.mean(noise)) < 3 * 0.01 / np.sqrt(n)
     # the seed makes the noise reproducible: the same seed, the same readings
     np.testing.assert_array_equal(b['gauge'], runs['c']['gauge'])
+
+
+def test_the_nonlinear_plant_publishes_its_tip_radius_2_66_on_the_ground_truth(
+        graph, probe, tmp_path):
+    from sensor_msgs.msg import JointState
+    sc = str(ROOT / 'config' / 'scenarios' / 'ch6_force_waves.yaml')
+    gt = probe.collect(JointState, 'ground_truth/joint_states', field=None)
+    graph.start('strain_torque_estimator', f'scenario:={sc}')
+    graph.start('trajectory_server', f'scenario:={sc}', 'play_scenario:=true')
+    graph.start('wave_controller', f'scenario:={sc}')
+    plant = graph.start('plant_sim', f'scenario:={sc}', 'duration:=3.0',
+                        f'record_path:={tmp_path / "nl.npz"}', 'wait_for_subscribers:=1')
+    assert plant.wait(120) == 0
+    probe.spin_until(lambda: False, 1.0)
+    graph.stop()
+    assert len(gt) > 500
+    # Table 2.6: l = 1 m, gamma = 0.4462; (2.66) rho_t = l cos(gamma (theta_t - theta_m))
+    bent = 0
+    for m in gt:
+        names = list(m.name)
+        assert names == ['motor', 'tip', 'tip_radius']
+        d = m.position[1] - m.position[0]
+        assert m.position[2] == pytest.approx(1.0 * np.cos(0.4462 * d), rel=1e-12)
+        bent += abs(d) > 0.01
+    assert bent > 100                                   # the beam did bend
