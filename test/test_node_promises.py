@@ -356,3 +356,27 @@ def _torque(k, value):
     w.header.stamp.sec, w.header.stamp.nanosec = divmod(k * 2_000_000, 1_000_000_000)
     w.wrench.torque.z = value
     return w
+
+
+@pytest.mark.parametrize('compression', ['none', 'zstd'])
+def test_the_recorder_writes_mcap_chunks_compressed_as_asked(graph, tmp_path, compression):
+    import json
+    from rosbags.rosbag2 import Reader
+    from flexarm_ros.common import LATCHED
+    from flexarm_ros.nodes.recorder import Recorder
+    bag = tmp_path / 'bag'
+    g = graph(Recorder, bag_path=str(bag), compression=compression, topics=['joint_states'])
+    status = g.collect(String, 'recorder/status', LATCHED)
+    js = g.probe.create_publisher(JointState, 'joint_states', REL)
+    assert g.spin_until(lambda: js.get_subscription_count() >= 1)
+    for k in range(50):
+        m = JointState(name=['motor'], position=[0.001 * k])
+        m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 2_000_000, 1_000_000_000)
+        js.publish(m)
+    assert g.spin_until(lambda: status and
+                        json.loads(status[-1].data).get('/flexarm/joint_states') == 50)
+    g.node.close()                                     # what Ctrl-C does: the bag closed
+    with Reader(bag) as reader:
+        assert sum(c.msgcount for c in reader.connections) == 50
+    data = b''.join(f.read_bytes() for f in bag.glob('*.mcap'))
+    assert (b'zstd' in data) == (compression == 'zstd')
