@@ -101,8 +101,9 @@ def _node_list(args: argparse.Namespace) -> int:
         def current() -> list[str]:
             return sorted({f'{ns.rstrip("/")}/{n}' for n, ns in
                            s.node.get_node_names_and_namespaces() if n != own})
-        # discovery of a busy graph can take longer than the spin time: go on (up to 5 s
-        # more) until the list has stayed the same for a second
+        # discovery of a busy graph can take longer than the spin time: go on (up to 10 s
+        # more) until the list has stayed the same for 2 s (on a loaded machine a
+        # participant's answer to our announcement came more than a second after the others)
         start = time.monotonic()
         names, since = current(), start
         while True:
@@ -110,8 +111,8 @@ def _node_list(args: argparse.Namespace) -> int:
             now, latest = time.monotonic(), current()
             if latest != names:
                 names, since = latest, now
-            if now - start >= args.spin_time and (names and now - since >= 1.0 or
-                                                  now - start >= args.spin_time + 5.0):
+            if now - start >= args.spin_time and (names and now - since >= 2.0 or
+                                                  now - start >= args.spin_time + 10.0):
                 break
         for n in names:
             print(n)
