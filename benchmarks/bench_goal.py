@@ -15,7 +15,6 @@ and the largest gap in the ``reference`` stream while the goal was designed (sam
 import argparse
 import json
 from pathlib import Path
-import signal
 import subprocess
 import sys
 import time
@@ -23,17 +22,14 @@ import time
 import numpy as np
 
 from flexarm_ros.domains import localhost_env, reserved_domain
+from flexarm_ros.processes import start_node, stop_all
 
 ROOT = Path(__file__).resolve().parent.parent
 SC = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')
 
 
 def _node(env: dict, name: str, *params: str) -> subprocess.Popen:
-    cmd = [sys.executable, '-m', 'flexarm_ros.cli', 'run', name, '--ros-args', '-r',
-           '__ns:=/flexarm', '-p', f'scenario:={SC}']
-    for p in params:
-        cmd += ['-p', p]
-    return subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return start_node(env, name, [f'scenario:={SC}', *params])
 
 
 def main() -> int:
@@ -113,13 +109,7 @@ def main() -> int:
         finally:
             node.destroy_node()
             rclpy.try_shutdown()
-            for p in procs:
-                p.send_signal(signal.SIGINT)
-            for p in procs:
-                try:
-                    p.wait(15)
-                except subprocess.TimeoutExpired:
-                    p.kill()
+            stop_all(procs)
     summary = {}
     for case in ('max-accel', 'min-energy', 'explicit'):
         rs = [r for r in rows if r['case'] == case]

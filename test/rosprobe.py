@@ -56,6 +56,25 @@ class Probe:
         """Spin (receive) for ``seconds``."""
         self.spin_until(lambda: False, seconds)
 
+    def reset_after_latched_trip(self, diags, status_name, service, hold=1.5):
+        """Check a divergence trip stays latched ``hold`` s, then clear it with ``service``.
+
+        Every status ``status_name`` in ``diags`` (a collected DiagnosticArray list) during
+        the hold is ERROR; the std_srvs/Trigger ``service`` then answers
+        ``cleared: divergence ...``.
+        """
+        from diagnostic_msgs.msg import DiagnosticStatus
+        from std_srvs.srv import Trigger
+        n = len(diags)
+        self.spin_for(hold)
+        later = [st for arr in diags[n:] for st in arr.status if st.name == status_name]
+        assert later and all(st.level == DiagnosticStatus.ERROR for st in later)
+        cli = self.node.create_client(Trigger, service)
+        assert cli.wait_for_service(timeout_sec=20)
+        fut = cli.call_async(Trigger.Request())
+        assert self.spin_until(fut.done, 20)
+        assert fut.result().success and fut.result().message.startswith('cleared: divergence')
+
     def subscribers(self, topic):
         """Number of subscriptions to ``topic`` (relative to the probe's namespace)."""
         return self.node.count_subscribers(self.node.resolve_topic_name(topic))

@@ -188,7 +188,6 @@ def test_two_controllers_on_the_bridge_get_0_v_sent(env, probe, tmp_path):
 def test_an_unstable_loop_trips_the_bridge_to_0_v_on_the_rig_latched_until_reset(
         env, probe, tmp_path):
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-    from std_srvs.srv import Trigger
     diags = probe.collect(DiagnosticArray, '/diagnostics', field=None)
 
     def link():
@@ -211,16 +210,8 @@ def test_an_unstable_loop_trips_the_bridge_to_0_v_on_the_rig_latched_until_reset
                        for lv, msg in link())
         assert probe.spin_until(tripped, 120, [emu, bridge])
         # latched: still ERROR 1.5 s later (the bridge answering every sample with 0 V)
-        n = len(diags)
-        probe.spin_until(lambda: False, 1.5)
-        later = [st for arr in diags[n:] for st in arr.status
-                 if st.name == 'hardware_bridge: rig link']
-        assert later and all(st.level == DiagnosticStatus.ERROR for st in later)
-        cli = probe.node.create_client(Trigger, 'hardware_bridge/reset')
-        assert cli.wait_for_service(timeout_sec=20)
-        fut = cli.call_async(Trigger.Request())
-        assert probe.spin_until(fut.done, 20)
-        assert fut.result().success and fut.result().message.startswith('cleared: divergence')
+        probe.reset_after_latched_trip(diags, 'hardware_bridge: rig link',
+                                       'hardware_bridge/reset')
         emu.send_signal(signal.SIGINT)
         emu.wait(30)
     finally:

@@ -38,7 +38,6 @@ def _statuses(diags, name):
 def test_an_unstable_loop_trips_the_plant_to_0_v_latched_until_reset(env, probe, procs,
                                                                      tmp_path):
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-    from std_srvs.srv import Trigger
     out = tmp_path / 'trip.npz'
     diags = probe.collect(DiagnosticArray, '/diagnostics', field=None)
     sc = f'scenario:={SCENARIO}'
@@ -55,15 +54,7 @@ def test_an_unstable_loop_trips_the_plant_to_0_v_latched_until_reset(env, probe,
                    for lv, msg in _statuses(diags, 'plant_sim: motor command'))
     assert probe.spin_until(tripped, 120, [plant])
     # latched: still ERROR 1.5 s later, the plant applying 0 V all that time
-    n = len(diags)
-    probe.spin_until(lambda: False, 1.5)
-    later = _statuses(diags[n:], 'plant_sim: motor command')
-    assert later and all(lv == DiagnosticStatus.ERROR for lv, _ in later)
-    cli = probe.node.create_client(Trigger, 'plant_sim/reset')
-    assert cli.wait_for_service(timeout_sec=20)
-    fut = cli.call_async(Trigger.Request())
-    assert probe.spin_until(fut.done, 20)
-    assert fut.result().success and fut.result().message.startswith('cleared: divergence')
+    probe.reset_after_latched_trip(diags, 'plant_sim: motor command', 'plant_sim/reset')
     plant.send_signal(signal.SIGINT)
     plant.wait(30)
     rec = np.load(out)

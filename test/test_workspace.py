@@ -9,7 +9,6 @@ import json
 import os
 from pathlib import Path
 import shutil
-import signal
 import subprocess
 import sys
 
@@ -17,6 +16,7 @@ import numpy as np
 import pytest
 
 from flexarm_core.scenario import load_scenario
+from flexarm_ros.processes import stop_all
 
 ROOT = Path(__file__).resolve().parent.parent
 COLCON = Path(sys.executable).with_name('colcon')
@@ -111,14 +111,7 @@ def test_the_installed_executables_run_the_lockstep_graph_and_reproduce_simulate
                                           stderr=subprocess.DEVNULL))
         assert procs[-1].wait(240) == 0
     finally:
-        for p in procs:
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-        for p in procs:
-            try:
-                p.wait(15)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stop_all(procs)
     rec = np.load(out)
     res, _ = load_scenario(str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')).run()
     assert len(rec['t']) == len(res.t)
