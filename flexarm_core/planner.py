@@ -98,12 +98,10 @@ class PlannerProcess:
 
     def poll(self) -> list[Reply]:
         """The replies that have arrived since the last call, in order."""
-        out = []
-        while True:
-            try:
-                out.append(self._replies.get_nowait())
-            except queue.Empty:
-                return out
+        out: list[Reply] = []
+        while not self._replies.empty():      # every sample: no exception when idle
+            out.append(self._replies.get_nowait())
+        return out
 
     def close(self) -> None:
         """End the child (its input closes; killed if it does not exit within 2 s)."""
