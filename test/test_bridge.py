@@ -223,7 +223,12 @@ def test_an_unstable_loop_trips_the_bridge_to_0_v_on_the_rig_latched_until_reset
     first = next(st for arr in diags for st in arr.status
                  if st.name == 'hardware_bridge: rig link' and st.message.startswith('divergence'))
     samples = int(dict((kv.key, kv.value) for kv in first.values)['samples'])
-    # (the report's sample count is at or after the trip: the rig's index of that sample,
-    # over TCP the emulator serves from the bridge's connection on, so the two counts agree)
-    held = cmd[samples:samples + 700]                 # 1.4 s from the first ERROR report
+    # The report's sample count is the bridge's; the rig runs ahead of it by the frames in
+    # flight (a few under load), holding the last command it received until the 0 V frame
+    # arrives.  The firmware watchdog (50 ms = 25 samples) bounds that hold whatever the
+    # host does: 0 V within 25 samples of the report, no new drive before, 0 V held after.
+    zero = samples + int(np.argmax(cmd[samples:] == 0.0))
+    assert cmd[zero] == 0.0 and zero - samples <= 25, (samples, cmd[samples:samples + 30])
+    assert np.unique(cmd[samples:zero]).size <= 1            # only the held last command
+    held = cmd[zero:zero + 700]                            # 1.4 s of the latched trip
     assert len(held) == 700 and np.all(held == 0.0)

@@ -172,7 +172,8 @@ class HardwareBridge(FlexarmNode):
             except Exception as exc:        # SerialException, OSError, a closed port
 
                 self.link_fault = f'link error: {exc}'
-        if self.pub_applied.get_subscription_count():
+        # (at shutdown the 0 V frame still goes to the rig; the topic is gone with the context)
+        if self.context.ok() and self.pub_applied.get_subscription_count():
             msg = Float64()
             msg.data = volts
             self.pub_applied.publish(msg)
