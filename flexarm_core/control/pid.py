@@ -21,6 +21,15 @@ Closed on the single-mass model with exact parameters,
 and :func:`tune_pd`/:func:`tune_pid` apply the thesis' rule: place the dominant pair on the
 robust scheme's dominant poles at the nominal payload (PID: and a real pole at the same
 real part).
+
+``form: printed`` runs the laws exactly as printed, for comparison with the thesis' own
+gains (Kpe = 0.85, Kve = -0.025; Kp = 1.033, Kv = -0.004, Ki = 31.022):
+
+    (4.36)  theta_rm = Kpe (theta_rt - G_coup/c_e) - Kve/c_e dG_coup/dt
+    (4.37)  theta_rm = Kp (theta_rt - G_coup/c_e) - Kv/c_e dG_coup/dt - Ki/c_e integral(G_coup)
+
+closed on the single-mass model: (1 + a s)^2 (s^2 + w0^2) + Kv s^3 + Kp s^2 + Ki s = 0
+(:func:`printed_characteristic`), DC gain theta_t/theta_rt = Kp.
 """
 
 from __future__ import annotations
@@ -49,6 +58,9 @@ class PidConfig:
         Stiffness used by the tip estimate (2.68) (N m/rad).
     tau : float
         Derivative filter time constant (s).
+    form : str
+        ``'tip'`` (the reconstruction on the tip error, default) or ``'printed'`` ((4.36)
+        and (4.37) as printed).
     """
 
     kp: float
@@ -56,6 +68,7 @@ class PidConfig:
     ki: float
     c_e: float
     tau: float
+    form: str = 'tip'
 
     def __post_init__(self) -> None:
         as_float(self.kp, 'controller.kp')
@@ -63,9 +76,20 @@ class PidConfig:
         non_negative(self.ki, 'controller.ki')
         positive(self.c_e, 'controller.c_e')
         positive(self.tau, 'controller.tau')
+        if self.form not in ('tip', 'printed'):
+            raise ConfigError(f"must be 'tip' or 'printed', got {self.form!r}",
+                              key='controller.form')
 
     def outer(self) -> LinearOuterLoop:
         """Inputs [r, G_coup, theta_m]; e = r - theta_m + G_coup / c_e."""
+        if self.form == 'printed':
+            g = np.array([0.0, -1.0 / self.c_e, 0.0])          # -G_coup / c_e
+            blocks = [(tf_block([1.0], [1.0]), self.kp * (np.array([1.0, 0.0, 0.0]) + g))]
+            if self.kv:
+                blocks.append((tf_block([self.kv, 0.0], [self.tau, 1.0]), g))
+            if self.ki:
+                blocks.append((tf_block([self.ki], [1.0, 0.0]), g))
+            return combine(blocks)
         e = np.array([1.0, 1.0 / self.c_e, -1.0])
         blocks = [(tf_block([1.0], [1.0]), np.array([1.0, 0.0, 0.0]) + self.kp * e)]
         if self.kv:
@@ -93,13 +117,13 @@ class PidController(LinearController):
     def status(self) -> dict[str, Any]:
         """Gains in use."""
         c = self.config
-        return {'kp': c.kp, 'kv': c.kv, 'ki': c.ki, 'c_e': c.c_e}
+        return {'kp': c.kp, 'kv': c.kv, 'ki': c.ki, 'c_e': c.c_e, 'form': c.form}
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any], context: Any) -> 'PidController':
         """Keys: motor PD keys, kp, kv, ki, c_e (N m/rad), tau (s)."""
         from flexarm_core.validate import check_keys
-        check_keys(cfg, MOTOR_KEYS | {'type', 'kp', 'kv', 'ki', 'c_e', 'tau'}, {'kp'},
+        check_keys(cfg, MOTOR_KEYS | {'type', 'kp', 'kv', 'ki', 'c_e', 'tau', 'form'}, {'kp'},
                    'controller', context.source)
         pd = motor_pd_from_config(cfg, context.platform.actuator, context.dt, context.source,
                                   context.platform.link.stiffness)
@@ -107,7 +131,7 @@ class PidController(LinearController):
             pc = PidConfig(float(cfg['kp']), float(cfg.get('kv', 0.0)),
                            float(cfg.get('ki', 0.0)),
                            float(cfg.get('c_e', context.platform.link.stiffness)),
-                           float(cfg.get('tau', context.dt)))
+                           float(cfg.get('tau', context.dt)), str(cfg.get('form', 'tip')))
         except ConfigError as exc:
             raise ConfigError(str(exc), context.source) from None
         return cls(MotorPD(pd), pc)
@@ -133,6 +157,17 @@ def pid_characteristic(kp: float, kv: float, ki: float, a: float, omega0: float
     p[-1] += ki
     p[-2] += kp
     p[-3] += kv
+    return p
+
+
+def printed_characteristic(kp: float, kv: float, ki: float, a: float, omega0: float
+                           ) -> np.ndarray:
+    """(1 + a s)^2 (s^2 + w0^2) + Kv s^3 + Kp s^2 + Ki s: (4.36)/(4.37) as printed, closed.
+
+    Descending powers; ``ki = 0`` is the PD (4.36).  Ideal derivative, exact stiffness.
+    """
+    p = np.convolve([1.0, 0.0, omega0 ** 2], [a * a, 2 * a, 1.0])
+    p[1:] += np.array([kv, kp, ki, 0.0])
     return p
 
 
@@ -210,4 +245,5 @@ def max_real(poly: np.ndarray) -> float:
 
 
 __all__ = ['PidConfig', 'PidController', 'is_stable', 'max_real', 'pd_characteristic',
-           'pid_characteristic', 'tune_closest', 'tune_pd', 'tune_pid']
+           'pid_characteristic', 'printed_characteristic', 'tune_closest', 'tune_pd',
+           'tune_pid']

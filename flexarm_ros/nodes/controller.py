@@ -61,6 +61,8 @@ class ControllerNode(FlexarmNode):
             cfg = dict(DEFAULTS[kind])
         self.estimator_source = 'topic'
         self.payload: float | None = None          # last payload estimate received
+        if kind == 'pid':
+            cfg.setdefault('form', 'tip')           # 'printed': (4.36)/(4.37) as printed
         if kind == 'adaptive':
             cfg.setdefault('gains', 'table')
             cfg.setdefault('ts', 1.0)
