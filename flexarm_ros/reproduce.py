@@ -1,18 +1,158 @@
-"""``flexarm reproduce``: the thesis' main tables and figures from flexarm_core.
+"""``flexarm reproduce``: the thesis' tables and figures from flexarm_core.
 
-Writes ``<out>/chapterN.md`` (Markdown tables: thesis value, flexarm value, difference) and
-PNG figures, for chapters 3 (feasibility region, trajectories, inversion), 4 (robust vs PD
-vs PID across payloads), 5 (Tables 5.1, 5.2, 5.4, 5.7) and 6 (wave schemes on the nonlinear
-arm).  Everything is computed here from the core (no ROS).
+Writes ``<out>/chapterN.md`` and PNG figures for chapters 3 to 6, and ``<out>/README.md``
+with the counts of each status per chapter.  Every table row is a :class:`Row`: the value
+the thesis prints (with where), flexarm's value, the relative difference, and a status:
+
+* ``reproduced``: within the tolerance stated in the row (or inside the printed bound);
+* ``differs``: outside it, with the measured cause in the note;
+* ``not reproducible``: the printed value cannot follow from the printed inputs, with the
+  evidence (the computation from the printed numbers, or the erratum) in the note.
+
+Values without a printed counterpart are listed under the table, never in it.  Everything
+is computed here from the core (no ROS); the output is deterministic (fixed seeds).
 """
 
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass
 from pathlib import Path
+import re
 from typing import Any
 
 import numpy as np
+
+STATUSES = ('reproduced', 'differs', 'not reproducible')
+
+
+@dataclass(frozen=True)
+class Row:
+    """One printed value beside flexarm's.
+
+    Attributes
+    ----------
+    quantity : str
+        What is compared, with units.
+    source : str
+        Where the thesis prints it (table, equation, page).
+    thesis : float or str
+        The printed value (a number, or a printed bound/claim such as ``'< 1e-3'``).
+    ours : float or str
+        flexarm's value.
+    tol : float, optional
+        Relative tolerance for ``reproduced`` (numbers).
+    below : float, optional
+        ``reproduced`` when ``abs(ours) < below`` (printed bounds).
+    status : str, optional
+        Set when the status is not a numeric comparison (claims, evidence).
+    note : str
+        The cause or the evidence; required unless ``reproduced``.
+    """
+
+    quantity: str
+    source: str
+    thesis: float | str
+    ours: float | str
+    tol: float | None = None
+    below: float | None = None
+    status: str | None = None
+    note: str = ''
+
+    def verdict(self) -> str:
+        """The row's status (raises ValueError naming the row if it cannot be given)."""
+        if self.thesis in ('', '-', None) or not self.source:
+            raise ValueError(f'row {self.quantity!r}: no printed thesis value or source')
+        if self.status is not None:
+            st = self.status
+        elif self.below is not None and isinstance(self.ours, (int, float)):
+            st = 'reproduced' if abs(self.ours) < self.below else 'differs'
+        elif self.tol is not None and _num(self.thesis) and _num(self.ours):
+            rel = abs(self.ours - self.thesis) / abs(self.thesis)
+            st = 'reproduced' if rel <= self.tol else 'differs'
+        else:
+            raise ValueError(f'row {self.quantity!r}: no status, tolerance or bound')
+        if st not in STATUSES:
+            raise ValueError(f'row {self.quantity!r}: status {st!r} not one of {STATUSES}')
+        if st != 'reproduced' and not self.note:
+            raise ValueError(f'row {self.quantity!r}: {st} without a cause or evidence')
+        return st
+
+    def criterion(self) -> str:
+        """The tolerance or bound the status was judged by."""
+        if self.tol is not None:
+            return f'{self.tol * 100:g} %'
+        if self.status is not None:
+            return 'claim'
+        if self.below is not None:
+            return f'abs < {self.below:g}'
+
+
+def _num(v: Any) -> bool:
+    return isinstance(v, (int, float, np.floating)) and not isinstance(v, bool)
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, (float, np.floating)):
+        return f'{float(v):.6g}'
+    return str(v)
+
+
+def table(rows: list[Row]) -> str:
+    """Markdown table of the rows (every row must have a thesis value and a status)."""
+    out = ['| quantity | thesis | source | flexarm | difference | tolerance | status | note |',
+           '|---|---|---|---|---|---|---|---|']
+    for r in rows:
+        st = r.verdict()
+        diff = ''
+        if _num(r.thesis) and _num(r.ours) and r.thesis:
+            diff = f'{(r.ours - r.thesis) / abs(r.thesis) * 100:+.2f} %'
+        out.append(f'| {r.quantity} | {_fmt(r.thesis)} | {r.source} | {_fmt(r.ours)} | {diff} '
+                   f'| {r.criterion()} | {st} | {r.note} |')
+    return '\n'.join(out) + '\n'
+
+
+def extras(items: list[tuple[str, Any]]) -> str:
+    """flexarm's values that the thesis does not print (shown under the table)."""
+    if not items:
+        return ''
+    return ('\nflexarm only (the thesis prints no value for these):\n\n'
+            + ''.join(f'* {name}: {_fmt(v)}\n' for name, v in items))
+
+
+def count_statuses(text: str) -> dict[str, int]:
+    """Counts of each status in a generated chapter page."""
+    counts = dict.fromkeys(STATUSES, 0)
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.split('|')]
+        if len(cells) == 10 and cells[7] in STATUSES:
+            counts[cells[7]] += 1
+    return counts
+
+
+def summary(out: Path) -> str:
+    """docs/results/README.md: the status counts of every chapter page in ``out``."""
+    lines = ['# Thesis reproduction results', '',
+             'Generated by `flexarm reproduce --out docs/results` (do not edit: regenerate). '
+             "Each row puts the value the thesis prints beside flexarm's, with the tolerance "
+             'it is judged by and a status; the note gives the measured cause of a '
+             'difference or the evidence that the printed value cannot follow from the '
+             'printed inputs.', '',
+             '| chapter | rows | reproduced | differs | not reproducible |',
+             '|---|---|---|---|---|']
+    total = dict.fromkeys(STATUSES, 0)
+    for page in sorted(out.glob('chapter*.md'), key=lambda p: int(re.sub(r'\D', '', p.name))):
+        c = count_statuses(page.read_text())
+        total = {k: total[k] + c[k] for k in STATUSES}
+        lines.append(f'| [{page.stem[7:]}]({page.name}) | {sum(c.values())} | '
+                     + ' | '.join(str(c[k]) for k in STATUSES) + ' |')
+    lines.append(f'| all | {sum(total.values())} | '
+                 + ' | '.join(str(total[k]) for k in STATUSES) + ' |')
+    lines += ['', 'Why values differ (Km, the (3.26) limit, misprints in (2.46)-(2.52), (5.33), '
+              'Table 6.1, the chapter 4 motor constants) is in ../chapter3.md to '
+              '../chapter6.md and ../models.md; `benchmarks/bench_table_5_7.py` runs Table '
+              "5.7 with the thesis' 2000 seeds.", '']
+    return '\n'.join(lines)
 
 
 def _plt() -> Any:
@@ -22,19 +162,13 @@ def _plt() -> Any:
     return plt
 
 
-def _table(rows: list[tuple[str, Any, Any]]) -> str:
-    out = ['| quantity | thesis | flexarm | difference |', '|---|---|---|---|']
-    for name, thesis, ours in rows:
-        diff = ''
-        if isinstance(thesis, (int, float)) and isinstance(ours, (int, float)) and thesis:
-            diff = f'{(ours - thesis) / abs(thesis) * 100:+.2f} %'
-        fmt = (lambda v: f'{v:.6g}' if isinstance(v, float) else str(v))
-        out.append(f'| {name} | {fmt(thesis)} | {fmt(ours)} | {diff} |')
-    return '\n'.join(out) + '\n'
+def _save(fig: Any, path: Path) -> None:
+    # no timestamp or version in the PNG: regenerated figures are byte-identical
+    fig.savefig(path, dpi=100, metadata={'Software': None})
 
 
 def chapter3(out: Path) -> str:
-    """Feasibility region, rules, gains, inversion."""
+    """Gains (3.4)/(3.14), feasibility region (Fig. 3.7), selection rules, inversion."""
     from flexarm_core.control.motor import gains_from_a, gains_from_budget
     from flexarm_core.platforms import load_platform
     from flexarm_core.scenario import load_scenario
@@ -55,38 +189,57 @@ def chapter3(out: Path) -> str:
     mot = design(1.0, 1.0, lim, 'min-energy-motor')
     centre = design(1.0, 1.0, lim, 'centre')
     snap = design(1.0, 1.0, lim, 'min-snap')
+    seven = feasibility(7.0, 1.0, 1.0, lim)
+    inside = seven.delta_min < 1400.0 < seven.delta_max
     for rule in ('min-accel', 'max-accel', 'centre'):
         d = design(1.0, 1.0, lim, rule)
         plot_trajectory(PolynomialTrajectory(d.alpha, d.delta, 1.0, 1.0), lim,
                         str(out / f'ch3_trajectory_{rule}.png'),
                         f'{rule}: ({d.alpha:.3f}, {d.delta:.1f})')
-    rows = [('Kpm (Vp = 0.8 V, dθ = 0.2 rad) (3.14)', 3.86, g.kpm),
-            ('Kvm (3.14)', 0.0639, g.kvm), ('a (3.14)', 0.00888, g.a),
-            ('Kpm at a = 0.02 (3.4)', 0.760, g2.kpm), ('Kvm at a = 0.02 (3.4)', 0.0258, g2.kvm),
-            ('deltaM min at alphaM = 9', 1296.0, row.delta_min),
-            ('deltaM max at alphaM = 9', 1899.0, row.delta_max),
-            ('max-acceleration corner alphaM', 9.69, hi[0]),
-            ('max-acceleration corner deltaM', 1829.0, hi[1]),
-            ('min-acceleration corner alphaM', 4.88, lo[0]),
-            ('min-acceleration corner deltaM', 2401.2, lo[1]),
-            ('centre rule alphaM', 7.0, centre.alpha),
-            ('centre rule deltaM', 1400.0, centre.delta),
-            ('lowest snap (Fig. 3.10: three bounds meet) alphaM', 8.0, snap.alpha),
-            ('lowest snap deltaM', 512.0, snap.delta),
-            ('material limit (3.26) (rad/s²)', 21.65, material_limit(p, 0.06082)),
-            ('min-energy (tip reading) alphaM', 9.69, tip.alpha),
-            ('min-energy (printed motor reading) alphaM', '-', round(mot.alpha, 3)),
-            ('min-energy (printed motor reading) deltaM', '-', round(mot.delta, 1))]
+    ml = material_limit(p, 0.06082)
+    exact = 5e-3       # closed forms: the printed 3-4 digits are the only error
+    rows = [Row('Kpm (Vp = 0.8 V, dθ = 0.2 rad)', '(3.14), p. 65', 3.86, g.kpm, exact),
+            Row('Kvm (s)', '(3.14), p. 65', 0.0639, g.kvm, exact),
+            Row('a (s)', '(3.3), p. 65', 0.00888, g.a, exact),
+            Row('Kpm at a = 0.02 s', '(3.4), p. 126', 0.760, g2.kpm, exact),
+            Row('Kvm at a = 0.02 s (s)', '(3.4), p. 126', 0.0258, g2.kvm, exact),
+            Row('deltaM min at alphaM = 9 (rad/s⁴)', 'p. 70', 1296.0, row.delta_min, exact),
+            Row('deltaM max at alphaM = 9 (rad/s⁴)', 'p. 70', 1899.0, row.delta_max, exact),
+            Row('max-acceleration corner alphaM (rad/s²)', 'p. 67', 9.69, hi[0], exact),
+            Row('max-acceleration corner deltaM (rad/s⁴)', 'p. 67', 1829.0, hi[1], exact),
+            Row('min-acceleration corner alphaM (rad/s²)', 'p. 67', 4.88, lo[0], exact),
+            Row('min-acceleration corner deltaM (rad/s⁴)', 'p. 67', 2401.2, lo[1], exact),
+            Row('lowest snap (three bounds meet) alphaM (rad/s²)', 'p. 67, Fig. 3.10', 8.0,
+                snap.alpha, exact),
+            Row('lowest snap deltaM (rad/s⁴)', 'p. 67, Fig. 3.10', 512.0, snap.delta, exact),
+            Row('example point far from every limit (7, 1400)', 'p. 67, Fig. 3.11',
+                'inside', f'{"inside" if inside else "outside"}: deltaM in '
+                f'({seven.delta_min:.0f}, {seven.delta_max:.0f}) at alphaM = 7',
+                status='reproduced' if inside else 'differs',
+                note='' if inside else 'the printed example lies outside the region'),
+            Row('material limit at 60.82 g (rad/s²)', '(3.26), p. 65', 21.65, ml, exact,
+                status='not reproducible',
+                note=f'(3.26) with Δθ = 0.2 rad, c = {p.link.stiffness:.4g} N m/rad, '
+                     f'l = {p.link.length:g} m gives {ml:.4g}; the printed value is '
+                     f'{21.65 / ml:.3f} times that, and no printed input gives it'),
+            Row('minimum-energy rule, tip reading of (3.31): alphaM (rad/s²)', '(3.31), p. 70',
+                9.69, tip.alpha, exact,
+                note='interpretation: the energy of the tip trajectory; see the next row'),
+            Row('minimum-energy rule, (3.31) as printed (motor energy): alphaM (rad/s²)',
+                '(3.31), p. 70', 9.69, mot.alpha, exact,
+                note=f'the printed reading selects ({mot.alpha:.3f}, {mot.delta:.1f}), not the '
+                     'printed corner; the tip reading (row above) does'),
+            ]
     plt = _plt()
     fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    inv_rows = []
+    errors = {}
     for inv in ('none', 'beam', 'system'):
         res, m = load_scenario('ch3_inversion', [f'controller.inversion={inv}']).run()
         ax[0].plot(res.t, res.theta_t[0], label=f'{inv} inversion')
         ax[1].plot(res.t, res.reference[:, 0] - res.theta_t[0], label=inv)
-        inv_rows.append((f'{inv} inversion: max tracking error (rad)',
-                         '< 2e-5' if inv == 'system' else '-',
-                         float(m['max_tracking_error'][0])))
+        errors[inv] = float(m['max_tracking_error'][0])
+    rows.append(Row('system inversion: max tracking error (rad)', 'p. 72', '< 2e-5',
+                    errors['system'], below=2e-5))
     ax[0].plot(res.t, res.reference[:, 0], 'k--', lw=1, label='reference')
     ax[0].set_ylabel('tip angle (rad)')
     ax[1].set_ylabel('error (rad)')
@@ -96,93 +249,322 @@ def chapter3(out: Path) -> str:
         a.grid(True, alpha=0.3)
     fig.suptitle('Fig. 3.13-3.14: inversion on the single-mass plant, (9, 1600) trajectory')
     fig.tight_layout()
-    fig.savefig(out / 'ch3_inversion.png', dpi=100)
+    _save(fig, out / 'ch3_inversion.png')
     plt.close(fig)
-    return ('# Chapter 3\n\n' + _table(rows + inv_rows)
-            + '\n![region](ch3_feasibility_region.png)\n![inversion](ch3_inversion.png)\n')
+    more = [('centre rule (area centroid of the region)',
+             f'({centre.alpha:.3f}, {centre.delta:.1f})'),
+            ('no inversion: max tracking error (rad)', errors['none']),
+            ('beam inversion only: max tracking error (rad)', errors['beam'])]
+    return ('# Chapter 3\n\nCarbon-fibre arm, 60.82 g, θf = 1 rad in tf = 1 s, Vt = 1.2 V, '
+            'Km = 0.226 N m/V (the value the chapter uses; see ../chapter3.md).\n\n'
+            + table(rows) + extras(more)
+            + '\n![Fig. 3.7](ch3_feasibility_region.png)\n'
+            '![Figs. 3.13-3.14](ch3_inversion.png)\n')
+
+
+TABLE_4_1 = {'zeros_m': 21.9398, 'pair': complex(-5.1568e-3, 21.9681), 'motor': -3.9951,
+             'step': 4.5393}
+TABLE_4_2 = {'first': 21.8299, 'second': 415.308}
+
+
+def _residue_at_zero(model: Any, out: int) -> float:
+    """lim s->0 of s Y(s)/V(s): the constant term of the impulse response (model units)."""
+    s = 1e-7
+    g = model.c[out] @ np.linalg.solve(s * np.eye(model.n_states) - model.a, model.b[:, 0])
+    return float((s * g).real)
 
 
 def chapter4(out: Path) -> str:
-    """Robust vs PD vs PID across payloads (Figs. 4.7-4.9)."""
+    """Tables 4.1-4.2, (4.38), section 4.6 and Figs. 4.7-4.9 (robust vs PD vs PID)."""
+    from dataclasses import replace
+
+    from flexarm_core.control.motor import gains_from_a
     from flexarm_core.control.pid import (max_real, pd_characteristic, pid_characteristic,
-                                          tune_closest)
-    from flexarm_core.control.robust import closed_loop_poles, dominant_poles
+                                          printed_characteristic, tune_closest)
+    from flexarm_core.control.robust import (closed_loop_poles, dominant_poles,
+                                             motor_time_constants)
+    from flexarm_core.models.lumped import clamped_frequencies, single_mass_model, two_mass_model
     from flexarm_core.platforms import load_platform
     from flexarm_core.scenario import scenario_from_dict
-    from flexarm_core.trajectory import delta_min
+    from flexarm_core.trajectory import (ArmLimits, delta_min, material_limit, peak_voltage,
+                                         PolynomialTrajectory)
     p = load_platform('duraluminium_ch4')
-    a = 0.0278
-    w0n = p.omega0(3.0)
-    target = dominant_poles(closed_loop_poles(a, a, 0.029, 0.89, a, w0n, 1.0, 1e-4))[0]
-    kp, kv = tune_closest('pd', a, w0n, target)
-    kpi = tune_closest('pid', a, w0n, target)
-    ctrls = {'robust': {'type': 'robust', 'beta': 0.029, 'mu': 0.89},
-             'PD': {'type': 'pid', 'kp': kp, 'kv': kv, 'tau': 1e-4},
-             'PID': {'type': 'pid', 'kp': kpi[0], 'kv': kpi[1], 'ki': kpi[2], 'tau': 1e-4}}
-    delta = 1.2 * delta_min(9.0, np.pi, 1.5)[0]
+    act = p.actuator
+    a, m_nom = 0.0278, 3.0
+    c = p.link.stiffness
+    ml2 = m_nom * p.link.length ** 2
+    rows: list[Row] = []
+    more: list[tuple[str, Any]] = []
+
+    # --- Table 4.1: the single-mass model at the nominal 3 kg (p. 95) ---------------------
+    sm = single_mass_model(p, m_nom)
+    eig = np.linalg.eigvals(sm.a)
+    pair = eig[np.argmax(eig.imag)]
+    motor = float(np.min(eig.real[np.abs(eig.imag) < 1e-9]))
+    w0 = p.omega0(m_nom)
+    # Evidence from the printed numbers alone (Vieta): the open loop of theta_t/V is
+    # s (s^3 + A s^2 + B s + C) with A = nu/J, B = w0^2 (1 + m l^2/J), C = A w0^2.
+    pr, pm, wz = TABLE_4_1['pair'], TABLE_4_1['motor'], TABLE_4_1['zeros_m']
+    big_b = pm * 2 * pr.real + abs(pr) ** 2
+    coupling = big_b / wz ** 2 - 1                      # m l^2 / J_link implied by the table
+    j_needed = (c / wz ** 2) / coupling
+    t41 = ('Table 4.1, p. 95')
+    rows += [
+        Row('natural frequency at 1 kg (Hz)', 'p. 95', 5.96, p.omega0(1.0) / (2 * np.pi), 5e-3,
+            note='c of the platform is fitted to this row and the next (../platforms.md)'),
+        Row('natural frequency at 5 kg (Hz)', 'p. 95', 2.66, p.omega0(5.0) / (2 * np.pi), 5e-3),
+        Row('θt/θm pole pair, zeros of θm/V at 3 kg (rad/s)', t41, wz, w0, 5e-3,
+            note=f'c = {c:.0f} N m/rad is fitted to the two frequencies above; the printed '
+                 f'{wz} at 3 kg needs c = {wz ** 2 * ml2:.0f} (or 2.91 kg)'),
+        Row('θt/V lightly damped pair at 3 kg (imaginary part, rad/s)', t41, pr.imag,
+            float(pair.imag), 5e-3, status='not reproducible',
+            note=f'by Vieta the printed poles and zeros need m l²/J = {coupling:.3g} (a '
+                 f'link-side motor inertia J = {j_needed:.0f} kg m²); Kpm = 0.9158, Kvm = '
+                 f'0.0481 at a = 0.0278 (p. 95) need Jm nr² = {act.j_link:.3g} kg m², Table '
+                 '2.3 gives 137.5: with either the pair sits well above ω0 (flexarm: the '
+                 'first)'),
+        Row('θt/V real motor pole at 3 kg (1/s)', t41, pm, motor, 5e-3,
+            status='not reproducible', note='the same decoupled motor as the row above'),
+        Row('θt/V impulse response, constant term (rad/(V s))', t41, TABLE_4_1['step'],
+            _residue_at_zero(sm, 1), 5e-3, status='not reproducible',
+            note=f'Km/(nr ν): the printed value with the printed motor pole needs ν/Km = '
+                 f'{1 / (act.nr * TABLE_4_1["step"]):.3g} N m s/V; Kvm = 0.0481 = 2 a Kpm - '
+                 f'ν/Km (3.4) needs {2 * a * 0.9158 - 0.0481:.3g}: the table and the '
+                 'inner-loop gains come from different motor constants'),
+    ]
+    # --- Table 4.2: two lumped masses, m1 = 0.3 kg (p. 104-105) ----------------------------
+    # flexarm's two-mass split (section 2.4.3) puts m1 = m_b/2 at l/2 and m_p + m_b/4 at l:
+    # the page's m1 = 0.3 kg is the mass at mid-span, m_b = 0.6 kg
+    p03 = replace(p, link=replace(p.link, mass=0.6))
+    tm = two_mass_model(p03, m_nom)
+    fr = clamped_frequencies(tm)
+    t42 = 'Table 4.2, p. 105'
+    tip_mass = tm.info['masses'][-1]
+    split = (f"flexarm's split puts m_p + m_b/4 = {tip_mass:g} kg at the tip, which lowers "
+             "the first mode; (4.39)-(4.40) are garbled in the dump, so the thesis' own "
+             'split is not known')
+    rows += [
+        Row('two masses: θt/θm first pole pair at 3 kg (rad/s)', t42, TABLE_4_2['first'],
+            float(fr[0]), 5e-3, note=f'c as in Table 4.1, and {split}'),
+        Row('two masses: θt/θm second pole pair (rad/s)', t42, TABLE_4_2['second'],
+            float(fr[1]), 5e-3),
+        Row('two masses: first mode against the single-mass one (relative)', 'p. 104',
+            '< 0.5 %', float(fr[0] / w0 - 1), below=5e-3, note=split),
+    ]
+    # --- (4.38): the motor pole spread for nu from 0 to 2 nu0 (p. 101) -----------------------
+    g = gains_from_a(act.jm, act.nu, act.km, a)
+    z0 = motor_time_constants(act.jm, 0.0, act.km, g.kpm, g.kvm)[0]
+    spread = motor_time_constants(act.jm, 2 * act.nu, act.km, g.kpm, g.kvm)
+    a1, a2 = (float(np.real(v)) for v in spread)
+    exact = 5e-3
+    rows += [
+        Row('Kpm at a = 0.0278 s', 'p. 95', 0.9158, g.kpm, exact),
+        Row('Kvm at a = 0.0278 s (s)', 'p. 95', 0.0481, g.kvm, exact,
+            note='(Jm, ν of the platform are derived from these two: a consistency check)'),
+        Row('ν = 0: motor time constants, real part (s)', '(4.38a), p. 101', 0.02627,
+            float(z0.real), exact),
+        Row('ν = 0: motor time constants, imaginary part (s)', '(4.38a), p. 101', 0.00916,
+            abs(float(z0.imag)), exact),
+        Row('ν = 2 ν0: smaller motor time constant (s)', '(4.38b), p. 101', 0.01996,
+            min(a1, a2), exact),
+        Row('ν = 2 ν0: larger motor time constant (s)', '(4.38b), p. 101', 0.03880,
+            max(a1, a2), exact),
+        Row('lower bound on β from (4.26) over the spread (s)', 'p. 101', 0.0294,
+            (a1 + a2) / 2, exact),
+        Row('upper bound on μ from (4.29) and (4.31)', 'p. 101', 1.0,
+            min(a1 * a2, abs(z0) ** 2) / a ** 2, exact),
+    ]
+    # --- section 4.6: the trajectory (p. 96) ------------------------------------------------
+    lim5 = material_limit(p, 5.0)
+    rows += [
+        Row('material limit (3.25) at 5 kg (rad/s²)', 'p. 96', 21.0, lim5, 0.025,
+            note=f'(3.25) σe Iz/(m l² yM) with the effective Iz = {p.link.iz:.4g} m⁴ that '
+                 f'gives c = {c:.0f} and yM = {p.link.diameter / 2 * 1e3:.2f} mm; the printed '
+                 f'21 needs Iz/yM = {21.0 * 5.0 * p.link.length ** 2 / p.link.yield_strength:.3g}'
+                 f' m³ (flexarm {p.link.iz / (p.link.diameter / 2):.3g})'),
+        Row('peak acceleration with the safety coefficient 0.6 (rad/s²)', 'p. 96', 12.6,
+            0.6 * lim5, 0.025, note='0.6 times the row above'),
+    ]
+    alpha = 12.6                                            # as printed
+    dlt = 1.2 * delta_min(alpha, np.pi, 1.5)[0]
+    traj = PolynomialTrajectory(alpha, dlt, np.pi, 1.5)
+    vpk = max(peak_voltage(traj, ArmLimits.for_platform(p, m, vt=act.v_max))
+              for m in (1.0, 5.0))
+    rows.append(Row('peak command along the π rad / 1.5 s trajectory, 1-5 kg (V)',
+                    'p. 95 (VM = 6 V)', '< 6', vpk, below=6.0))
+    more.append(('trajectory of section 4.6 (the thesis gives alphaM = 12.6 rad/s² but no '
+                 'deltaM)', f'alphaM = {alpha}, deltaM = 1.2 x the smallest admissible = '
+                 f'{dlt:.1f} rad/s⁴'))
+    # --- dominant poles and the baselines (p. 98-99) --------------------------------------
+    target = dominant_poles(closed_loop_poles(a, a, 0.029, 0.89, a, w0, 1.0, 1e-4))[0]
+    printed_target = complex(-13.88, 38.09)
+
+    def pole_text(z: complex) -> str:
+        return f'{z.real:.2f} ± {abs(z.imag):.2f}j'
+
+    def dominant(poly: np.ndarray) -> complex:
+        r = np.roots(poly)
+        cx = r[r.imag > 1e-6]
+        return complex(cx[np.argmax(cx.real)])
+
+    alt = {}
+    for mu, dl in ((0.85, 1e-4), (0.99, 0.0)):
+        dom = dominant_poles(closed_loop_poles(a, a, 0.029, mu, a, w0, 1.0, dl))
+        alt[mu] = ', '.join(f'{z.real:.2f}{z.imag:+.2f}j' for z in dom)
+    lit_pd = dominant(printed_characteristic(0.85, -0.025, 0.0, a, w0))
+    roots_pd = np.roots(printed_characteristic(0.85, -0.025, 0.0, a, w0))
+    other_pd = complex(roots_pd[np.argmin(roots_pd.real)])
+    lit_pid = dominant(printed_characteristic(1.033, -0.004, 31.022, a, w0))
+    dist = abs(lit_pid - printed_target) / abs(printed_target)
+    rows += [
+        Row('robust scheme: dominant poles at 3 kg (β = 0.029, μ = 0.89, δ = 1e-4)', 'p. 98',
+            pole_text(printed_target), pole_text(target), status='not reproducible',
+            note='the closed loop (4.17) of the printed Re and H: μ = 0.85 gives '
+                 f'{alt[0.85]}, μ = 0.99 with δ = 0 {alt[0.99]} (with '
+                 'δ = 1e-4 unstable); the printed pair is where the printed PID (4.37) with '
+                 'its printed gains puts its own (next rows)'),
+        Row('PID (4.37) as printed, printed gains: dominant pair at 3 kg', 'p. 98-99',
+            pole_text(printed_target), pole_text(lit_pid),
+            status='reproduced' if dist < 0.02 else 'differs',
+            note=f'{dist * 100:.1f} % from the printed target (tolerance 2 %: the pair moves '
+                 f'{abs(wz - w0) / wz * 100:.1f} % with ω0, see Table 4.1)'),
+        Row('PD (4.36) as printed, printed gains: dominant pair at 3 kg', 'p. 98',
+            f'as close as possible to {pole_text(printed_target)}', pole_text(lit_pd),
+            status='differs',
+            note='two gains cannot place the pair; the printed gains put the dominant pair '
+                 f'here and the other at {pole_text(other_pd)}'),
+    ]
+    kp, kv = tune_closest('pd', a, w0, target)
+    kpi = tune_closest('pid', a, w0, target)
+    laws = {
+        'PD (4.36) as printed, printed gains': lambda w: printed_characteristic(
+            0.85, -0.025, 0.0, a, w),
+        'PID (4.37) as printed, printed gains': lambda w: printed_characteristic(
+            1.033, -0.004, 31.022, a, w),
+        'PD on the tip error, printed gains': lambda w: pd_characteristic(0.85, -0.025, a, w),
+        'PD on the tip error, re-derived gains': lambda w: pd_characteristic(kp, kv, a, w),
+        'PID on the tip error, re-derived gains': lambda w: pid_characteristic(*kpi, a, w),
+    }
+    claims = {'PD': ('unstable at 1 kg only', lambda st: st == [False] + [True] * 4),
+              'PID': ('stable at 1-5 kg', lambda st: all(st))}
+    for name, charf in laws.items():
+        res = [max_real(charf(p.omega0(m))) for m in (1.0, 2.0, 3.0, 4.0, 5.0)]
+        stable = [r < 0 for r in res]
+        claim, ok = claims[name.split()[0]]
+        text = ', '.join(f'{m} kg {"stable" if s else "unstable"}'
+                         for m, s in zip(range(1, 6), stable))
+        why = {
+            'PD (4.36) as printed, printed gains':
+                'the printed law and gains are stable at every payload; at rest θm = Kpe θrt '
+                '(DC gain 0.85), so it is not a tip-position loop',
+            'PD on the tip error, printed gains':
+                'the reconstruction with the printed gains is unstable at every payload: '
+                'the printed gains belong to the printed law',
+            'PD on the tip error, re-derived gains':
+                "gains tuned by the thesis' rule on the reconstruction (Kp = "
+                f'{kp:.3f}, Kv = {kv:.3f} s); unstable at 2 kg too',
+            'PID on the tip error, re-derived gains':
+                f'Kp = {kpi[0]:.3f}, Kv = {kpi[1]:.4f} s, Ki = {kpi[2]:.3f} 1/s by the same '
+                'rule; unstable at the light payloads like the PD',
+        }.get(name, '')
+        rows.append(Row(f'{name}: stability over 1-5 kg [largest real part {max(res):.3g} '
+                        '1/s]', 'Figs. 4.8-4.9, p. 98-99', claim, text,
+                        status='reproduced' if ok(stable) else 'differs', note=why))
+    ctrls = {
+        'robust (Fig. 4.7)': {'type': 'robust', 'beta': 0.029, 'mu': 0.89},
+        'PD (4.36) as printed (Fig. 4.8)': {'type': 'pid', 'form': 'printed', 'kp': 0.85,
+                                            'kv': -0.025, 'tau': 1e-4},
+        'PID (4.37) as printed (Fig. 4.9)': {'type': 'pid', 'form': 'printed', 'kp': 1.033,
+                                             'kv': -0.004, 'ki': 31.022, 'tau': 1e-4},
+        'PD on the tip error, re-derived': {'type': 'pid', 'kp': kp, 'kv': kv, 'tau': 1e-4},
+        'PID on the tip error, re-derived': {'type': 'pid', 'kp': kpi[0], 'kv': kpi[1],
+                                             'ki': kpi[2], 'tau': 1e-4}}
     plt = _plt()
-    fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
-    spreads = {}
-
-    def stable(name: str, m: float) -> bool:
-        w0 = p.omega0(m)
-        if name == 'PD':
-            return max_real(pd_characteristic(kp, kv, a, w0)) < 0
-        if name == 'PID':
-            return max_real(pid_characteristic(*kpi, a, w0)) < 0
-        return float(np.max(closed_loop_poles(a, a, 0.029, 0.89, a, w0, 1.0, 1e-4).real)) < 0
-
+    fig, axes = plt.subplots(len(ctrls), 1, figsize=(8, 13), sharex=True)
     for ax, (name, ctrl) in zip(axes, ctrls.items()):
-        tips = []
+        tips, finals = [], []
         for m in (1.0, 2.0, 3.0, 4.0, 5.0):
             sc = scenario_from_dict(dict(
                 platform='duraluminium_ch4', payload=m, model={'type': 'single_mass'},
                 sample_time=0.002, duration=3.0, hold='exact',
-                reference=dict(type='polynomial', target=np.pi, tf=1.5, alpha=9.0,
-                               delta=delta, t0=0.1),
+                reference=dict(type='polynomial', target=np.pi, tf=1.5, alpha=alpha,
+                               delta=dlt, t0=0.1),
                 controller=dict(ctrl, a=a, compensate_coupling=True, inner_loop='analog'),
                 sensors={'encoder': False}))
             with np.errstate(all='ignore'):
                 res, _ = sc.run()
             th = res.theta_t[0]
             ax.plot(res.t, np.clip(th, -1, 5), label=f'{m:g} kg')
-            if stable(name, m):          # closed-loop poles, not the look of 3 s
+            if np.all(np.isfinite(th)) and np.max(np.abs(th)) < 10:
                 tips.append(th)
+                finals.append(th[-1])
         ax.plot(res.t, res.reference[:, 0], 'k--', lw=1)
-        ax.set_title(name)
-        ax.set_ylabel('tip (rad)')
+        ax.set_title(name, fontsize=9)
+        ax.set_ylabel('θt (rad)')
         ax.grid(True, alpha=0.3)
-        tips = np.array(tips)
-        spreads[name] = (float(np.max(tips.max(0) - tips.min(0))), len(tips))
+        if len(tips) > 1:
+            tips_a = np.array(tips)
+            more.append((f'{name}: largest tip spread over the bounded payloads (rad) '
+                         f'[{len(tips)} of 5 bounded in 3 s]',
+                         float(np.max(tips_a.max(0) - tips_a.min(0)))))
+        if finals:
+            more.append((f'{name}: tip at 3 s, mean over the bounded payloads (rad)',
+                         float(np.mean(finals))))
     axes[0].legend(fontsize=7)
-    axes[-1].set_xlabel('time (s)')
+    axes[-1].set_xlabel('t (s)')
     fig.tight_layout()
-    fig.savefig(out / 'ch4_payloads.png', dpi=100)
+    _save(fig, out / 'ch4_payloads.png')
     plt.close(fig)
-    rows = [('robust dominant poles at 3 kg', '-13.88 ± 38.09j',
-             f'{target.real:.2f} ± {abs(target.imag):.2f}j')]
-    rows += [(f'{n}: max tip spread across the stable payloads (rad) [{k} of 5 stable]',
-              '-', s) for n, (s, k) in spreads.items()]
-    return '# Chapter 4\n\n' + _table(rows) + '\n![payloads](ch4_payloads.png)\n'
+    head = ('# Chapter 4\n\nPlatform `duraluminium_ch4` (c, Jm, ν as chapter 4 implies them, '
+            'see ../platforms.md), a = 0.0278 s, 1-5 kg, nominal 3 kg.  Robust: β = 0.029, '
+            'μ = 0.89 (the ±10 % stiffness margin of Fig. 4.7 needs μ < 0.9; p. 95 prints '
+            'μ = 0.99, which with δ = 1e-4 is unstable here: see ../chapter4.md).  The PD and '
+            "PID run twice: as printed with the thesis' gains, and as flexarm's "
+            "reconstruction on the tip error with gains re-derived by the thesis' tuning "
+            'rule (the printed gains make the reconstruction unstable).\n\n')
+    return (head + table(rows) + extras(more)
+            + '\n![Figs. 4.7-4.9](ch4_payloads.png)\n')
+
+
+def _estimate(res: Any, model: Any, cfg: Any) -> tuple[float, float, float]:
+    """Accepted estimate (kg) or nan, time accepted (s) or nan, smallest window std (kg)."""
+    from flexarm_core.estimation import PayloadEstimator
+    est = PayloadEstimator(model, cfg)
+    least = np.inf
+    for k in range(len(res.t)):
+        st = est.update(res.measured_theta_m[:, k], res.measured_g_coup[:, k], res.t[k])
+        if st.std[0] >= 0:                   # (the initial -2 kg until the window is full)
+            least = min(least, float(st.std[0]))
+    return float(st.payload[0]), float(st.time_accepted[0]), least
 
 
 def chapter5(out: Path, seeds: int = 200) -> str:
-    """Tables 5.1, 5.2, 5.4 and 5.7."""
-    from flexarm_core.estimation import EstimatorConfig, EstimatorModel, PayloadEstimator
+    """Tables 5.1, 5.2, 5.4 (open loop) and 5.7 (adaptive closed loop, noisy gauges)."""
+    from flexarm_core.estimation import EstimatorConfig, EstimatorModel
     from flexarm_core.platforms import load_platform
     from flexarm_core.scenario import scenario_from_dict
     p = load_platform('carbon_fibre')
     payloads = [0.02134, 0.06082, 0.09982, 0.15023, 0.19992]
-    rows = []
+    rows: list[Row] = []
     model = EstimatorModel.single_mass(p.link.length, p.link.stiffness)
     printed = {  # the thesis' estimates (g), as printed
-        'single_mass': [20.66, 59.54, 98.16, 148.16, 197.55],        # Table 5.1
-        'two_mass': [23.36, 62.40, 101.85, 151.46, 200.07],          # Table 5.2
-        'distributed': [23.75, 67.11, 109.48, 164.13, 217.94]}       # Table 5.4
-    for plant, label, bm in (('single_mass', 'Table 5.1 (single mass, open loop)', 0.0),
-                             ('two_mass', 'Table 5.2 (two-mass plant)', p.link.mass),
-                             ('distributed', 'Table 5.4 (2-mode plant)', p.link.mass)):
-        for m, thesis_g in zip(payloads, printed[plant]):
+        'single_mass': ('Table 5.1, p. 127', [20.66, 59.54, 98.16, 148.16, 197.55]),
+        'two_mass': ('Table 5.2, p. 129', [23.36, 62.40, 101.85, 151.46, 200.07]),
+        'distributed': ('Table 5.4, p. 131', [23.75, 67.11, 109.48, 164.13, 217.94])}
+    causes = {
+        'single_mass': "the thesis' estimates lie 0.7-3.2 % under the payloads; flexarm's "
+                       'noise-free single-mass estimate is within 1.2 % of the payload',
+        'two_mass': "the beam mass correction m_e - m_b/4 uses the platform's m_b (not "
+                    'tabled in chapter 5)',
+        'distributed': "the thesis' 2-mode estimates lie 9-11 % over the payloads at 61-200 g, "
+                       "flexarm's 1-8 % (falling with the payload); cause not found (THESIS-"
+                       "NOTES: the distributed model's mode shapes and the gauge position)"}
+    tol = 0.03   # under the estimator's own error the thesis reports (Table 5.1: < 4 %)
+    for plant, label, bm in (('single_mass', 'single mass, open loop', 0.0),
+                             ('two_mass', 'two-mass plant', p.link.mass),
+                             ('distributed', '2-mode plant', p.link.mass)):
+        source, values = printed[plant]
+        for m, thesis_g in zip(payloads, values):
             spec = {'type': plant}
             if plant == 'distributed':
                 spec['modes'] = 2
@@ -193,77 +575,156 @@ def chapter5(out: Path, seeds: int = 200) -> str:
                 controller=dict(type='motor_pd', a=0.02, compensate_coupling=True),
                 sensors={'encoder': False}))
             res, _ = sc.run()
-            est = PayloadEstimator(model, EstimatorConfig(
-                0.002, wf=10.0, beam_mass=bm,
-                **({'rule': 'printed', 'window': 40} if plant == 'single_mass' else {})))
-            for k in range(len(res.t)):
-                st = est.update(res.measured_theta_m[:, k], res.measured_g_coup[:, k],
-                                res.t[k])
-            rows.append((f'{label}: {m * 1e3:.2f} g, estimate (g) [accepted at '
-                         f'{st.time_accepted[0]:.3f} s; {(st.payload[0] / m - 1) * 100:+.2f} % '
-                         f'of the payload]', thesis_g, round(float(st.payload[0]) * 1e3, 2)))
-    sc = scenario_from_dict(dict(
-        platform='carbon_fibre', km='thesis', payload=0.06082, payloads=payloads,
-        batch=seeds, model={'type': 'single_mass'}, sample_time=0.002, duration=4.0,
-        v_max=20.0, reference=dict(type='step', target=1.0),
-        controller=dict(type='adaptive', a=0.02, compensate_coupling=True,
-                        estimator=dict(model='single_mass', wf=10.0)),
-        noise={'strain_variance': 1e-5, 'seed': 11}))
-    res, metrics = sc.run()
-    pl = np.array(sc.run_payloads())
-    acc = res.logs['payload'][:, -1]
-    for m, thesis_g in zip(payloads, [19.60, 56.90, 93.62, 148.60, 192.87]):   # Table 5.7
-        a = acc[pl == m]
-        rows.append((f'Table 5.7 ({seeds} seeds): {m * 1e3:.2f} g, mean estimate (g) '
-                     f'[{np.mean(np.isfinite(a)) * 100:.1f} % of the runs accepted]', thesis_g,
-                     round(float(np.nanmean(a)) * 1e3, 2)))
-    setup = ('Setups (not those of the thesis in every respect): open-loop ramp of 1 rad/s '
-             'under the motor PD (a = 0.02 s), no strain noise; the estimator with its '
-             'low-pass filter on (wf = 10 rad/s; the thesis runs Tables 5.1-5.4 without it); '
-             'Table 5.1 with '
-             'the printed acceptance rule (window 40, sigma_m = 1 g), Tables 5.2 and 5.4 with '
-             'the relative rule (window 100, std < 15 % of the mean) and the beam correction '
-             'm = m_e - m_b/4 (m_b assumed, THESIS-NOTES); Table 5.7: closed loop, a step '
-             'of 1 rad, strain noise of variance 1e-5, the relative rule.\n\n')
-    return '# Chapter 5\n\n' + setup + _table(rows)
+            ours_cfg = EstimatorConfig(0.002, wf=10.0, beam_mass=bm,
+                                       **({'rule': 'printed', 'window': 40}
+                                          if plant == 'single_mass' else {}))
+            thesis_cfg = EstimatorConfig(0.002, wf=None, beam_mass=bm, rule='printed',
+                                         window=40, sigma_m=1e-3)
+            for setup, cfg in (('flexarm setup', ours_cfg), ('thesis setup', thesis_cfg)):
+                est, t_acc, least = _estimate(res, model, cfg)
+                name = f'{source.split(",")[0]} ({label}), {setup}: {m * 1e3:.2f} g, estimate (g)'
+                if np.isfinite(est):
+                    rows.append(Row(f'{name} [accepted at {t_acc:.3f} s; '
+                                    f'{(est / m - 1) * 100:+.2f} % of the payload]', source,
+                                    thesis_g, round(est * 1e3, 2), tol, note=causes[plant]))
+                else:
+                    rows.append(Row(name, source, thesis_g, 'never accepted in 1 s',
+                                    status='differs',
+                                    note='no filter, printed rule (40 estimates, std < 1 g): '
+                                         "the window's std never falls below "
+                                         f'{least * 1e3:.1f} g in the run (the same setup '
+                                         'accepts on the single-mass plant)'))
+    pl = None
+    batches = {}
+    for setup, est_cfg in (('flexarm setup', {}),
+                           ('thesis setup', {'rule': 'printed', 'window': 40,
+                                             'sigma_m': 1e-3})):
+        sc = scenario_from_dict(dict(
+            platform='carbon_fibre', km='thesis', payload=0.06082, payloads=payloads,
+            batch=seeds, model={'type': 'single_mass'}, sample_time=0.002, duration=4.0,
+            v_max=20.0, reference=dict(type='step', target=1.0),
+            controller=dict(type='adaptive', a=0.02, compensate_coupling=True,
+                            estimator=dict(model='single_mass', wf=10.0, **est_cfg)),
+            noise={'strain_variance': 1e-5, 'seed': 11}))
+        res, _ = sc.run()
+        pl = np.array(sc.run_payloads())
+        batches[setup] = res.logs['payload'][:, -1]
+    for m, thesis_g in zip(payloads, [19.60, 56.90, 93.62, 148.60, 192.87]):
+        for setup, acc in batches.items():
+            a = acc[pl == m]
+            share = float(np.mean(np.isfinite(a)))
+            name = (f'Table 5.7 ({setup}, {seeds} seeds): {m * 1e3:.2f} g, mean estimate (g) '
+                    f'[{share * 100:.1f} % of the runs accepted]')
+            if share == 0:
+                rows.append(Row(name, 'Table 5.7, p. 138', thesis_g, 'never accepted',
+                                status='differs',
+                                note='the printed rule (40 estimates, std < 1 g) does not '
+                                     'accept under the gauge noise of variance 1e-5'))
+                continue
+            rows.append(Row(name, 'Table 5.7, p. 138', thesis_g,
+                            round(float(np.nanmean(a)) * 1e3, 2), tol,
+                            note="the thesis' means lie 0.7-8 % under the payloads, "
+                                 "flexarm's over them; cause not found"))
+    setup = ('Setups.  Tables 5.1-5.4: a 1 rad/s ramp under the motor PD (a = 0.02 s), no '
+             "strain noise, 1 s.  *flexarm setup*: the estimator's low-pass filter on "
+             '(wf = 10 rad/s); Table 5.1 with the printed acceptance rule (window 40, '
+             'σm = 1 g), Tables 5.2 and 5.4 with the relative rule (window 100, std < 15 % '
+             'of the mean) and the beam correction m = m_e - m_b/4.  *thesis setup*: as the '
+             'thesis states it (no filter, window 40, σm = 1 g; the beam correction kept).  '
+             'Table 5.7: closed loop, a step of 1 rad, strain noise of variance 1e-5, the '
+             'filter on; *flexarm setup* the relative rule, *thesis setup* the printed rule.  '
+             "Tolerance 3 %: under the estimator's own error the thesis reports (Table 5.1: "
+             'below 4 %, p. 127).\n\n')
+    return '# Chapter 5\n\n' + setup + table(rows)
 
 
 def chapter6(out: Path) -> str:
-    """Wave schemes on the nonlinear glass-fibre arm (Figs. 6.10, 6.15)."""
+    """Table 6.1 and the wave schemes on the nonlinear glass-fibre arm (Figs. 6.10, 6.15)."""
+    from flexarm_core.platforms import load_platform
     from flexarm_core.scenario import scenario_from_dict
+
+    def scenario(ctrl: dict[str, Any], ref: dict[str, Any], damping: str) -> Any:
+        return scenario_from_dict(dict(
+            platform='glass_fibre', km='thesis', payload=0.04376,
+            model={'type': 'nonlinear', 'damping_mode': damping, 'substeps': 2},
+            sample_time=0.002, duration=25.0, reference=ref, sensors={'encoder': False},
+            controller=dict(ctrl, type='wave', a=0.02, compensate_coupling=True)))
+
+    wc = scenario({'mode': 'absorb'}, dict(type='step', target=1.0),
+                  'relative').build_controller().status()
+    t61 = 'Table 6.1, p. 152'
+    rows = [Row('wave-absorb model mass m (g; kg m² for the 1 m link)', t61, 43.8,
+                round(wc['m'] * 1e3, 2), 5e-3),
+            Row('k = α m (N/m)', t61, 0.3850, wc['k'], 5e-3),
+            Row('c = √(k m) (N s/m)', t61, 0.0169, wc['c'], 5e-3, status='not reproducible',
+                note=f'the printed formula gives {wc["c"]:.4g}; the printed number is k m = '
+                     f'{wc["k"] * wc["m"]:.4g} (THESIS-NOTES); flexarm uses √(k m)')]
+    nl = load_platform('glass_fibre').nonlinear
+    offset = nl.xi / np.sqrt(nl.alpha)       # xi/w0 x the 1 rad move, see the note
+    momentum = (f'with the damper on the absolute tip velocity the ground takes the momentum '
+                f'm l² ξ Δθt, so the integral of G_coup no longer vanishes and the tip stops '
+                f'short by ξ/ω0 Δθ = {offset:.4f} rad whatever the input')
+    notes = {
+        ('tip_sensor', 'relative'): 'the error grows with the slope as the thesis says; the '
+                                    "step's is half the printed value (cause not found)",
+        ('tip_sensor', 'absolute'): momentum,
+        ('estimate', 'relative'): 'with the gauge estimate the returning wave is exact and no '
+                                  'error is left whatever the slope (../chapter6.md)',
+        ('estimate', 'absolute'): momentum,
+        ('force', 'absolute'): momentum,
+    }
     plt = _plt()
     fig, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
-    rows = []
-    for ax, (name, ctrl) in zip(axes, (('wave-absorb (X1 = tip position)',
-                                        {'mode': 'absorb', 'x1': 'tip_sensor'}),
-                                       ('force waves', {'mode': 'force'}))):
-        for slope in (0.1, 0.5, 2.5, None):
-            ref = dict(type='step', target=1.0) if slope is None else \
-                dict(type='ramp', target=1.0, slope=slope)
-            sc = scenario_from_dict(dict(
-                platform='glass_fibre', km='thesis', payload=0.04376,
-                model={'type': 'nonlinear', 'damping_mode': 'relative', 'substeps': 2},
-                sample_time=0.002, duration=25.0, reference=ref, sensors={'encoder': False},
-                controller=dict(ctrl, type='wave', a=0.02, compensate_coupling=True)))
-            res, m = sc.run()
-            lab = 'step' if slope is None else f'p = {slope}'
-            ax.plot(res.t, res.theta_t[0], label=lab)
-            thesis = ('~0.012' if slope is None else '< 1e-3') if 'absorb' in name else '0'
-            rows.append((f'{name}, {lab}: steady-state error (rad)', thesis,
-                         float(m['steady_state_error'][0])))
-        ax.set_title(name)
-        ax.set_ylabel('tip (rad)')
+    cases = (('wave-absorb, X1 = tip position (interpretation: the camera)',
+              {'mode': 'absorb', 'x1': 'tip_sensor'}, axes[0]),
+             ('wave-absorb, X1 = strain-gauge tip estimate',
+              {'mode': 'absorb', 'x1': 'estimate'}, None),
+             ('force waves', {'mode': 'force'}, axes[1]))
+    for damping, reading in (('relative', 'relative damping (interpretation)'),
+                             ('absolute', 'absolute damping (2.67) as printed')):
+        for name, ctrl, ax in cases:
+            note = notes.get((ctrl.get('x1', 'force'), damping), '')
+            for slope in (0.1, 0.5, 2.5, None):
+                ref = dict(type='step', target=1.0) if slope is None else \
+                    dict(type='ramp', target=1.0, slope=slope)
+                res, m = scenario(ctrl, ref, damping).run()
+                lab = 'step' if slope is None else f'p = {slope}'
+                if ax is not None and damping == 'relative':
+                    ax.plot(res.t, res.theta_t[0], label=lab)
+                err = float(m['steady_state_error'][0])
+                q = f'{name}, {reading}, {lab}: steady-state error (rad)'
+                if 'force' in name:
+                    rows.append(Row(q, 'p. 158, Fig. 6.15', '0', err, below=1e-6, note=note))
+                elif slope is None:
+                    # "around 0.012" read as within a factor 1.5: 0.008-0.018 rad
+                    ok = 0.008 <= abs(err) <= 0.018
+                    rows.append(Row(q, 'p. 153, Fig. 6.10', '~0.012 (0.008-0.018)', abs(err),
+                                    status='reproduced' if ok else 'differs', note=note))
+                else:
+                    rows.append(Row(q, 'p. 153, Fig. 6.10', '< 1e-3', err, below=1e-3,
+                                    note=note))
+    for ax, title in zip(axes, ('wave-absorb (X1 = tip position), relative damping',
+                                'force waves, relative damping')):
+        ax.set_title(title, fontsize=9)
+        ax.set_ylabel('θt (rad)')
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
-    axes[-1].set_xlabel('time (s)')
+    axes[-1].set_xlabel('t (s)')
     fig.tight_layout()
-    fig.savefig(out / 'ch6_nonlinear.png', dpi=100)
+    _save(fig, out / 'ch6_nonlinear.png')
     plt.close(fig)
-    return '# Chapter 6\n\n' + _table(rows) + '\n![waves](ch6_nonlinear.png)\n'
+    head = ('# Chapter 6\n\nGlass-fibre arm with its nonlinear model (2.67) (Table 2.6), '
+            '43.76 g, the step and ramps of slope p (rad/s) to 1 rad, 25 s.  Two '
+            'interpretations are labelled: the damping of (2.67) acting on the velocity '
+            'relative to the rotating beam (the printed term is on the absolute tip velocity, '
+            'computed beside it), and X1 = the tip position (the thesis measures the tip with '
+            'cameras to verify manoeuvres; the ROS graph has only the strain-gauge '
+            'estimate, computed beside it).\n\n')
+    return head + table(rows) + '\n![Figs. 6.10, 6.15](ch6_nonlinear.png)\n'
 
 
 def run(args: argparse.Namespace) -> int:
-    """Write the chapters asked for."""
+    """Write the chapters asked for, then the summary of every chapter page in ``out``."""
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     chapters = {3: chapter3, 4: chapter4, 5: lambda o: chapter5(o, args.seeds), 6: chapter6}
@@ -272,7 +733,10 @@ def run(args: argparse.Namespace) -> int:
         print(f'chapter {c} ...', flush=True)
         text = chapters[c](out)
         (out / f'chapter{c}.md').write_text(text)
-        print(f'  wrote {out / f"chapter{c}.md"}', flush=True)
+        print(f'  wrote {out / f"chapter{c}.md"}: ' + ', '.join(
+            f'{n} {k}' for k, n in count_statuses(text).items()), flush=True)
+    (out / 'README.md').write_text(summary(out))
+    print(f'  wrote {out / "README.md"}', flush=True)
     return 0
 
 

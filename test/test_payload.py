@@ -293,17 +293,25 @@ def test_the_window_statistics_are_numpys_mean_and_std_bit_for_bit():
         assert _mean_std(w) == (float(np.mean(w)), float(np.std(w)))
 
 
-def test_flexarm_reproduce_chapter_5_puts_each_printed_estimate_beside_ours(tmp_path, capsys):
-    from flexarm_ros.cli import main
-    assert main(['reproduce', '--chapter', '5', '--out', str(tmp_path)]) == 0
-    text = (tmp_path / 'chapter5.md').read_text()
+def test_the_chapter_5_report_puts_each_printed_estimate_beside_ours_in_both_setups():
+    # the committed page (test_reproduce.py checks that flexarm reproduce regenerates it)
+    from pathlib import Path
+    page = Path(__file__).resolve().parents[1] / 'docs' / 'results' / 'chapter5.md'
+    text = page.read_text()
     assert 'Setups' in text and 'few %' not in text
-    rows = [r.split('|')[1:5] for r in text.splitlines() if r.startswith('| Table 5.')]
-    assert len(rows) == 20                      # Tables 5.1, 5.2, 5.4, 5.7 x 5 payloads
-    diff = {}
-    for name, thesis, ours, _ in rows:
-        table = name.strip().split()[1]
-        diff.setdefault(table, []).append(float(ours) / float(thesis) - 1)
-    # Tables 5.1 and 5.2 reproduce within 2.5 % of the printed estimates (the beam mass,
-    # not tabulated, and the filter the thesis leaves out); 5.4 and 5.7 do not (documented)
-    assert max(abs(d) for d in diff['5.1'] + diff['5.2']) < 0.025
+    rows = [[c.strip() for c in r.split('|')[1:-1]] for r in text.splitlines()
+            if r.startswith('| Table 5.')]
+    assert len(rows) == 40                # Tables 5.1, 5.2, 5.4, 5.7 x 5 payloads x 2 setups
+    diff: dict[tuple[str, str], list] = {}
+    for name, thesis, _src, ours, *_ in rows:
+        table, setup = name.split()[1], 'thesis' if 'thesis setup' in name else 'flexarm'
+        diff.setdefault((table, setup), []).append(
+            float(ours) / float(thesis) - 1 if ours[0].isdigit() else None)
+    # flexarm's setup: Tables 5.1 and 5.2 within 2.5 % of the printed estimates (the beam
+    # mass, not tabulated, and the filter the thesis leaves out); 5.4 and 5.7 do not
+    assert max(abs(d) for d in diff['5.1', 'flexarm'] + diff['5.2', 'flexarm']) < 0.025
+    # the thesis' own setup (no filter, window 40, 1 g): accepted on the single-mass plant,
+    # never on the two-mass and 2-mode plants, nor with gauge noise above the lightest load
+    assert all(d is not None for d in diff['5.1', 'thesis'])
+    assert diff['5.2', 'thesis'] == diff['5.4', 'thesis'] == [None] * 5
+    assert diff['5.7', 'thesis'][1:] == [None] * 4

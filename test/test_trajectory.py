@@ -206,12 +206,15 @@ def test_cli_refuses_infeasible_requests_without_partial_output(tmp_path, capsys
 def test_flexarm_reproduce_writes_the_chapter_3_tables_and_figures(tmp_path, capsys):
     assert main(['reproduce', '--chapter', '3', '--out', str(tmp_path)]) == 0
     text = (tmp_path / 'chapter3.md').read_text()
-    assert '| deltaM min at alphaM = 9 | 1296 | 1296 |' in text
-    rows = {r.split('|')[1].strip(): r.split('|')[2:5] for r in text.splitlines()
-            if r.startswith('| ') and r.count('|') == 5}
+    rows = {c[0]: c for c in ([x.strip() for x in r.split('|')[1:-1]]
+                              for r in text.splitlines() if r.startswith('| '))}
+    assert rows['deltaM min at alphaM = 9 (rad/s⁴)'][1:4] == ['1296', 'p. 70', '1296']
     # the corners the thesis prints (4.88, 2401.2) and the lowest snap (8, 512) of Fig. 3.10
-    for name in ('min-acceleration corner alphaM', 'min-acceleration corner deltaM',
-                 'lowest snap (Fig. 3.10: three bounds meet) alphaM', 'lowest snap deltaM'):
-        thesis, ours, _ = (c.strip() for c in rows[name])
+    for name in ('min-acceleration corner alphaM (rad/s²)',
+                 'min-acceleration corner deltaM (rad/s⁴)',
+                 'lowest snap (three bounds meet) alphaM (rad/s²)',
+                 'lowest snap deltaM (rad/s⁴)'):
+        thesis, ours, status = rows[name][1], rows[name][3], rows[name][6]
         assert float(ours) == pytest.approx(float(thesis), rel=5e-3), name
+        assert status == 'reproduced'
     assert (tmp_path / 'ch3_feasibility_region.png').stat().st_size > 10_000
