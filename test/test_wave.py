@@ -49,17 +49,26 @@ def _glass(ctrl, p, damping='relative', payload=0.04376, duration=25.0):
 def test_on_the_nonlinear_arm_wave_absorb_error_grows_with_steepness_force_waves_have_none():
     absorb = [abs(_glass({'mode': 'absorb', 'x1': 'tip_sensor'}, p)['steady_state_error'][0])
               for p in STEEPNESS]
+    # p. 153: "for not very demanding trajectories ... smaller than 0.001 radians, but, as we
+    # make the trajectory steeper it increases": gentle below 1e-3, the step above it.  (Its
+    # size, "around 0.012" printed, is 5.8e-3 here: the report marks that row *differs*.)
     assert absorb[0] < 1e-3
-    assert 3e-3 < absorb[-1] < 2e-2                       # ~1e-2 rad for the step (Fig. 6.10)
+    assert absorb[-1] > 1e-3
     assert all(a <= b * 1.0001 + 1e-12 for a, b in zip(absorb, absorb[1:]))
     force = [abs(_glass({'mode': 'force'}, p)['steady_state_error'][0]) for p in STEEPNESS]
     assert max(force) < 1e-4                               # Fig. 6.15
 
 
-def test_absolute_damping_leaves_both_schemes_short_of_the_target():
+def test_absolute_damping_leaves_both_schemes_short_of_the_target_by_xi_over_w0():
+    # With the damping of (2.67) on the absolute tip velocity the damper takes the momentum
+    # m l^2 xi (theta_t(end) - theta_t(0)) out of the arm, so the integral of G_coup over the
+    # move is m l^2 xi x 1 rad instead of 0 and the waves stop short by that over Z =
+    # sqrt(k m) = m l^2 w0: xi / w0 rad.  w0^2 = alpha (the linear part); the cubic term
+    # stiffens the beam while it deflects, so 5 %
+    nl = load_platform('glass_fibre').nonlinear
     for mode in ('absorb', 'force'):
         err = _glass({'mode': mode}, 0.5, damping='absolute')['steady_state_error'][0]
-        assert 0.01 < err < 0.02          # THESIS-NOTES: every ramp ends ~0.015 rad short
+        assert err == pytest.approx(nl.xi / math.sqrt(nl.alpha), rel=0.05)
 
 
 def test_a_second_manoeuvre_removes_the_wave_absorb_error():
