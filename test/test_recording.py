@@ -192,6 +192,24 @@ def test_flexarm_demo_writes_its_files(env, tmp_path):
     assert (out / 'part1_robust_bag' / 'metadata.yaml').exists()
 
 
+def test_the_demo_options_set_the_payloads_and_the_second_controller(env, tmp_path):
+    # --payload / --new-payload reach the plant: the payload estimator of each part finds
+    # them (within 25 %, its accuracy on these runs as in the test above); --controller pid
+    # runs part 2 with the fixed nominal PD of Table 5.6 (designed for 60.82 g, Mp = 0), which
+    # overshoots at 200 g (the thesis: "reaching the 14 %", p. 134; the adaptive one does not)
+    out = tmp_path / 'demo'
+    res = subprocess.run([sys.executable, '-m', 'flexarm_ros.cli', 'demo', '--out', str(out),
+                          '--payload', '0.09982', '--new-payload', '0.19992',
+                          '--controller', 'pid', '--domain', env['ROS_DOMAIN_ID']], env=env,
+                         capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert 'pid_controller' in res.stdout
+    report = json.loads((out / 'metrics.json').read_text())
+    assert report['part1_robust']['payload_estimate'] == pytest.approx(0.09982, rel=0.25)
+    assert report['part2_adaptive']['payload_estimate'] == pytest.approx(0.19992, rel=0.25)
+    assert report['part2_adaptive']['overshoot'] > 0.10
+
+
 def test_flexarm_bag_record_writes_zstd_mcap_that_analyze_plots(env, probe, tmp_path, capsys):
     bag = _recorded_run(env, tmp_path / 'bag', probe=probe, via_cli=True)
     n = len(np.load(f'{bag}.npz')['t'])
