@@ -1,0 +1,277 @@
+"""Input shaping: ZV, ZVD, ZVDD and EI shapers for one vibratory mode.
+
+A shaper is a sequence of impulses (amplitudes A_i summing to 1 at times t_i, t_1 = 0)
+convolved with a reference.  For a mode of natural frequency w (rad/s) and damping ratio z
+the residual vibration left by the sequence, relative to a single unit impulse, is
+(Singer and Seering 1990; Singhose, Seering and Singer 1994)
+
+    V(w, z) = exp(-z w t_n) sqrt(C^2 + S^2),
+    C = sum A_i exp(z w t_i) cos(w_d t_i),  S = sum A_i exp(z w t_i) sin(w_d t_i),
+
+with w_d = w sqrt(1 - z^2) and t_n the last impulse.  With K = exp(-z pi / sqrt(1 - z^2))
+and the damped half period T = pi / w_d:
+
+* ZV: V = 0 at the design mode.  A = [1, K] / (1 + K), t = [0, T].
+* ZVD: V = 0 and dV/dw = 0.  A = [1, 2K, K^2] / (1 + K)^2, t = [0, T, 2T].
+* ZVDD: V, dV/dw, d2V/dw2 = 0.  A = [1, 3K, 3K^2, K^3] / (1 + K)^3, t = [0, T, 2T, 3T].
+* EI (extra-insensitive): V = Vtol at the design mode with dV/dw = 0 there, so the
+  vibration stays under Vtol over a wider band, and V = 0 at one frequency below and one
+  above; undamped, A = [(1 + V)/4, (1 - V)/2, (1 + V)/4] at t = [0, T, 2T].  With damping
+  those conditions are solved numerically (scipy.optimize.fsolve) from the published
+  polynomial fits (Singhose, Seering and Singer 1994), for z <= 0.3.
+
+The closed-loop mode a shaper is designed for (``closed_loop_mode``) is the lightly damped
+pole pair of the scenario's linear plant under the motor PD (3.3)-(3.4): the beam's first
+mode as the motor loop sees it, computed with python-control.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from flexarm_core.errors import ConfigError
+from flexarm_core.validate import in_range, positive
+
+Array = NDArray[np.float64]
+KINDS = ('zv', 'zvd', 'zvdd', 'ei')
+
+
+@dataclass(frozen=True)
+class Shaper:
+    """An impulse sequence designed for one mode.
+
+    Attributes
+    ----------
+    kind : str
+        ``'zv'``, ``'zvd'``, ``'zvdd'`` or ``'ei'``.
+    amplitudes : ndarray, shape (n,)
+        A_i (-), summing to 1.
+    times : ndarray, shape (n,)
+        t_i (s), increasing, t_1 = 0.
+    frequency : float
+        Design natural frequency (Hz).
+    damping : float
+        Design damping ratio (-).
+    vtol : float
+        Tolerated vibration of the EI shaper (-), 0 for the others.
+    """
+
+    kind: str
+    amplitudes: Array
+    times: Array
+    frequency: float
+    damping: float
+    vtol: float = 0.0
+
+    def __post_init__(self) -> None:
+        a = np.asarray(self.amplitudes, dtype=float)
+        t = np.asarray(self.times, dtype=float)
+        if a.shape != t.shape or a.ndim != 1 or not len(a):
+            raise ConfigError(f'amplitudes {a.shape} and times {t.shape} must be equal 1-D',
+                              key='shaper')
+        if not np.all(np.isfinite(a)) or abs(a.sum() - 1.0) > 1e-9:
+            raise ConfigError(f'amplitudes must be finite and sum to 1, sum {a.sum()!r}',
+                              key='shaper.amplitudes')
+        if t[0] != 0.0 or np.any(np.diff(t) <= 0):
+            raise ConfigError('times must start at 0 and increase', key='shaper.times')
+        object.__setattr__(self, 'amplitudes', a)
+        object.__setattr__(self, 'times', t)
+
+    @property
+    def duration(self) -> float:
+        """Time of the last impulse (s): the delay the shaper adds to a move."""
+        return float(self.times[-1])
+
+    def residual(self, frequency: ArrayLike, damping: float | None = None) -> Array:
+        """Residual vibration V (-) of modes at ``frequency`` (Hz), any shape.
+
+        ``damping`` defaults to the design damping.
+        """
+        z = self.damping if damping is None else float(damping)
+        return residual_vibration(self.amplitudes, self.times, frequency, z)
+
+    def insensitivity(self, level: float = 0.05, span: float = 0.6, points: int = 6001
+                      ) -> float:
+        """Width of the frequency band around the design (relative) where V <= level (-)."""
+        r = np.linspace(1 - span, 1 + span, points)
+        ok = self.residual(r * self.frequency) <= level + 1e-12
+        i0 = points // 2
+        if not ok[i0]:
+            return 0.0
+        lo = i0
+        while lo > 0 and ok[lo - 1]:
+            lo -= 1
+        hi = i0
+        while hi < points - 1 and ok[hi + 1]:
+            hi += 1
+        return float(r[hi] - r[lo])
+
+    def shape(self, signal: ArrayLike, dt: float) -> Array:
+        """The shaped signal sum A_i u(t - t_i) of samples ``signal`` (time on axis 0).
+
+        Delays are rounded to whole samples of ``dt`` (s); before t = 0 the signal is held
+        at its first value.
+        """
+        u = np.asarray(signal, dtype=float)
+        out = np.zeros_like(u)
+        for a, t in zip(self.amplitudes, self.times):
+            k = int(round(t / dt))
+            if k == 0:
+                out += a * u
+            else:
+                shifted = np.concatenate([np.repeat(u[:1], min(k, len(u)), axis=0), u[:-k]])
+                out += a * shifted[:len(u)]
+        return out
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready mapping (amplitudes, times in s, the design mode)."""
+        return {'type': self.kind, 'amplitudes': self.amplitudes.tolist(),
+                'times': self.times.tolist(), 'frequency': self.frequency,
+                'damping': self.damping, 'vtol': self.vtol, 'duration': self.duration}
+
+
+def residual_vibration(amplitudes: ArrayLike, times: ArrayLike, frequency: ArrayLike,
+                       damping: float) -> Array:
+    """V(w, z) of an impulse sequence, relative to one unit impulse (module docstring).
+
+    Parameters
+    ----------
+    amplitudes, times : array_like, shape (n,)
+        The sequence (-, s).
+    frequency : array_like, shape (...)
+        Natural frequencies of the modes (Hz).
+    damping : float
+        Damping ratio of the modes, in [0, 1).
+
+    Returns
+    -------
+    ndarray, shape (...)
+    """
+    a = np.asarray(amplitudes, dtype=float)
+    t = np.asarray(times, dtype=float)
+    w = 2 * np.pi * np.asarray(frequency, dtype=float)[..., None]
+    wd = w * math.sqrt(1 - damping ** 2)
+    e = np.exp(damping * w * (t - t[-1]))
+    c = np.sum(a * e * np.cos(wd * t), axis=-1)
+    s = np.sum(a * e * np.sin(wd * t), axis=-1)
+    return np.hypot(c, s)
+
+
+def design_shaper(kind: str, frequency: float, damping: float = 0.0, vtol: float = 0.05
+                  ) -> Shaper:
+    """Design a shaper for a mode of ``frequency`` (Hz) and ``damping`` ratio (-).
+
+    Parameters
+    ----------
+    kind : str
+        ``'zv'``, ``'zvd'``, ``'zvdd'`` or ``'ei'``.
+    vtol : float
+        Tolerated residual vibration of the EI shaper (-), in (0, 0.5).
+
+    Raises
+    ------
+    ConfigError
+        Naming the field and its bound.
+    """
+    if kind not in KINDS:
+        raise ConfigError(f'must be one of {", ".join(KINDS)}, got {kind!r}', key='type')
+    f = positive(frequency, 'frequency')
+    z = in_range(damping, 'damping', 0.0, 1.0, open_hi=True)
+    half = 1.0 / (2 * f * math.sqrt(1 - z * z))          # T = pi / w_d
+    k = math.exp(-z * math.pi / math.sqrt(1 - z * z))
+    if kind != 'ei':
+        n = {'zv': 1, 'zvd': 2, 'zvdd': 3}[kind]
+        amps = np.array([math.comb(n, i) * k ** i for i in range(n + 1)]) / (1 + k) ** n
+        return Shaper(kind, amps, half * np.arange(n + 1), f, z)
+    v = in_range(vtol, 'vtol', 0.0, 0.5, open_lo=True, open_hi=True)
+    return _ei(f, z, v)
+
+
+def ei_fit(z: float, v: float) -> tuple[Array, float]:
+    """Singhose's published polynomial fits of the damped EI shaper (z <= 0.3).
+
+    Returns the amplitudes, shape (3,), and the middle impulse time as a fraction of the
+    damped period; the last impulse is at one damped period.  Used as the starting point of
+    the exact design and as its cross-check (the fits hold V within a few % of Vtol).
+    """
+    a1 = 0.24968 + 0.24961 * v + (0.80008 + 1.23328 * v) * z + (0.49599 + 3.17316 * v) * z * z
+    a3 = 0.25149 + 0.21474 * v + (-0.83249 + 1.41498 * v) * z + (0.85181 - 4.90094 * v) * z * z
+    t2 = (0.4999 + (0.46159 + 8.57843 * v) * v * z + (4.26169 - 108.644 * v) * v * z * z
+          + (1.75601 + 336.989 * v) * v * z ** 3)
+    return np.array([a1, 1 - a1 - a3, a3]), t2
+
+
+def _ei(f: float, z: float, v: float) -> Shaper:
+    # The exact conditions: V = Vtol with dV/dw = 0 at the design mode, and V = 0 (both parts
+    # of the vibration phasor) at one lower and one higher frequency, the two unknowns
+    # r_lo, r_hi (relative).  Undamped the solution is the closed form; with damping it is
+    # solved from Singhose's fits (scipy.optimize.fsolve).
+    from scipy.optimize import fsolve
+    if z > 0.3:
+        raise ConfigError(f'the EI design holds for damping <= 0.3, got {z:g}', key='damping')
+    # solved for a 1 Hz mode (times in periods of the mode), then scaled: the conditions are
+    # invariant under w -> k w, t -> t / k
+    w = 2 * np.pi
+    sq = math.sqrt(1 - z * z)
+
+    def phasor(x: Array, r: float) -> tuple[complex, complex]:
+        """The vibration phasor at r = w/w_design and its derivative in r."""
+        a1, a2, t2, t3 = x[:4]
+        amps = np.array([a1, a2, 1 - a1 - a2])
+        times = np.array([0.0, t2, t3])
+        k = z * w * (times - t3) + 1j * w * sq * times
+        terms = amps * np.exp(k * r)
+        return complex(np.sum(terms)), complex(np.sum(terms * k))
+
+    def eqs(x: Array) -> list[float]:
+        p, dp = phasor(x, 1.0)
+        lo, hi = phasor(x, x[4])[0], phasor(x, x[5])[0]
+        # |P| = Vtol and d|P|/dr = Re(conj(P) dP/dr)/|P| = 0
+        return [abs(p) - v, (p.conjugate() * dp).real, lo.real, lo.imag, hi.real, hi.imag]
+
+    amps, t2 = ei_fit(z, v)
+    r0 = math.acos(-(1 - v) / (1 + v)) / math.pi          # the undamped zeros: r0, 2 - r0
+    x0 = np.array([amps[0], amps[1], t2 / sq, 1 / sq, r0, 2 - r0])
+    x, _info, ok, msg = fsolve(eqs, x0, full_output=True, xtol=1e-13)
+    if ok != 1 or max(abs(np.array(eqs(x)))) > 1e-9:
+        raise ConfigError(f'no EI shaper for damping {z:g}, vtol {v:g}: {msg}', key='damping')
+    a1, a2, t2s, t3 = x[:4]
+    return Shaper('ei', np.array([a1, a2, 1 - a1 - a2]), np.array([0.0, t2s, t3]) / f, f, z,
+                  v)
+
+
+def closed_loop_mode(platform: Any, payload: float, a: float = 0.02,
+                     km: float | None = None) -> tuple[float, float]:
+    """(frequency (Hz), damping ratio) of the beam's mode under the motor PD.
+
+    The single-mass model (2.35)-(2.42) of ``platform`` at ``payload`` (kg) with the motor
+    PD of inner-loop time constant ``a`` (s) (3.4) and its coupling compensation (2.4),
+    closed continuously (:func:`flexarm_core.simulation.analog_servo`); python-control gives
+    the poles, and the complex pair of least damping ratio is the mode.
+    """
+    import control
+
+    from flexarm_core.control.motor import gains_from_a, MotorPDConfig
+    from flexarm_core.models.lumped import single_mass_model
+    from flexarm_core.simulation import analog_servo
+    act = platform.actuator
+    k = act.km if km is None else positive(km, 'km')
+    g = gains_from_a(act.jm, act.nu, k, positive(a, 'a'))
+    pd = MotorPDConfig(g.kpm, g.kvm, act.nr, k, 1e-3, compensate_coupling=True)
+    servo = analog_servo(single_mass_model(platform, positive(payload, 'payload')), pd)
+    poles = control.poles(control.ss(servo.a, servo.b, servo.c, servo.d))
+    pair = [p for p in poles if p.imag > 1e-9]
+    if not pair:
+        raise ConfigError('the closed loop has no vibratory mode', key='payload')
+    zeta = [-p.real / abs(p) for p in pair]
+    p = pair[int(np.argmin(zeta))]
+    return float(abs(p) / (2 * np.pi)), float(-p.real / abs(p))
+
+
+__all__ = ['KINDS', 'Shaper', 'closed_loop_mode', 'design_shaper', 'ei_fit',
+           'residual_vibration']

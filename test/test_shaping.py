@@ -1,0 +1,149 @@
+"""Input shapers (ZV, ZVD, ZVDD, EI) checked against closed forms and a simulated mode."""
+
+import json
+import math
+
+from hypothesis import given, settings, strategies as st
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from flexarm_core.errors import ConfigError
+from flexarm_core.platforms import load_platform
+from flexarm_core.shaping import (closed_loop_mode, design_shaper, ei_fit, residual_vibration,
+                                  Shaper)
+from flexarm_ros.cli import main
+
+
+def _simulated_residual(shaper: Shaper, f: float, z: float) -> float:
+    """Residual vibration of a mode driven by the shaped unit step / by the plain step.
+
+    x'' + 2 z w x' + w^2 (x - u) = 0 integrated (solve_ivp, split at each impulse time so
+    the input is constant on every piece); the amplitude of x - 1 after the last impulse,
+    sqrt(e^2 + ((e' + z w e) / w_d)^2), relative to the plain step's at the same time.
+    """
+    w = 2 * math.pi * f
+    wd = w * math.sqrt(1 - z * z)
+
+    def run(amps, times):
+        x = np.zeros(2)
+        edges = list(times) + [times[-1] + 1e-3]
+        level = 0.0
+        for k, a in enumerate(amps):
+            level += a
+            sol = solve_ivp(lambda t, y, u=level: [y[1], -2 * z * w * y[1] - w * w * (y[0] - u)],
+                            (edges[k], edges[k + 1]), x, rtol=1e-11, atol=1e-13)
+            x = sol.y[:, -1]
+        e, de = x[0] - 1.0, x[1]
+        return math.hypot(e, (de + z * w * e) / wd)
+    return run(shaper.amplitudes, shaper.times) / run([1.0], [shaper.times[-1]])
+
+
+@settings(max_examples=25, deadline=None)
+@given(f=st.floats(0.3, 20.0), z=st.floats(0.0, 0.3),
+       kind=st.sampled_from(['zv', 'zvd', 'zvdd']))
+def test_zero_vibration_shapers_leave_no_residual_vibration_of_their_mode(f, z, kind):
+    sh = design_shaper(kind, f, z)
+    assert sh.amplitudes.sum() == pytest.approx(1.0, abs=1e-12)
+    assert np.all(sh.amplitudes > 0) and sh.times[0] == 0.0
+    # the damped half period between impulses (Singer and Seering 1990)
+    np.testing.assert_allclose(np.diff(sh.times), 1 / (2 * f * math.sqrt(1 - z * z)))
+    # simulated: the integrator's tolerance (1e-11) bounds what is left
+    assert _simulated_residual(sh, f, z) < 1e-6
+    assert sh.residual(f) < 1e-12
+
+
+@settings(max_examples=15, deadline=None)
+@given(f=st.floats(0.3, 20.0), z=st.floats(0.0, 0.3))
+def test_the_ei_shaper_leaves_vtol_at_its_mode_with_zero_slope_and_two_zeros(f, z):
+    sh = design_shaper('ei', f, z, vtol=0.05)
+    # simulated residual at the design mode: Vtol, to the integrator's tolerance
+    assert _simulated_residual(sh, f, z) == pytest.approx(0.05, rel=1e-4)
+    # a flat top: 1 % off the design frequency the vibration changes by under 2 % of Vtol
+    # (a ZV shaper's grows from 0 to 1.6 % of the step there)
+    v = sh.residual(np.array([0.99, 1.0, 1.01]) * f)
+    assert np.max(np.abs(v - v[1])) < 0.02 * 0.05
+    # and no vibration at one frequency below and one above (the humps' feet)
+    for band in (np.linspace(0.6, 1.0, 4001), np.linspace(1.0, 1.6, 6001)):
+        r = band[np.argmin(sh.residual(band * f))]
+        assert _simulated_residual(design_shaper('ei', f, z), f * r, z) < 5e-3
+    # beside Singhose's published fits of the same shaper (their stated accuracy: about 1 %
+    # of the amplitudes)
+    amps, t2 = ei_fit(z, 0.05)
+    np.testing.assert_allclose(sh.amplitudes, amps, atol=0.01)
+
+
+def test_undamped_shapers_have_the_analytic_insensitivity():
+    # Undamped, with r = w / w_design: ZV leaves |cos(pi r / 2)|, ZVD cos^2(pi r / 2), EI
+    # |(1 + V)/2 cos(pi r) + (1 - V)/2|.  Width of the band where that is <= 5 %:
+    zv = 4 / math.pi * math.asin(0.05)
+    zvd = 2 * (1 - 2 / math.pi * math.acos(math.sqrt(0.05)))
+    assert design_shaper('zv', 2.0).insensitivity(0.05) == pytest.approx(zv, abs=5e-4)
+    assert design_shaper('zvd', 2.0).insensitivity(0.05) == pytest.approx(zvd, abs=5e-4)
+    # EI: its top touches Vtol; the band's edges where (1 + V)/2 cos(pi r) + (1 - V)/2 = V
+    ei = design_shaper('ei', 2.0, 0.0, vtol=0.05)
+    r_lo = math.acos((0.05 - 0.475) / 0.525) / math.pi
+    assert ei.insensitivity(0.05 + 1e-9) == pytest.approx(2 * (1 - r_lo), abs=5e-4)
+    np.testing.assert_allclose(ei.amplitudes, [0.2625, 0.475, 0.2625], rtol=1e-9)
+    np.testing.assert_allclose(ei.times, [0.0, 0.25, 0.5], atol=1e-9)
+
+
+def test_shaping_a_step_gives_the_staircase_of_the_amplitudes():
+    sh = design_shaper('zvd', 5.0, 0.1)
+    dt = 1e-4
+    step = np.ones(5000)
+    step[0] = 0.0                         # at rest before, the step at sample 1
+    shaped = sh.shape(step, dt)
+    idx = np.round(sh.times / dt).astype(int) + 1
+    assert shaped[0] == 0.0
+    for i, k in enumerate(idx):
+        assert shaped[k] == pytest.approx(sh.amplitudes[:i + 1].sum(), abs=1e-12)
+        assert shaped[k - 1] == pytest.approx(sh.amplitudes[:i].sum(), abs=1e-12)
+    # on a vector signal, column by column (time on axis 0)
+    two = sh.shape(np.stack([step, step], axis=1), dt)
+    np.testing.assert_allclose(two[:, 0], shaped)
+
+
+def test_residual_vibration_of_a_single_impulse_is_one():
+    np.testing.assert_allclose(residual_vibration([1.0], [0.0], [0.5, 3.0], 0.2), 1.0)
+
+
+def test_the_closed_loop_mode_of_the_coupling_compensated_arm_is_the_clamped_beam():
+    # With the coupling torque compensated (2.4) the motor loop does not feel the beam, so the
+    # vibratory mode is the beam's on a held hub: w0 = sqrt(c/(m l^2)) (2.41); the finite motor
+    # stiffness moves it by < 0.1 %, and nothing damps it (the single-mass model has no xi)
+    p = load_platform('carbon_fibre')
+    for m in (0.02134, 0.06082, 0.19992):
+        f, z = closed_loop_mode(p, m, 0.02, 0.226)
+        assert f == pytest.approx(p.omega0(m) / (2 * math.pi), rel=1e-3)
+        assert 0 <= z < 1e-3
+
+
+@pytest.mark.parametrize('kwargs, match', [
+    ({'kind': 'zz', 'frequency': 1.0}, r'type: must be one of zv, zvd, zvdd, ei'),
+    ({'kind': 'zv', 'frequency': 0.0}, r'frequency: must be > 0'),
+    ({'kind': 'zv', 'frequency': 1.0, 'damping': 1.0}, r'damping'),
+    ({'kind': 'ei', 'frequency': 1.0, 'damping': 0.4}, r'damping: the EI design holds for '
+                                                       r'damping <= 0.3'),
+    ({'kind': 'ei', 'frequency': 1.0, 'vtol': 0.0}, r'vtol'),
+])
+def test_a_bad_shaper_request_is_refused_naming_the_field(kwargs, match):
+    with pytest.raises(ConfigError, match=match):
+        design_shaper(**kwargs)
+
+
+def test_flexarm_shaper_prints_the_shaper_and_the_closed_loop_mode(capsys):
+    assert main(['shaper', '--type', 'zvd', '--frequency', '2', '--damping', '0.05',
+                 '--json']) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out['amplitudes']) == len(out['times']) == 3
+    assert out['times'][-1] == pytest.approx(1 / (2 * math.sqrt(1 - 0.05 ** 2)))
+    assert main(['shaper', '--type', 'ei', '--platform', 'carbon_fibre', '--payload',
+                 '0.15023', '--json']) == 0
+    out = json.loads(capsys.readouterr().out)
+    mode = out['closed_loop_mode']
+    p = load_platform('carbon_fibre')
+    assert mode['frequency'] == pytest.approx(p.omega0(0.15023) / (2 * math.pi), rel=1e-3)
+    assert out['frequency'] == mode['frequency']
+    assert main(['shaper', '--frequency', '2', '--platform', 'carbon_fibre']) == 2
+    assert 'not both' in capsys.readouterr().err
