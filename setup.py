@@ -18,6 +18,7 @@ NODES = [
     ('robust_controller', 'flexarm_ros.nodes.controller:robust_main'),
     ('adaptive_controller', 'flexarm_ros.nodes.controller:adaptive_main'),
     ('wave_controller', 'flexarm_ros.nodes.controller:wave_main'),
+    ('shaped_controller', 'flexarm_ros.nodes.controller:shaped_main'),
     ('recorder', 'flexarm_ros.nodes.recorder:main'),
 ]
 

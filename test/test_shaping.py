@@ -147,3 +147,53 @@ def test_flexarm_shaper_prints_the_shaper_and_the_closed_loop_mode(capsys):
     assert out['frequency'] == mode['frequency']
     assert main(['shaper', '--frequency', '2', '--platform', 'carbon_fibre']) == 2
     assert 'not both' in capsys.readouterr().err
+
+
+# --- the shaped controller: the motor PD on the shaped reference ----------------------------
+
+def _tail_amplitude(ctrl, payload):
+    from flexarm_core.scenario import scenario_from_dict
+    sc = scenario_from_dict(dict(
+        platform='carbon_fibre', km='thesis', payload=payload, model={'type': 'single_mass'},
+        sample_time=0.002, duration=4.0, v_max=20.0, sensors={'encoder': False},
+        reference=dict(type='polynomial', target=1.0, tf=1.0, alpha=9.0, delta=1600.0),
+        controller=dict(ctrl, a=0.02, compensate_coupling=True)))
+    res, _ = sc.run()
+    tail = res.theta_t[0][res.t > 2.5]             # after the longest shaper (0.9 s) ends
+    return (tail.max() - tail.min()) / 2
+
+
+@pytest.mark.parametrize('kind', ['zv', 'zvd', 'zvdd', 'ei'])
+def test_the_shaped_controller_leaves_the_shapers_residual_of_the_unshaped_vibration(kind):
+    # The single-mass arm under the compensated motor PD rings undamped at w0 (2.41) after
+    # the move; shaping the reference multiplies that ringing by the shaper's V at the actual
+    # mode (module theory), whatever the payload.  The delays are rounded to the 2 ms
+    # samples: a timing error of up to 1 ms, w0 x 1 ms < 1 % of the ringing at these modes
+    p = load_platform('carbon_fibre')
+    for m in (0.05, 0.06082, 0.08):
+        plain = _tail_amplitude({'type': 'motor_pd'}, m)
+        shaped = _tail_amplitude({'type': 'shaped', 'shaper': kind, 'design_payload': 0.06082},
+                                 m)
+        sh = design_shaper(kind, *closed_loop_mode(p, 0.06082, 0.02, 0.226))
+        expected = float(sh.residual(closed_loop_mode(p, m, 0.02, 0.226)[0]))
+        assert shaped / plain == pytest.approx(expected, abs=0.01), m
+    if kind != 'ei':
+        assert expected > 0.0          # (off the design payload something remains)
+
+
+def test_a_bad_shaped_controller_mapping_is_refused_naming_the_key():
+    from flexarm_core.scenario import scenario_from_dict
+
+    def build(**extra):
+        scenario_from_dict(dict(
+            platform='carbon_fibre', payload=0.06082, model={'type': 'single_mass'},
+            sample_time=0.002, duration=1.0, reference=dict(type='step', target=1.0),
+            controller=dict(type='shaped', a=0.02, **extra))).build_controller()
+    with pytest.raises(ConfigError, match=r'controller\.shaper: must be one of zv, zvd'):
+        build(shaper='zz')
+    with pytest.raises(ConfigError, match=r'controller\.frequency: must be >= 0'):
+        build(frequency=-1.0)
+    with pytest.raises(ConfigError, match=r'controller\.damping'):
+        build(shaper='ei', frequency=2.0, damping=0.5)
+    with pytest.raises(ConfigError, match=r'controller\.base: unknown key'):
+        build(base='pid')

@@ -8,9 +8,10 @@ from flexarm_core.control.motor import (gains_from_a, gains_from_budget, MotorGa
 from flexarm_core.control.open_loop import OpenLoopController
 from flexarm_core.control.pid import PidController
 from flexarm_core.control.robust import RobustController
+from flexarm_core.control.shaped import ShapedController
 from flexarm_core.control.wave import WaveController
 
 __all__ = ['AdaptiveController', 'CONTROLLERS', 'Controller', 'Measurement', 'MotorGains',
            'MotorPD', 'MotorPDController', 'OpenLoopController', 'PidController',
-           'RobustController', 'WaveController', 'build_controller', 'gains_from_a',
-           'gains_from_budget', 'register']
+           'RobustController', 'ShapedController', 'WaveController', 'build_controller',
+           'gains_from_a', 'gains_from_budget', 'register']

@@ -44,6 +44,9 @@ DEFAULTS = {
     'adaptive': {'type': 'adaptive', 'a': 0.02, 'compensate_coupling': True, 'km': 'thesis'},
     'wave': {'type': 'wave', 'mode': 'force', 'a': 0.02, 'compensate_coupling': True,
              'km': 'thesis'},
+    'shaped': {'type': 'shaped', 'shaper': 'zvd', 'frequency': 0.0, 'damping': 0.0,
+               'vtol': 0.05, 'design_payload': 0.0, 'a': 0.02, 'compensate_coupling': True,
+               'km': 'thesis'},
 }
 
 
@@ -213,3 +216,4 @@ pid_main = make_main('pid')
 robust_main = make_main('robust')
 adaptive_main = make_main('adaptive')
 wave_main = make_main('wave')
+shaped_main = make_main('shaped')
