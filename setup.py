@@ -19,6 +19,7 @@ NODES = [
     ('adaptive_controller', 'flexarm_ros.nodes.controller:adaptive_main'),
     ('wave_controller', 'flexarm_ros.nodes.controller:wave_main'),
     ('shaped_controller', 'flexarm_ros.nodes.controller:shaped_main'),
+    ('lqr_controller', 'flexarm_ros.nodes.controller:lqr_main'),
     ('recorder', 'flexarm_ros.nodes.recorder:main'),
 ]
 

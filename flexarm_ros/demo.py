@@ -121,7 +121,7 @@ def register(sub: Any) -> None:
     p.add_argument('--payload', type=float, default=0.06082, help='part 1 payload (kg)')
     p.add_argument('--new-payload', type=float, default=0.15023, help='part 2 payload (kg)')
     p.add_argument('--controller', default='adaptive',
-                   choices=('adaptive', 'robust', 'pid', 'wave', 'open_loop', 'shaped'),
+                   choices=('adaptive', 'robust', 'pid', 'wave', 'open_loop', 'shaped', 'lqr'),
                    help='controller of part 2')
     p.add_argument('--realtime', action='store_true', help='500 Hz realtime loop')
     p.add_argument('--platform', help='platform instead of carbon_fibre (the gains of the '

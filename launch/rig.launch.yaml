@@ -6,7 +6,7 @@
 #
 # The bridge publishes /clock from the rig's sample counter; every node runs on it.
 launch:
-- arg: {name: controller, default: adaptive, description: 'open_loop | pid | robust | adaptive | wave | shaped'}
+- arg: {name: controller, default: adaptive, description: 'open_loop | pid | robust | adaptive | wave | shaped | lqr'}
 - arg: {name: port, default: 'tcp://127.0.0.1:5600', description: 'serial device, pty or tcp://host:port'}
 - arg: {name: scenario, default: $(find-pkg-share flexarm_ros)/config/scenarios/adaptive_carbon.yaml}
 - arg: {name: namespace, default: /flexarm}

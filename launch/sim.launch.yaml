@@ -4,11 +4,11 @@
 #   flexarm launch flexarm_ros sim.launch.yaml controller:=robust       (here, no ros2cli)
 #   flexarm launch flexarm_ros sim.launch.yaml mode:=lockstep record_path:=run.npz
 #
-# controller: open_loop | pid | robust | adaptive | wave | shaped.  The plant publishes /clock; every
+# controller: open_loop | pid | robust | adaptive | wave | shaped | lqr.  The plant publishes /clock; every
 # other node runs on it (use_sim_time).  In lockstep the graph reproduces `flexarm simulate`
 # of the scenario and the launch ends with the plant (duration from the scenario).
 launch:
-- arg: {name: controller, default: robust, description: 'open_loop | pid | robust | adaptive | wave | shaped'}
+- arg: {name: controller, default: robust, description: 'open_loop | pid | robust | adaptive | wave | shaped | lqr'}
 - arg: {name: scenario, default: $(find-pkg-share flexarm_ros)/config/scenarios/robust_carbon.yaml,
         description: 'scenario YAML: platform, payload, model, gains'}
 - arg: {name: namespace, default: /flexarm}

@@ -124,6 +124,13 @@ def test_lockstep_graph_with_the_shaped_controller_reproduces_simulate(graph, tm
     np.testing.assert_allclose(rec['theta_t'], res.theta_t[0], rtol=0, atol=1e-9)
 
 
+def test_lockstep_graph_with_the_lqr_controller_reproduces_simulate(graph, tmp_path):
+    sc = str(ROOT / 'config' / 'scenarios' / 'lqr_carbon.yaml')
+    rec = _lockstep_run(graph, tmp_path / 'q.npz', controller='lqr_controller', scenario=sc)
+    res, _ = load_scenario(sc).run()
+    np.testing.assert_allclose(rec['theta_t'], res.theta_t[0], rtol=0, atol=1e-9)
+
+
 def test_lockstep_graph_with_the_adaptive_controller_reproduces_simulate(graph, tmp_path):
     sc = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')
     graph.start('strain_torque_estimator', f'scenario:={sc}')

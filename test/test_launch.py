@@ -17,7 +17,7 @@ from flexarm_ros.processes import popen
 
 ROOT = Path(__file__).resolve().parent.parent
 LAUNCH = sorted((ROOT / 'launch').glob('*.launch.yaml'))
-CONTROLLERS = ('open_loop', 'pid', 'robust', 'adaptive', 'wave', 'shaped')
+CONTROLLERS = ('open_loop', 'pid', 'robust', 'adaptive', 'wave', 'shaped', 'lqr')
 SCENARIO = ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml'
 
 

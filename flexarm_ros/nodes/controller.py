@@ -44,6 +44,9 @@ DEFAULTS = {
     'adaptive': {'type': 'adaptive', 'a': 0.02, 'compensate_coupling': True, 'km': 'thesis'},
     'wave': {'type': 'wave', 'mode': 'force', 'a': 0.02, 'compensate_coupling': True,
              'km': 'thesis'},
+    'lqr': {'type': 'lqr', 'q_tip': 1e3, 'q_deflection': 1e3, 'q_velocity': 1.0, 'r': 1.0,
+            'process_noise': 1e-2, 'tip_noise': 1e-4, 'gauge_std': 1e-3, 'design_payload': 0.0,
+            'km': 'thesis'},
     'shaped': {'type': 'shaped', 'shaper': 'zvd', 'frequency': 0.0, 'damping': 0.0,
                'vtol': 0.05, 'design_payload': 0.0, 'a': 0.02, 'compensate_coupling': True,
                'km': 'thesis'},
@@ -217,3 +220,4 @@ robust_main = make_main('robust')
 adaptive_main = make_main('adaptive')
 wave_main = make_main('wave')
 shaped_main = make_main('shaped')
+lqr_main = make_main('lqr')

@@ -1,0 +1,12 @@
+/**:
+  ros__parameters:
+    scenario: ""
+    q_tip: 1000.0             # weight of the tip error (1/rad^2)
+    q_deflection: 1000.0      # weight of theta_m - theta_t (1/rad^2)
+    q_velocity: 1.0           # weight of theta_m' (s^2/rad^2)
+    r: 1.0                    # weight of V (1/V^2)
+    process_noise: 0.01       # Kalman: V^2 on the input
+    tip_noise: 0.0001         # Kalman: (m/s)^2 on the tip velocity per sample
+    gauge_std: 0.001          # Kalman: N m
+    design_payload: 0.0       # kg; 0: the scenario's payload
+    km: thesis

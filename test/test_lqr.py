@@ -1,0 +1,102 @@
+"""The lqr controller: gains against scipy's Riccati solutions, the loop over the payloads."""
+
+import numpy as np
+import pytest
+from scipy.linalg import solve_discrete_are
+
+from flexarm_core.control.lqr import design_lqr
+from flexarm_core.errors import ConfigError
+from flexarm_core.models.lumped import single_mass_model
+from flexarm_core.platforms import load_platform
+from flexarm_core.scenario import scenario_from_dict
+from flexarm_core.trajectory import PolynomialTrajectory
+
+PAYLOADS = (0.02134, 0.06082, 0.09982, 0.15023, 0.19992)
+
+
+@pytest.fixture(scope='module')
+def carbon():
+    return load_platform('carbon_fibre')
+
+
+def test_the_regulator_and_kalman_gains_solve_their_riccati_equations(carbon):
+    g = design_lqr(carbon, 0.06082, 0.002, q_tip=1e3, q_deflection=1e3, q_velocity=1.0, r=1.0,
+                   process_noise=1e-2, gauge_std=1e-3, tip_noise=1e-4, km=0.226)
+    a, b = g['ad'], g['bd'][:, None]
+    model = single_mass_model(carbon, 0.06082)
+    names = model.output_names
+    ct, cm, cw = (model.c[names.index(k)] for k in ('theta_t', 'theta_m', 'omega_m'))
+    q = 1e3 * np.outer(ct, ct) + 1e3 * np.outer(cm - ct, cm - ct) + np.outer(cw, cw)
+    p = solve_discrete_are(a, b, q, np.array([[1.0]]))
+    k = np.linalg.solve(1.0 + b.T @ p @ b, b.T @ p @ a)[0]
+    np.testing.assert_allclose(g['k'], k, rtol=1e-6)
+    # the filter: a priori covariance from the dual Riccati equation, M = P C'(C P C' + R)^-1
+    c = g['c']
+    rn = np.diag([carbon.sensors.encoder_resolution ** 2 / 12, 1e-6])
+    qn = 1e-2 * (b @ b.T) + 1e-4 * np.diag([0.0, 0.0, 0.0, 1.0])
+    pe = solve_discrete_are(a.T, c.T, qn, rn)
+    np.testing.assert_allclose(g['m'], pe @ c.T @ np.linalg.inv(c @ pe @ c.T + rn), rtol=1e-5,
+                               atol=1e-12)
+    assert np.max(np.abs(g['poles'])) < 1 and np.max(np.abs(g['observer_poles'])) < 1
+
+
+def _closed_loop_radius(carbon, g, m):
+    """Spectral radius of plant (payload m) + filter + regulator, assembled here."""
+    import control
+    model = single_mass_model(carbon, m)
+    b = model.b[:, :1] * 0.226 / carbon.actuator.km
+    d = control.c2d(control.ss(model.a, b, model.c, np.zeros((model.c.shape[0], 1))), 0.002)
+    a_p, b_p = np.asarray(d.A), np.asarray(d.B)[:, 0]
+    names = model.output_names
+    c_p = np.vstack([model.c[names.index('theta_m')], model.c[names.index('g_coup')]])
+    k, mk = g['k'], g['m']
+    f = (np.eye(4) - mk @ g['c']) @ (g['ad'] - np.outer(g['bd'], k))
+    z = np.block([[a_p - np.outer(b_p, k) @ mk @ c_p, -np.outer(b_p, k) @ f],
+                  [mk @ c_p, f]])
+    return float(np.max(np.abs(np.linalg.eigvals(z))))
+
+
+def test_designed_at_the_nominal_payload_the_loop_is_stable_from_21_to_200_g(carbon):
+    g = design_lqr(carbon, 0.06082, 0.002, km=0.226)
+    for m in PAYLOADS:
+        assert _closed_loop_radius(carbon, g, m) < 1, m
+    # and the simulated arm reaches the target at every payload (steady state after 4 s:
+    # the slowest closed-loop mode, radius <= 0.9977 per 2 ms, has decayed by e^-4)
+    for m in PAYLOADS:
+        sc = scenario_from_dict(dict(
+            platform='carbon_fibre', km='thesis', payload=m, model={'type': 'single_mass'},
+            sample_time=0.002, duration=4.0, sensors={'encoder': False},
+            reference=dict(type='polynomial', target=1.0, tf=1.0, alpha=9.0, delta=1600.0),
+            controller=dict(type='lqr', design_payload=0.06082)))
+        _, met = sc.run()
+        assert abs(met['steady_state_error'][0]) < 0.02, m
+
+
+def test_at_the_design_payload_the_tip_follows_the_trajectory_within_half_a_sample(carbon):
+    # The feedforward is the model's exact inversion (3.6)-(3.8), held over each 2 ms sample;
+    # the tip error stays below the half-sample lag of the move, dt/2 max|theta_r'|
+    traj = PolynomialTrajectory(9.0, 1600.0, 1.0, 1.0)
+    vmax = float(np.max(np.abs(traj.derivatives(np.linspace(0, 1, 2001))[:, 1])))
+    sc = scenario_from_dict(dict(
+        platform='carbon_fibre', km='thesis', payload=0.06082, model={'type': 'single_mass'},
+        sample_time=0.002, duration=3.0, sensors={'encoder': False},
+        reference=dict(type='polynomial', target=1.0, tf=1.0, alpha=9.0, delta=1600.0),
+        controller=dict(type='lqr')))
+    _, met = sc.run()
+    assert met['max_tracking_error'][0] < 0.001 * vmax
+    assert abs(met['steady_state_error'][0]) < 1e-6
+
+
+def test_the_lqr_controller_is_refused_on_the_analog_loop_and_with_bad_weights():
+    def build(**extra):
+        scenario_from_dict(dict(
+            platform='carbon_fibre', payload=0.06082, model={'type': 'single_mass'},
+            sample_time=0.002, duration=1.0, reference=dict(type='step', target=1.0),
+            controller=dict(type='lqr', **extra))).build_controller()
+    with pytest.raises(ConfigError, match=r'controller\.inner_loop: the lqr controller runs '
+                                          r'digital only'):
+        build(inner_loop='analog')
+    with pytest.raises(ConfigError, match=r'controller\.q_tip: must be > 0'):
+        build(q_tip=0.0)
+    with pytest.raises(ConfigError, match=r'controller\.r: must be > 0'):
+        build(r=-1.0)
