@@ -155,6 +155,87 @@ def summary(out: Path) -> str:
     return '\n'.join(lines)
 
 
+def chapter2(out: Path) -> str:
+    """Tables 2.1-2.6: the platform files against the printed data."""
+    from flexarm_core.control.motor import gains_from_a, gains_from_budget
+    from flexarm_core.platforms import load_platform
+    dur, carbon, glass = (load_platform(n) for n in ('duraluminium', 'carbon_fibre',
+                                                     'glass_fibre'))
+    exact = 1e-9                 # data entry: the file must hold the printed number
+    rows = [
+        Row("Young's modulus E (Pa)", 'Table 2.1, p. 39', 6.89e10, dur.link.youngs_modulus,
+            exact),
+        Row('tensile yield strength σe (Pa)', 'Table 2.1, p. 39', 1.45e8,
+            dur.link.yield_strength, exact),
+        Row('cross-section inertia Iz (m⁴)', 'Table 2.2, p. 39', 1.858e-9, dur.link.iz, exact),
+        Row('beam length l (m)', 'Table 2.2, p. 39', 0.87, dur.link.length, exact,
+            note='the text (p. 38) says 0.89 m; the table is used'),
+        Row('beam mass mb (kg)', 'Table 2.2, p. 39', 0.160, dur.link.mass, exact),
+        Row('nominal payload inertia Jp (kg m²)', 'Table 2.2, p. 39', 2.95e-4,
+            dur.payload.inertia, exact),
+        Row('minimum payload (kg)', 'Table 2.2, p. 39', 0.96, dur.payload.min, exact),
+        Row('nominal payload (kg)', 'Table 2.2, p. 39', 1.9, dur.payload.nominal, exact),
+        Row('maximum payload (kg)', 'Table 2.2, p. 39', 3.06, dur.payload.max, exact),
+        Row('motor inertia Jm (kg m², read link side)', 'Table 2.3, p. 39', 0.055,
+            dur.actuator.j_link, exact,
+            note='read as seen from the link (../platforms.md); chapter 4 needs other motor '
+                 'constants (duraluminium_ch4, chapter 4 page)'),
+        Row('viscous friction ν (N m s, read link side)', 'Table 2.3, p. 39', 56.05e-3,
+            dur.actuator.nu_link, exact),
+        Row('motor constant Km (N m/V)', 'Table 2.3, p. 39', 0.226, dur.actuator.km, exact),
+        Row('reduction nr', 'Table 2.3, p. 39', 50.0, float(dur.actuator.nr), exact),
+        Row('servo amplifier command range (V)', 'p. 39', 9.64, dur.actuator.v_max, exact),
+    ]
+    act = carbon.actuator
+    g21 = gains_from_budget(act.jm, act.nu, act.km, act.nr, carbon.link.stiffness, 0.8, 0.2)
+    g21a = gains_from_a(act.jm, act.nu, act.km, 0.02)
+    rows += [
+        Row('motor inertia Jm (kg m², motor side)', 'Table 2.4, p. 42', 6.873e-5, act.jm,
+            exact),
+        Row('viscous friction ν (N m s, motor side)', 'Table 2.4, p. 42', 1.041e-3, act.nu,
+            exact),
+        Row('motor constant Km (N m/V)', 'Table 2.4, p. 42', 0.21, act.km, exact),
+        Row('Km behind the gains of chapters 3 and 5 (N m/V)', 'Table 2.4, p. 42', 0.21,
+            act.km_thesis, exact, status='not reproducible',
+            note=f'with Km = 0.21, (3.4) at a = 0.02 s gives Kpm = {g21a.kpm:.3f}, Kvm = '
+                 f'{g21a.kvm:.4f} (printed 0.760, 0.0258, p. 126) and (3.14) Kvm = '
+                 f'{g21.kvm:.4f}, a = {g21.a:.5f} (printed 0.0639, 0.00888, p. 65); Km = 0.226 '
+                 'gives every printed gain of chapters 3 and 5 within 0.1 % (chapter 3 page), '
+                 'so those chapters use 0.226'),
+        Row('reduction nr', 'Table 2.4, p. 42', 50.0, float(act.nr), exact),
+        Row("carbon link: Young's modulus (Pa)", 'Table 2.5, p. 45', 122.7e9,
+            carbon.link.youngs_modulus, exact),
+        Row('carbon link: Iz (m⁴)', 'Table 2.5, p. 45', 3.017e-12, carbon.link.iz, exact),
+        Row('carbon link: length (m)', 'Table 2.5, p. 45', 0.7, carbon.link.length, exact),
+        Row('carbon link: minimum payload (kg)', 'Table 2.5, p. 45', 0.02134,
+            carbon.payload.min, exact),
+        Row('carbon link: nominal payload (kg)', 'Table 2.5, p. 45', 0.06082,
+            carbon.payload.nominal, exact),
+        Row('carbon link: maximum payload (kg)', 'Table 2.5, p. 45', 0.19992,
+            carbon.payload.max, exact),
+        Row("glass link: Young's modulus (Pa)", 'Table 2.6, p. 45', 39e9,
+            glass.link.youngs_modulus, exact),
+        Row('glass link: Iz (m⁴)', 'Table 2.6, p. 45', 3.976e-12, glass.link.iz, exact),
+        Row('glass link: length (m)', 'Table 2.6, p. 45', 1.0, glass.link.length, exact),
+        Row('glass link: nominal payload (kg)', 'Table 2.6, p. 45', 0.04376,
+            glass.payload.nominal, exact),
+    ]
+    nl = glass.nonlinear
+    rows += [Row(f'glass link, nonlinear model (2.65): {k}', 'Table 2.6, p. 45', v,
+                 getattr(nl, k), exact)
+             for k, v in (('alpha', 8.7907), ('beta', 0.5139), ('xi', 0.0458),
+                          ('gamma', 0.4462))]
+    more = [('not used by flexarm: shear modulus G (Table 2.1)', '2.58e10 Pa'),
+            ('not used: density ρV (Table 2.1)', '2.7 printed, evidently 2700 kg/m³'),
+            ('beam masses the tables do not give (carbon, glass): from an assumed density',
+             f'{carbon.link.mass * 1e3:.1f} g, {glass.link.mass * 1e3:.1f} g '
+             '(../platforms.md)')]
+    return ('# Chapter 2\n\nThe platform files of config/platforms against the printed data '
+            '(a data check: tolerance 1e-9).  Where a chapter needs other values than its '
+            'table, the row says so; the variant platforms are on the chapter pages.\n\n'
+            + table(rows) + extras(more))
+
+
 def _plt() -> Any:
     import matplotlib
     matplotlib.use('Agg')
@@ -526,67 +607,93 @@ def chapter4(out: Path) -> str:
             + '\n![Figs. 4.7-4.9](ch4_payloads.png)\n')
 
 
-def _estimate(res: Any, model: Any, cfg: Any) -> tuple[float, float, float]:
-    """Accepted estimate (kg) or nan, time accepted (s) or nan, smallest window std (kg)."""
+def _estimate(res: Any, model: Any, cfg: Any, history: list | None = None
+              ) -> tuple[float, float, float]:
+    """Accepted estimate (kg) or nan, time accepted (s) or nan, smallest window std (kg).
+
+    ``history`` (if given) receives (t, mean, std) arrays of the window over the run.
+    """
     from flexarm_core.estimation import PayloadEstimator
     est = PayloadEstimator(model, cfg)
     least = np.inf
+    trace = []
     for k in range(len(res.t)):
         st = est.update(res.measured_theta_m[:, k], res.measured_g_coup[:, k], res.t[k])
+        trace.append((res.t[k], float(st.mean[0]), float(st.std[0])))
         if st.std[0] >= 0:                   # (the initial -2 kg until the window is full)
             least = min(least, float(st.std[0]))
+    if history is not None:
+        history.append(np.array(trace).T)
     return float(st.payload[0]), float(st.time_accepted[0]), least
 
 
 def chapter5(out: Path, seeds: int = 200) -> str:
-    """Tables 5.1, 5.2, 5.4 (open loop) and 5.7 (adaptive closed loop, noisy gauges)."""
+    """Tables 5.1-5.5 (open loop), 5.6 (adaptive gains), 5.7-5.8 (closed loop, noisy gauges)."""
     from flexarm_core.estimation import EstimatorConfig, EstimatorModel
     from flexarm_core.platforms import load_platform
     from flexarm_core.scenario import scenario_from_dict
     p = load_platform('carbon_fibre')
     payloads = [0.02134, 0.06082, 0.09982, 0.15023, 0.19992]
     rows: list[Row] = []
-    model = EstimatorModel.single_mass(p.link.length, p.link.stiffness)
-    printed = {  # the thesis' estimates (g), as printed
-        'single_mass': ('Table 5.1, p. 127', [20.66, 59.54, 98.16, 148.16, 197.55]),
-        'two_mass': ('Table 5.2, p. 129', [23.36, 62.40, 101.85, 151.46, 200.07]),
-        'distributed': ('Table 5.4, p. 131', [23.75, 67.11, 109.48, 164.13, 217.94])}
+    single = EstimatorModel.single_mass(p.link.length, p.link.stiffness)
+    two = EstimatorModel.two_mass(p.link.ei, p.link.length, p.link.mass / 2)
+    # (table, page, plant, estimator, label, printed estimates in g)
+    tables = [
+        ('5.1', 127, 'single_mass', 'single', 'single mass, open loop',
+         [20.66, 59.54, 98.16, 148.16, 197.55]),
+        ('5.2', 129, 'two_mass', 'single', 'two-mass plant, single-mass estimator',
+         [23.36, 62.40, 101.85, 151.46, 200.07]),
+        ('5.3', 130, 'two_mass', 'two', 'two-mass plant, two-mass estimator',
+         [26.41, 66.95, 104.34, 154.45, 205.62]),
+        ('5.4', 131, 'distributed', 'single', '2-mode plant, single-mass estimator',
+         [23.75, 67.11, 109.48, 164.13, 217.94]),
+        ('5.5', 131, 'distributed', 'two', '2-mode plant, two-mass estimator',
+         [23.14, 66.27, 109.98, 162.47, 221.16])]
     causes = {
-        'single_mass': "the thesis' estimates lie 0.7-3.2 % under the payloads; flexarm's "
-                       'noise-free single-mass estimate is within 1.2 % of the payload',
-        'two_mass': "the beam mass correction m_e - m_b/4 uses the platform's m_b (not "
-                    'tabled in chapter 5)',
-        'distributed': "the thesis' 2-mode estimates lie 9-11 % over the payloads at 61-200 g, "
-                       "flexarm's 1-8 % (falling with the payload); cause not found (THESIS-"
-                       "NOTES: the distributed model's mode shapes and the gauge position)"}
+        '5.1': "the thesis' estimates lie 1.2-3.2 % under the payloads; flexarm's "
+               'noise-free single-mass estimate is within 1.2 % of the payload',
+        '5.2': "the beam mass correction m_e - m_b/4 uses the platform's m_b (not tabled in "
+               'chapter 5)',
+        '5.3': "the thesis' two-mass estimates lie 3-24 % over the payloads; the estimator's "
+               "m1 = m_b/2 is the platform's assumed beam mass",
+        '5.4': "the thesis' 2-mode estimates lie 9-11 % over the payloads at 61-200 g, "
+               "flexarm's 1-8 % (falling with the payload); cause not found",
+        '5.5': "the thesis' estimates lie 8-11 % over the payloads; cause not found (as for "
+               'Table 5.4)'}
     tol = 0.03   # under the estimator's own error the thesis reports (Table 5.1: < 4 %)
-    for plant, label, bm in (('single_mass', 'single mass, open loop', 0.0),
-                             ('two_mass', 'two-mass plant', p.link.mass),
-                             ('distributed', '2-mode plant', p.link.mass)):
-        source, values = printed[plant]
+    runs: dict[tuple[str, float], Any] = {}
+    traces: list[Any] = []
+    for table_no, page, plant, kind, label, values in tables:
+        source = f'Table {table_no}, p. {page}'
+        model = single if kind == 'single' else two
+        bm = p.link.mass if (kind == 'single' and plant != 'single_mass') else 0.0
         for m, thesis_g in zip(payloads, values):
-            spec = {'type': plant}
-            if plant == 'distributed':
-                spec['modes'] = 2
-            sc = scenario_from_dict(dict(
-                platform='carbon_fibre', km='thesis', payload=m, model=spec,
-                sample_time=0.002, duration=1.0,
-                reference=dict(type='ramp', target=5.0, slope=1.0),
-                controller=dict(type='motor_pd', a=0.02, compensate_coupling=True),
-                sensors={'encoder': False}))
-            res, _ = sc.run()
+            if (plant, m) not in runs:
+                spec: dict[str, Any] = {'type': plant}
+                if plant == 'distributed':
+                    spec['modes'] = 2
+                sc = scenario_from_dict(dict(
+                    platform='carbon_fibre', km='thesis', payload=m, model=spec,
+                    sample_time=0.002, duration=1.0,
+                    reference=dict(type='ramp', target=5.0, slope=1.0),
+                    controller=dict(type='motor_pd', a=0.02, compensate_coupling=True),
+                    sensors={'encoder': False}))
+                runs[plant, m] = sc.run()[0]
+            res = runs[plant, m]
             ours_cfg = EstimatorConfig(0.002, wf=10.0, beam_mass=bm,
                                        **({'rule': 'printed', 'window': 40}
-                                          if plant == 'single_mass' else {}))
+                                          if table_no == '5.1' else {}))
             thesis_cfg = EstimatorConfig(0.002, wf=None, beam_mass=bm, rule='printed',
                                          window=40, sigma_m=1e-3)
             for setup, cfg in (('flexarm setup', ours_cfg), ('thesis setup', thesis_cfg)):
-                est, t_acc, least = _estimate(res, model, cfg)
-                name = f'{source.split(",")[0]} ({label}), {setup}: {m * 1e3:.2f} g, estimate (g)'
+                keep = traces if (table_no, setup) == ('5.1', 'thesis setup') else None
+                est, t_acc, least = _estimate(res, model, cfg, keep)
+                name = f'Table {table_no} ({label}), {setup}: {m * 1e3:.2f} g, estimate (g)'
                 if np.isfinite(est):
                     rows.append(Row(f'{name} [accepted at {t_acc:.3f} s; '
                                     f'{(est / m - 1) * 100:+.2f} % of the payload]', source,
-                                    thesis_g, round(est * 1e3, 2), tol, note=causes[plant]))
+                                    thesis_g, round(est * 1e3, 2), tol,
+                                    note=causes[table_no]))
                 else:
                     rows.append(Row(name, source, thesis_g, 'never accepted in 1 s',
                                     status='differs',
@@ -625,7 +732,37 @@ def chapter5(out: Path, seeds: int = 200) -> str:
                             round(float(np.nanmean(a)) * 1e3, 2), tol,
                             note="the thesis' means lie 0.7-8 % under the payloads, "
                                  "flexarm's over them; cause not found"))
-    setup = ('Setups.  Tables 5.1-5.4: a 1 rad/s ramp under the motor PD (a = 0.02 s), no '
+    # Table 5.8: the same estimator on the rig (experiments); flexarm has the simulated loop
+    flex = batches['flexarm setup']
+    for m, thesis_g in zip(payloads, [19.60, 55.10, 92.22, 149.02, 196.29]):
+        rows.append(Row(f'Table 5.8 (experiments): {m * 1e3:.2f} g, estimate (g) [flexarm: the '
+                        'simulated closed loop of Table 5.7, flexarm setup]',
+                        'Table 5.8, p. 139', thesis_g,
+                        round(float(np.nanmean(flex[pl == m])) * 1e3, 2), tol,
+                        note="measured on the thesis' rig; flexarm's value is its model's (the "
+                             'rig itself is driven through hardware_bridge)'))
+    # Table 5.6: the adaptive PD's gains, designed for Mp = 0 and ts = 1 s (p. 133)
+    from flexarm_core.control.adaptive import design_pd, recover_design, settling_pole, TABLE_5_6
+    ell, c = p.link.length, p.link.stiffness
+    sigmas = []
+    for m, kpe, kve in TABLE_5_6:
+        dk, dv = design_pd(0.02, p.omega0(m), ts=1.0)
+        w_row, sigma = recover_design(kpe, kve, 0.02)
+        sigmas.append(sigma)
+        m_row = c / (w_row ** 2 * ell ** 2)
+        why = (f'both printed gains point to a design for {m_row * 1e3:.2f} g '
+               '(recover_design), not the listed payload')
+        rows.append(Row(f'Table 5.6: {m * 1e3:.2f} g, Kpe', 'Table 5.6, p. 135', kpe,
+                        float(dk), 5e-3, note=why))
+        rows.append(Row(f'Table 5.6: {m * 1e3:.2f} g, Kve (s)', 'Table 5.6, p. 135', kve,
+                        float(dv), 5e-3, note=why))
+    worst = max(abs(sg / settling_pole(1.0) - 1) for sg in sigmas)
+    rows.append(Row('Table 5.6: every row a double closed-loop pole at ln(50)/ts (Mp = 0, '
+                    'ts = 1 s at 2 %) [largest deviation of the recovered pole]',
+                    'p. 133', 'Mp = 0, ts = 1 s', f'{worst * 100:.3f} %',
+                    status='reproduced' if worst < 1e-3 else 'differs',
+                    note='' if worst < 1e-3 else 'the recovered poles spread'))
+    setup = ('Setups.  Tables 5.1-5.5: a 1 rad/s ramp under the motor PD (a = 0.02 s), no '
              "strain noise, 1 s.  *flexarm setup*: the estimator's low-pass filter on "
              '(wf = 10 rad/s); Table 5.1 with the printed acceptance rule (window 40, '
              'σm = 1 g), Tables 5.2 and 5.4 with the relative rule (window 100, std < 15 % '
@@ -635,7 +772,27 @@ def chapter5(out: Path, seeds: int = 200) -> str:
              'filter on; *flexarm setup* the relative rule, *thesis setup* the printed rule.  '
              "Tolerance 3 %: under the estimator's own error the thesis reports (Table 5.1: "
              'below 4 %, p. 127).\n\n')
-    return '# Chapter 5\n\n' + setup + table(rows)
+    plt = _plt()
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for (t, mean, std), m in zip(traces, payloads):
+        shown = std >= 0                          # after the window has filled
+        axes[0].plot(t[shown], std[shown] * 1e3, label=f'{m * 1e3:.2f} g')
+        axes[1].plot(t[shown], mean[shown] * 1e3, label=f'{m * 1e3:.2f} g')
+    axes[0].axhline(1.0, color='k', lw=0.8, ls='--')
+    axes[0].set_yscale('log')
+    axes[0].set_ylabel('std of the window (g)')
+    axes[1].set_ylabel('mean estimate (g)')
+    axes[1].set_xlabel('t (s)')
+    axes[0].set_title("Figs. 5.4-5.5: single-mass estimator, Table 5.1's runs, the thesis' "
+                      'setup (no filter, 40 estimates, 1 g: dashed)', fontsize=9)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    axes[1].legend(fontsize=7)
+    fig.tight_layout()
+    _save(fig, out / 'ch5_estimates.png')
+    plt.close(fig)
+    return ('# Chapter 5\n\n' + setup + table(rows)
+            + '\n![Figs. 5.4-5.5](ch5_estimates.png)\n')
 
 
 def chapter6(out: Path) -> str:
@@ -727,7 +884,8 @@ def run(args: argparse.Namespace) -> int:
     """Write the chapters asked for, then the summary of every chapter page in ``out``."""
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    chapters = {3: chapter3, 4: chapter4, 5: lambda o: chapter5(o, args.seeds), 6: chapter6}
+    chapters = {2: chapter2, 3: chapter3, 4: chapter4, 5: lambda o: chapter5(o, args.seeds),
+                6: chapter6}
     wanted = [args.chapter] if args.chapter else sorted(chapters)
     for c in wanted:
         print(f'chapter {c} ...', flush=True)
@@ -743,7 +901,7 @@ def run(args: argparse.Namespace) -> int:
 def register(sub: Any) -> None:
     """Add ``reproduce`` to the ``flexarm`` parser."""
     p = sub.add_parser('reproduce', help="regenerate the thesis' tables and figures")
-    p.add_argument('--chapter', type=int, choices=(3, 4, 5, 6))
+    p.add_argument('--chapter', type=int, choices=(2, 3, 4, 5, 6))
     p.add_argument('--out', default='docs/results')
     p.add_argument('--seeds', type=int, default=200, help='noise seeds per payload (Table 5.7)')
     p.set_defaults(func=run)

@@ -301,9 +301,17 @@ def test_the_chapter_5_report_puts_each_printed_estimate_beside_ours_in_both_set
     assert 'Setups' in text and 'few %' not in text
     rows = [[c.strip() for c in r.split('|')[1:-1]] for r in text.splitlines()
             if r.startswith('| Table 5.')]
-    assert len(rows) == 40                # Tables 5.1, 5.2, 5.4, 5.7 x 5 payloads x 2 setups
+    per_table: dict[str, int] = {}
+    for r in rows:
+        per_table[r[0].split()[1]] = per_table.get(r[0].split()[1], 0) + 1
+    # Tables 5.1-5.5 and 5.7 x 5 payloads x 2 setups; 5.6: 2 gains x 5 + the design rule;
+    # 5.8 (experiments) x 5
+    assert per_table == {'5.1': 10, '5.2': 10, '5.3': 10, '5.4': 10, '5.5': 10,
+                         '5.6:': 11, '5.7': 10, '5.8': 5}
     diff: dict[tuple[str, str], list] = {}
     for name, thesis, _src, ours, *_ in rows:
+        if name.startswith(('Table 5.6', 'Table 5.8')):
+            continue
         table, setup = name.split()[1], 'thesis' if 'thesis setup' in name else 'flexarm'
         diff.setdefault((table, setup), []).append(
             float(ours) / float(thesis) - 1 if ours[0].isdigit() else None)
@@ -311,7 +319,9 @@ def test_the_chapter_5_report_puts_each_printed_estimate_beside_ours_in_both_set
     # mass, not tabulated, and the filter the thesis leaves out); 5.4 and 5.7 do not
     assert max(abs(d) for d in diff['5.1', 'flexarm'] + diff['5.2', 'flexarm']) < 0.025
     # the thesis' own setup (no filter, window 40, 1 g): accepted on the single-mass plant,
-    # never on the two-mass and 2-mode plants, nor with gauge noise above the lightest load
+    # (nearly) never on the two-mass and 2-mode plants, nor with gauge noise above the
+    # lightest load
     assert all(d is not None for d in diff['5.1', 'thesis'])
-    assert diff['5.2', 'thesis'] == diff['5.4', 'thesis'] == [None] * 5
+    assert diff['5.2', 'thesis'] == diff['5.4', 'thesis'] == diff['5.5', 'thesis'] == [None] * 5
+    assert diff['5.3', 'thesis'][1:] == [None] * 4
     assert diff['5.7', 'thesis'][1:] == [None] * 4

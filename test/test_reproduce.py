@@ -46,7 +46,7 @@ def _rows(page: Path) -> list[list[str]]:
             if line.startswith('| ') and not line.startswith('| quantity')]
 
 
-@pytest.mark.parametrize('chapter', [3, 4, 5, 6])
+@pytest.mark.parametrize('chapter', [2, 3, 4, 5, 6])
 def test_every_row_of_the_committed_report_has_a_printed_value_a_source_and_a_status(chapter):
     rows = _rows(RESULTS / f'chapter{chapter}.md')
     assert len(rows) >= 10
@@ -61,7 +61,7 @@ def test_the_summary_counts_are_the_counts_of_the_pages():
     text = (RESULTS / 'README.md').read_text()
     assert text == summary(RESULTS)
     total = {k: 0 for k in STATUSES}
-    for c in (3, 4, 5, 6):
+    for c in (2, 3, 4, 5, 6):
         counts = count_statuses((RESULTS / f'chapter{c}.md').read_text())
         assert f'| [{c}](chapter{c}.md) | {sum(counts.values())} | ' in text
         total = {k: total[k] + counts[k] for k in STATUSES}
@@ -182,3 +182,15 @@ def test_flexarm_reproduce_regenerates_the_committed_report_byte_for_byte(tmp_pa
             assert new.read_text() == old.read_text(), f'{name} differs: run flexarm reproduce'
         else:
             assert imread(new).shape == imread(old).shape, name
+
+
+def test_the_platform_files_hold_the_printed_constants_of_tables_2_1_to_2_6():
+    # every row of the chapter 2 page (Tables 2.1-2.6, typed from the thesis in the report)
+    # is the platform file's value to 1e-9; the one exception is Km behind the gains of
+    # chapters 3 and 5, which the printed gains refute (the row's evidence)
+    rows = _rows(RESULTS / 'chapter2.md')
+    assert len(rows) >= 30
+    tables = {r[2].split(',')[0] for r in rows}
+    assert tables == {f'Table 2.{k}' for k in range(1, 7)} | {'p. 39'}
+    odd = [r[0] for r in rows if r[6] != 'reproduced']
+    assert odd == ['Km behind the gains of chapters 3 and 5 (N m/V)']

@@ -155,8 +155,11 @@ class LqrController(Controller):
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any], context: Any) -> 'LqrController':
-        """Keys: motor keys (km, a), q_tip, q_deflection, q_velocity, r, process_noise (V^2),
-        tip_noise ((m/s)^2), gauge_std (N m), design_payload (kg; 0: the scenario's payload)."""
+        """Build from a scenario controller mapping.
+
+        Keys: motor keys (km, a), q_tip, q_deflection, q_velocity, r, process_noise (V^2),
+        tip_noise ((m/s)^2), gauge_std (N m), design_payload (kg; 0: the scenario's payload).
+        """
         check_keys(cfg, LQR_KEYS, set(), 'controller', context.source)
         if cfg.get('inner_loop', 'digital') != 'digital':
             raise ConfigError('the lqr controller runs digital only (its command is the state '

@@ -73,8 +73,11 @@ class ShapedController(Controller):
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any], context: Any) -> 'ShapedController':
-        """Keys: motor PD keys, shaper (zv|zvd|zvdd|ei), frequency (Hz; 0: the closed-loop
-        mode), damping (-), vtol (-), design_payload (kg)."""
+        """Build from a scenario controller mapping.
+
+        Keys: motor PD keys, shaper (zv|zvd|zvdd|ei), frequency (Hz; 0: the closed-loop
+        mode), damping (-), vtol (-), design_payload (kg; 0: the scenario's payload).
+        """
         check_keys(cfg, SHAPED_KEYS, set(), 'controller', context.source)
         pd = motor_pd_from_config(cfg, context.platform.actuator, context.dt, context.source,
                                   context.platform.link.stiffness)
