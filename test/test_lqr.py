@@ -100,3 +100,37 @@ def test_the_lqr_controller_is_refused_on_the_analog_loop_and_with_bad_weights()
         build(q_tip=0.0)
     with pytest.raises(ConfigError, match=r'controller\.r: must be > 0'):
         build(r=-1.0)
+
+
+def test_the_kalman_estimate_error_is_within_its_predicted_covariance(carbon):
+    # The plant as the filter assumes it (the design model, noise on V and on the tip velocity,
+    # Gaussian sensor noise of the assumed variances): the a posteriori error covariance is
+    # P+ = (I - M C) P.  20000 samples of a correlated error: each state's error variance
+    # within 15 % of its prediction (the sampling error of a variance over ~1000 independent
+    # stretches is ~5 %)
+    from flexarm_core.control.base import Measurement
+    from flexarm_core.scenario import ControllerContext
+    from flexarm_core.control.lqr import LqrController
+    from scipy.linalg import solve_discrete_are
+    ctx = ControllerContext(carbon, 0.06082, 0.002, None, None)
+    ctrl = LqrController.from_config({'type': 'lqr', 'km': 'thesis', 'process_noise': 1e-2,
+                                      'tip_noise': 1e-4, 'gauge_std': 1e-3}, ctx)
+    ctrl.reset(1)
+    g = ctrl.gains
+    a, b, c = g['ad'], g['bd'], g['c']
+    rn = np.diag([carbon.sensors.encoder_resolution ** 2 / 12, 1e-6])
+    qn = 1e-2 * np.outer(b, b) + 1e-4 * np.diag([0.0, 0.0, 0.0, 1.0])
+    p = solve_discrete_are(a.T, c.T, qn, rn)
+    post = (np.eye(4) - g['m'] @ c) @ p
+    rng = np.random.default_rng(7)
+    x = np.zeros(4)
+    errs = []
+    ref = np.zeros(5)
+    for k in range(20000):
+        y = c @ x + rng.multivariate_normal(np.zeros(2), rn)
+        u = ctrl.command(Measurement(k * 0.002, np.array([y[0]]), np.array([y[1]])), ref)[0]
+        errs.append(ctrl._x[0] - x)
+        w = rng.multivariate_normal(np.zeros(4), qn)
+        x = a @ x + b * u + w
+    e = np.array(errs[1000:])
+    np.testing.assert_allclose(e.var(axis=0), np.diag(post), rtol=0.15)

@@ -177,6 +177,10 @@ def test_the_shaped_controller_leaves_the_shapers_residual_of_the_unshaped_vibra
         sh = design_shaper(kind, *closed_loop_mode(p, 0.06082, 0.02, 0.226))
         expected = float(sh.residual(closed_loop_mode(p, m, 0.02, 0.226)[0]))
         assert shaped / plain == pytest.approx(expected, abs=0.01), m
+        if m == 0.06082 and kind != 'ei':
+            # at the exact closed-loop mode: below 1e-3 rad after a 1 rad move (the rounded
+            # delays leave w0 x 1 ms x the ringing at most, 2e-3 of 0.21 rad)
+            assert shaped < 1e-3
     if kind != 'ei':
         assert expected > 0.0          # (off the design payload something remains)
 
