@@ -148,7 +148,9 @@ def summary(out: Path) -> str:
                      + ' | '.join(str(c[k]) for k in STATUSES) + ' |')
     lines.append(f'| all | {sum(total.values())} | '
                  + ' | '.join(str(total[k]) for k in STATUSES) + ' |')
-    lines += ['', 'Why values differ (Km, the (3.26) limit, misprints in (2.46)-(2.52), (5.33), '
+    lines += ['', 'The comparison with input shaping and LQR is [compare.md](compare.md) '
+              '(`flexarm compare`).', '',
+              'Why values differ (Km, the (3.26) limit, misprints in (2.46)-(2.52), (5.33), '
               'Table 6.1, the chapter 4 motor constants) is in ../chapter3.md to '
               '../chapter6.md and ../models.md; `benchmarks/bench_table_5_7.py` runs Table '
               "5.7 with the thesis' 2000 seeds.", '']

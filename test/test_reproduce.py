@@ -174,7 +174,7 @@ def test_flexarm_reproduce_regenerates_the_committed_report_byte_for_byte(tmp_pa
 
     from flexarm_ros.cli import main
     assert main(['reproduce', '--out', str(tmp_path)]) == 0
-    committed = sorted(p.name for p in RESULTS.iterdir())
+    committed = sorted(p.name for p in RESULTS.iterdir() if not p.name.startswith('compare'))
     assert sorted(p.name for p in tmp_path.iterdir()) == committed
     for name in committed:
         new, old = tmp_path / name, RESULTS / name

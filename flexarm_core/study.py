@@ -1,0 +1,143 @@
+"""The comparison study: the thesis' controllers against input shaping and LQR (issue 15).
+
+Every controller is designed at the carbon-fibre arm's nominal payload (60.82 g) and run on
+the same manoeuvre, 1 rad in 1 s on the (9, 1600) trajectory of chapter 3, across eight
+payloads from 21.34 to 199.92 g, with the thesis' gauge noise (strain variance 1e-5, N^2 m^2,
+chapter 5) and several noise seeds, through the rig's +-2 V command range, as 2 ms digital
+loops on the single-mass model (2.35)-(2.42).  One batched simulation per controller.
+
+Metrics per run (SI units; :mod:`flexarm_core.metrics`): 2 % settling time, overshoot,
+residual vibration (half peak-to-peak of the tip after the reference ends, and after the
+reference ends plus 1 s), peak |V|, motor energy, and the command noise: the RMS of the
+command's part above 20 Hz (a 2nd-order Butterworth high-pass run forwards and backwards,
+scipy.signal), what the gauge noise puts on the motor.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from flexarm_core.metrics import residual_vibration
+
+NOMINAL = 0.06082
+"""kg: the design payload of every controller."""
+
+PAYLOADS = (0.02134, 0.04, 0.06082, 0.08, 0.09982, 0.125, 0.15023, 0.19992)
+"""kg: the payloads of the study (Table 5.1's five and three between)."""
+
+MOTOR = {'compensate_coupling': True, 'km': 'thesis'}
+
+CONTROLLERS: dict[str, tuple[str, dict[str, Any]]] = {
+    # name: (family, controller mapping)
+    'open-loop inversion': ('thesis', {'type': 'open_loop', 'a': 0.00888,
+                                       'inversion': 'system', 'payload': NOMINAL}),
+    'PD (Table 5.6 at 60.82 g)': ('thesis', {'type': 'pid', 'a': 0.02, 'kp': -0.7963,
+                                             'kv': 0.07447, 'tau': 0.05}),
+    'robust': ('thesis', {'type': 'robust', 'a': 0.02, 'beta': 0.026, 'mu': 0.6}),
+    'adaptive': ('thesis', {'type': 'adaptive', 'a': 0.02, 'tau': 0.05,
+                            'estimator': {'model': 'single_mass', 'wf': 10.0}}),
+    'wave (force)': ('thesis', {'type': 'wave', 'mode': 'force', 'a': 0.02,
+                                'model_payload': NOMINAL}),
+    'shaped zv': ('peer', {'type': 'shaped', 'shaper': 'zv', 'a': 0.02,
+                           'design_payload': NOMINAL}),
+    'shaped zvd': ('peer', {'type': 'shaped', 'shaper': 'zvd', 'a': 0.02,
+                            'design_payload': NOMINAL}),
+    'shaped ei': ('peer', {'type': 'shaped', 'shaper': 'ei', 'a': 0.02,
+                           'design_payload': NOMINAL}),
+    'lqr': ('peer', {'type': 'lqr', 'design_payload': NOMINAL}),
+}
+
+METRICS = ('settling_time', 'overshoot', 'residual_vibration', 'residual_after_1s',
+           'peak_voltage', 'energy', 'command_noise')
+UNITS = {'settling_time': 's', 'overshoot': '%', 'residual_vibration': 'rad',
+         'residual_after_1s': 'rad', 'peak_voltage': 'V', 'energy': 'J',
+         'command_noise': 'V'}
+
+
+@dataclass
+class StudyResult:
+    """The study's numbers.
+
+    Attributes
+    ----------
+    payloads : tuple of float
+        kg, shape (P,).
+    seeds : int
+    metrics : dict
+        controller name -> metric name -> ndarray (P, seeds).
+    responses : dict
+        controller name -> (t (N,), tip angle at the nominal payload, first seed (N,)).
+    reference : ndarray, shape (N,)
+    families : dict
+        controller name -> 'thesis' or 'peer'.
+    """
+
+    payloads: tuple[float, ...]
+    seeds: int
+    metrics: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    responses: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    reference: np.ndarray | None = None
+    families: dict[str, str] = field(default_factory=dict)
+
+    def worst(self, name: str, metric: str) -> float:
+        """Worst (largest) over the payloads of the mean over the seeds."""
+        return float(np.max(np.mean(self.metrics[name][metric], axis=1)))
+
+    def at(self, name: str, metric: str, payload: float = NOMINAL) -> float:
+        """Mean over the seeds at one payload."""
+        i = self.payloads.index(payload)
+        return float(np.mean(self.metrics[name][metric][i]))
+
+
+def command_noise(t: np.ndarray, command: np.ndarray, cutoff: float = 20.0) -> np.ndarray:
+    """RMS of the command above ``cutoff`` (Hz), per run, shape (B,) (V)."""
+    from scipy.signal import butter, sosfiltfilt
+    dt = float(t[1] - t[0])
+    sos = butter(2, cutoff, 'highpass', fs=1.0 / dt, output='sos')
+    hp = sosfiltfilt(sos, np.atleast_2d(command), axis=-1)
+    return np.sqrt(np.mean(hp ** 2, axis=-1))
+
+
+def scenario_for(controller: dict[str, Any], payloads: tuple[float, ...] = PAYLOADS,
+                 seeds: int = 3, seed: int = 11) -> dict[str, Any]:
+    """The study's scenario mapping for one controller (a payload x seed batch)."""
+    return dict(
+        name='compare', platform='carbon_fibre', km='thesis', payload=NOMINAL,
+        payloads=list(payloads), batch=seeds, model={'type': 'single_mass'},
+        sample_time=0.002, duration=4.0,
+        reference={'type': 'polynomial', 'target': 1.0, 'tf': 1.0, 'alpha': 9.0,
+                   'delta': 1600.0, 't0': 0.1},
+        controller={**MOTOR, **controller},
+        noise={'strain_variance': 1e-5, 'seed': seed})
+
+
+def run_study(controllers: dict[str, tuple[str, dict[str, Any]]] | None = None,
+              payloads: tuple[float, ...] = PAYLOADS, seeds: int = 3) -> StudyResult:
+    """Run every controller over the payloads and seeds (one batched run each)."""
+    from flexarm_core.scenario import scenario_from_dict
+    out = StudyResult(tuple(payloads), seeds)
+    for name, (family, cfg) in (controllers or CONTROLLERS).items():
+        sc = scenario_from_dict(scenario_for(cfg, payloads, seeds))
+        res, met = sc.run()
+        pl = np.asarray(sc.run_payloads())
+        t = res.t
+        t_end = sc.build_reference().end_time
+        extra = {'residual_after_1s': residual_vibration(t, res.theta_t, t_end + 1.0),
+                 'command_noise': command_noise(t, res.command)}
+        table = {}
+        for key in METRICS:
+            values = np.asarray(extra[key] if key in extra else met[key], dtype=float)
+            table[key] = np.array([values[pl == m] for m in payloads])
+        out.metrics[name] = table
+        first = int(np.flatnonzero(pl == NOMINAL)[0])
+        out.responses[name] = (t, res.theta_t[first])
+        out.reference = res.reference[:, 0]
+        out.families[name] = family
+    return out
+
+
+__all__ = ['CONTROLLERS', 'METRICS', 'NOMINAL', 'PAYLOADS', 'StudyResult', 'command_noise',
+           'run_study', 'scenario_for']
