@@ -39,6 +39,8 @@
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-control-pip</test_depend>
+  <!-- flexarm sweep / compare --scheduler: dask.distributed (optional at run time) -->
+  <test_depend>python3-distributed</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -114,30 +114,51 @@ def scenario_for(controller: dict[str, Any], payloads: tuple[float, ...] = PAYLO
         noise={'strain_variance': 1e-5, 'seed': seed})
 
 
-def run_study(controllers: dict[str, tuple[str, dict[str, Any]]] | None = None,
-              payloads: tuple[float, ...] = PAYLOADS, seeds: int = 3) -> StudyResult:
-    """Run every controller over the payloads and seeds (one batched run each)."""
+def run_controller(name: str, cfg: dict[str, Any], payloads: tuple[float, ...] = PAYLOADS,
+                   seeds: int = 3) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray,
+                                            np.ndarray]:
+    """One controller's batched run: (metrics (P, seeds) each, t, nominal tip, reference)."""
     from flexarm_core.scenario import scenario_from_dict
+    sc = scenario_from_dict(scenario_for(cfg, payloads, seeds))
+    res, met = sc.run()
+    pl = np.asarray(sc.run_payloads())
+    t = res.t
+    t_end = sc.build_reference().end_time
+    extra = {'residual_after_1s': residual_vibration(t, res.theta_t, t_end + 1.0),
+             'command_noise': command_noise(t, res.command)}
+    table = {}
+    for key in METRICS:
+        values = np.asarray(extra[key] if key in extra else met[key], dtype=float)
+        table[key] = np.array([values[pl == m] for m in payloads])
+    first = int(np.flatnonzero(pl == NOMINAL)[0])
+    return table, t, res.theta_t[first], res.reference[:, 0]
+
+
+def run_study(controllers: dict[str, tuple[str, dict[str, Any]]] | None = None,
+              payloads: tuple[float, ...] = PAYLOADS, seeds: int = 3,
+              scheduler: str | None = None) -> StudyResult:
+    """Run every controller over the payloads and seeds (one batched run each).
+
+    ``scheduler``: the address of a dask scheduler; each controller's run is then one task
+    on its workers (the results are the same).
+    """
+    chosen = controllers or CONTROLLERS
     out = StudyResult(tuple(payloads), seeds)
-    for name, (family, cfg) in (controllers or CONTROLLERS).items():
-        sc = scenario_from_dict(scenario_for(cfg, payloads, seeds))
-        res, met = sc.run()
-        pl = np.asarray(sc.run_payloads())
-        t = res.t
-        t_end = sc.build_reference().end_time
-        extra = {'residual_after_1s': residual_vibration(t, res.theta_t, t_end + 1.0),
-                 'command_noise': command_noise(t, res.command)}
-        table = {}
-        for key in METRICS:
-            values = np.asarray(extra[key] if key in extra else met[key], dtype=float)
-            table[key] = np.array([values[pl == m] for m in payloads])
+    if scheduler is None:
+        runs = [run_controller(n, cfg, tuple(payloads), seeds) for n, (_f, cfg) in chosen.items()]
+    else:
+        from distributed import Client
+        with Client(scheduler, timeout=30) as client:
+            futures = [client.submit(run_controller, n, cfg, tuple(payloads), seeds, pure=False)
+                       for n, (_f, cfg) in chosen.items()]
+            runs = client.gather(futures)
+    for (name, (family, _cfg)), (table, t, tip, ref) in zip(chosen.items(), runs):
         out.metrics[name] = table
-        first = int(np.flatnonzero(pl == NOMINAL)[0])
-        out.responses[name] = (t, res.theta_t[first])
-        out.reference = res.reference[:, 0]
+        out.responses[name] = (t, tip)
+        out.reference = ref
         out.families[name] = family
     return out
 
 
 __all__ = ['CONTROLLERS', 'METRICS', 'NOMINAL', 'PAYLOADS', 'StudyResult', 'command_noise',
-           'run_study', 'scenario_for']
+           'run_controller', 'run_study', 'scenario_for']

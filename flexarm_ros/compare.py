@@ -131,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the study and write the page."""
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    r = run_study(seeds=args.seeds)
+    r = run_study(seeds=args.seeds, scheduler=args.scheduler)
     (out / 'compare.md').write_text(write_report(r, out))
     print(f'wrote {out / "compare.md"} and its figures', flush=True)
     return 0
@@ -142,4 +142,5 @@ def register(sub: Any) -> None:
     p = sub.add_parser('compare', help='the thesis controllers against input shaping and LQR')
     p.add_argument('--out', default='docs/results')
     p.add_argument('--seeds', type=int, default=3, help='noise seeds per payload')
+    p.add_argument('--scheduler', help='address of a dask scheduler (default: in-process)')
     p.set_defaults(func=run)

@@ -1,0 +1,116 @@
+"""Parameter sweeps: the batched simulator over a grid of scenario keys.
+
+A sweep is the cartesian product of ``KEY=V1,V2,...`` grids (dotted scenario keys, values
+parsed as YAML, as ``flexarm simulate --set``); each grid point is one batched run of the
+scenario over its payloads x noise seeds, and yields one row per run with the point's
+values, the payload, the seed index and every metric of :mod:`flexarm_core.metrics`.
+
+Points run in this process, or on a dask.distributed cluster (``scheduler``: the address
+of a running ``dask scheduler`` with its ``dask worker`` processes), one task per point; the
+rows are gathered in the grid's order, so both give the same table.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from flexarm_core.errors import ConfigError
+from flexarm_core.metrics import METRIC_KEYS
+
+Row = dict[str, Any]
+
+
+def parse_grid(items: list[str]) -> dict[str, list[str]]:
+    """``['controller.mu=0.5,0.6', ...]`` -> ``{'controller.mu': ['0.5', '0.6']}``."""
+    grid: dict[str, list[str]] = {}
+    for item in items:
+        key, sep, values = item.partition('=')
+        if not sep or not key or not values:
+            raise ConfigError(f'expected KEY=V1,V2,..., got {item!r}', key='--grid')
+        if key in grid:
+            raise ConfigError(f'{key} given twice', key='--grid')
+        grid[key] = [v for v in values.split(',') if v != '']
+        if not grid[key]:
+            raise ConfigError(f'{key}: no values', key='--grid')
+    return grid
+
+
+def grid_points(grid: dict[str, list[str]]) -> list[dict[str, str]]:
+    """The cartesian product, the last key varying fastest."""
+    keys = list(grid)
+    return [dict(zip(keys, combo)) for combo in itertools.product(*(grid[k] for k in keys))]
+
+
+def run_point(scenario: str, point: dict[str, str], payloads: list[float] | None = None,
+              seeds: int = 1) -> list[Row]:
+    """One grid point: one batched run, one row per (payload, seed)."""
+    from flexarm_core.scenario import load_scenario, scenario_from_dict
+    base = load_scenario(scenario)                     # resolves names, validates the file
+    data = dict(base.data)
+    if payloads:
+        data['payloads'] = [float(m) for m in payloads]
+    data['batch'] = int(seeds)
+    overrides = [f'{k}={v}' for k, v in point.items()]
+    sc = scenario_from_dict(data, base.source, overrides)
+    _res, met = sc.run()
+    pl = sc.run_payloads()
+    rows = []
+    for i, m in enumerate(pl):
+        row: Row = dict(point)
+        row['payload'] = float(m)
+        row['seed'] = i % sc.batch
+        for key in METRIC_KEYS:
+            row[key] = float(np.asarray(met[key], dtype=float).reshape(-1)[i])
+        rows.append(row)
+    return rows
+
+
+def sweep(scenario: str, grid: dict[str, list[str]], payloads: list[float] | None = None,
+          seeds: int = 1, scheduler: str | None = None,
+          progress: Callable[[int, int], None] | None = None) -> list[Row]:
+    """Every grid point's rows, in the grid's order (in-process or on a dask cluster)."""
+    points = grid_points(grid) if grid else [{}]
+    n = len(points)
+    results: list[list[Row] | None] = [None] * n
+    if scheduler is None:
+        for i, p in enumerate(points):
+            results[i] = run_point(scenario, p, payloads, seeds)
+            if progress:
+                progress(i + 1, n)
+    else:
+        from distributed import as_completed, Client
+        with Client(scheduler, timeout=30) as client:
+            futures = [client.submit(run_point, str(Path(scenario).resolve())
+                                     if Path(scenario).exists() else scenario, p, payloads,
+                                     seeds, key=f'flexarm-sweep-{i}-{id(points)}', pure=False)
+                       for i, p in enumerate(points)]
+            index = {f.key: i for i, f in enumerate(futures)}
+            for done, fut in enumerate(as_completed(futures), 1):
+                results[index[fut.key]] = fut.result()
+                if progress:
+                    progress(done, n)
+    return [row for rows in results for row in (rows or [])]
+
+
+def write_table(rows: list[Row], path: str | Path) -> Path:
+    """The rows as CSV (``.csv``), one column per key."""
+    p = Path(path)
+    if p.suffix != '.csv':
+        raise ConfigError(f'only .csv tables are written, got {p.name!r}', key='--out')
+    if not rows:
+        raise ConfigError('the sweep produced no rows', key='--out')
+    p.parent.mkdir(parents=True, exist_ok=True)
+    with p.open('w', newline='') as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()})
+    return p
+
+
+__all__ = ['grid_points', 'parse_grid', 'run_point', 'sweep', 'write_table']
