@@ -39,7 +39,7 @@
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-control-pip</test_depend>
-  <!-- flexarm sweep / compare --scheduler: dask.distributed (optional at run time) -->
+  <!-- flexarm sweep, flexarm compare with a scheduler: dask.distributed (optional) -->
   <test_depend>python3-distributed</test_depend>
 
   <export>
