@@ -68,3 +68,24 @@ def test_the_params_file_of_each_node_is_declared_and_applied(name, ros, tmp_pat
         node.destroy_node()
         if listener is not None:
             listener.close()
+
+
+@pytest.mark.parametrize('kind, scenario, expected', [
+    ('lqr', 'lqr_carbon', {'q_tip': 1e3, 'r': 1.0, 'tip_noise': 1e-4, 'design_payload': 0.0}),
+    ('shaped', 'shaped_carbon', {'shaper': 'zvd', 'frequency': 0.0, 'vtol': 0.05}),
+])
+def test_the_peer_controllers_declare_their_design_knobs_under_any_scenario(
+        kind, scenario, expected, ros):
+    # the scenario's mapping leaves them at their defaults; they are parameters all the same,
+    # and a change is checked by the core (a refused one names the bound)
+    from rclpy.parameter import Parameter
+    from flexarm_ros.nodes.controller import ControllerNode
+    node = ControllerNode(kind, parameter_overrides=[Parameter('scenario', value=scenario)])
+    try:
+        for key, value in expected.items():
+            assert node.get_parameter(key).value == value, key
+        bad = 'q_tip' if kind == 'lqr' else 'frequency'
+        res = node.set_parameters([Parameter(bad, value=-1.0)])[0]
+        assert not res.successful and bad in res.reason
+    finally:
+        node.destroy_node()

@@ -53,6 +53,14 @@ DEFAULTS = {
 }
 
 
+TUNABLE = {
+    'shaped': ('shaper', 'frequency', 'damping', 'vtol', 'design_payload'),
+    'lqr': ('q_tip', 'q_deflection', 'q_velocity', 'r', 'process_noise', 'tip_noise',
+            'gauge_std', 'design_payload'),
+}
+"""Keys declared as parameters whether or not the scenario's mapping gives them."""
+
+
 class ControllerNode(FlexarmNode):
     """A flexarm_core controller behind topics and parameters."""
 
@@ -65,6 +73,11 @@ class ControllerNode(FlexarmNode):
         cfg = dict(self.scenario.data['controller'])
         if cfg.get('type') != kind:
             cfg = dict(DEFAULTS[kind])
+        else:
+            # the design knobs of the peers are parameters even where the scenario leaves
+            # them at their defaults (``ros2 param set`` must find them)
+            for key in TUNABLE.get(kind, ()):
+                cfg.setdefault(key, DEFAULTS[kind][key])
         self.estimator_source = 'topic'
         self.payload: float | None = None          # last payload estimate received
         if kind == 'pid':
