@@ -20,7 +20,8 @@ SC = ROOT / 'config' / 'scenarios'
 # one scenario per controller type of the registry (adaptive with its own estimator)
 CASES = {'motor_pd': ('default.yaml', []), 'open_loop': ('ch3_inversion_digital.yaml', []),
          'robust': ('robust_carbon.yaml', []), 'wave': ('wave_carbon.yaml', []),
-         'adaptive': ('adaptive_carbon.yaml', []),
+         'adaptive': ('adaptive_carbon.yaml', []), 'shaped': ('shaped_carbon.yaml', []),
+         'lqr': ('lqr_carbon.yaml', []),
          'pid': ('robust_carbon.yaml', ['controller={type: pid, a: 0.02, kp: -0.7963, '
                                         'kv: 0.07447, ki: 0.0, compensate_coupling: true, '
                                         'km: thesis}'])}

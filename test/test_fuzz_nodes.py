@@ -23,7 +23,7 @@ from flexarm_ros.nodes.payload_estimator import PayloadEstimatorNode  # noqa: E4
 from flexarm_ros.nodes.strain_torque_estimator import StrainTorqueEstimator  # noqa: E402
 from flexarm_ros.nodes.trajectory_server import TrajectoryServer  # noqa: E402
 
-KINDS = ('open_loop', 'pid', 'robust', 'adaptive', 'wave')
+KINDS = ('open_loop', 'pid', 'robust', 'adaptive', 'wave', 'shaped', 'lqr')
 values = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
                    st.sampled_from([0.0, 1e-3, -0.5, 0.06, 1e300, math.nan, math.inf]),
                    st.floats(-2.0, 2.0))
