@@ -231,7 +231,8 @@ class PlantSim(FlexarmNode):
                        f'({self.pub_js.get_subscription_count()} matched)')
         if self.count_subscribers(cmd_topic) < self.wait_cmd_subs:
             out.append(f'{self.wait_cmd_subs} subscribers of {cmd_topic}')
-        for pub in (self.pub_js, self.pub_raw, self.pub_gt, self.pub_clock, self.pub_applied):
+        for pub in (self.pub_js, self.pub_raw, self.pub_gt, self.pub_clock, self.pub_applied,
+                    self.diag.pub):
             known, matched = self.count_subscribers(pub.topic_name), pub.get_subscription_count()
             if matched < known:
                 out.append(f'{pub.topic_name}: {matched} of {known} subscribers matched')
