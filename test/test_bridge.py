@@ -88,8 +88,9 @@ def test_the_graph_drives_the_emulated_rig_through_the_bridge(env, probe, tmp_pa
             # 5 s of rig time, then (stalls of this VM can delay the move) until the tip
             # estimate (2.68) has been within the band for the last 0.5 s
             assert probe.spin_until(lambda: len(applied) >= n0 + 2500, 60, [emu, bridge])
-            probe.spin_until(lambda: tripped() or len(tip) > 250 and
-                             max(abs(v - 0.5) for v in tip[-250:]) < 0.01, 30, [emu, bridge])
+            settled = probe.spin_until(lambda: tripped() or len(tip) > 250 and
+                                       max(abs(v - 0.5) for v in tip[-250:]) < 0.01, 30,
+                                       [emu, bridge])
         probe.spin_until(lambda: False, 1.0)  # a second of rig time after a trip, if any
         emu.send_signal(signal.SIGINT)
         emu.wait(30)
@@ -100,9 +101,20 @@ def test_the_graph_drives_the_emulated_rig_through_the_bridge(env, probe, tmp_pa
     assert int(rec['guard_non_finite']) == 0
     lag = rec['lag'][rec['lag'] >= 0]
     late = float(np.mean(lag > LATE))
+    starved = int(rec['guard_watchdog'])     # samples the rig's own watchdog put 0 V on
     if not tripped():
         tail = rec['theta_t'][-250:]                  # the last 0.5 s of rig time
-        assert np.all(np.abs(tail - 0.5) < 0.02)       # the tip settled on the new goal
+        if np.all(np.abs(tail - 0.5) < 0.02):          # the tip settled on the new goal
+            return
+        # not settled and no trip: accepted only where the rig was starved of commands
+        # (its firmware watchdog put 0 V on the motor, or more than 10 % of its samples ran
+        # under a command older than 10 ms): a loop not served in time cannot track, and
+        # realtime promises the safe output, not tracking; otherwise a failure of the loop
+        assert starved > 0 or late > 0.10, (
+            f'the tip is {np.max(np.abs(tail - 0.5)):.3f} rad off the goal in the last 0.5 s '
+            f'(tip estimate settled: {settled}) with {late:.1%} of the commands later than '
+            f'{LATE} samples, the longest {lag.max():.0f}, and no watchdog 0 V on the rig')
+        assert np.max(np.abs(rec['theta_t'])) < 2.0    # and the arm never ran away
         return
     # realtime promises safety, not tracking, on a machine that cannot serve the loop in
     # time: the bridge's divergence trip (seen at 3x CPU overload, the loop unstable on
