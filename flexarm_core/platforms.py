@@ -266,7 +266,9 @@ _SECTIONS = {
                   {'alpha', 'beta', 'xi', 'gamma'}),
     'limits': ({'motor_angle', 'deflection', 'saturation_time'}, set()),
 }
-_TOP = {'name', 'description', 'source', 'variant_of'} | set(_SECTIONS)
+_TOP = {'name', 'description', 'source', 'variant_of', 'identification'} | set(_SECTIONS)
+"""Top-level keys; ``identification`` (what ``flexarm identify`` found) is kept for the
+reader and not used."""
 
 
 def platform_from_dict(data: dict[str, Any], source: str | None = None) -> Platform:

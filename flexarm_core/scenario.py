@@ -285,6 +285,7 @@ def default_scenario_path() -> Path:
 
 def _register_references() -> None:
     import flexarm_core.trajectory_scenario  # noqa: F401  (registers 'polynomial')
+    import flexarm_core.identification  # noqa: F401  (registers 'identification')
 
 
 def load_scenario(path: str | Path | None = None, overrides: list[str] | None = None

@@ -1,7 +1,7 @@
 """The ``flexarm`` command: the same uses as ros2cli on machines without it.
 
-``flexarm simulate SCENARIO [--set KEY=VALUE ...] [--json] [--plot FILE.png]`` runs a
-scenario offline (no ROS); ``flexarm trajectory feasibility|design`` designs the chapter 3
+``flexarm simulate SCENARIO [--set KEY=VALUE ...] [--json] [--plot FILE.png] [--bag OUT]``
+runs a scenario offline (no ROS); ``flexarm trajectory feasibility|design`` designs the chapter 3
 trajectories.  Exit status 0 on success, 2 on a refused input or an infeasible request (the
 message names the file, the key or the constraint and the bound), nothing partial printed.
 """
@@ -33,6 +33,10 @@ def _simulate(args: argparse.Namespace) -> int:
     if args.plot:
         from flexarm_core.plotting import plot_result
         report['plot'] = str(plot_result(result, args.plot))
+    if args.bag:
+        from flexarm_ros.sim_bag import write_bag
+        report['bag'] = args.bag
+        report['bag_messages'] = write_bag(result, sc, args.bag, overrides=args.set)
     if args.json:
         print(json.dumps(report, indent=2))
     else:
@@ -48,6 +52,8 @@ def _simulate(args: argparse.Namespace) -> int:
             print(f'  {k:20s} {txt} {u}')
         if args.plot:
             print(f"  plot: {report['plot']}")
+        if args.bag:
+            print(f"  bag: {args.bag} ({sum(report['bag_messages'].values())} messages)")
     return 0
 
 
@@ -62,6 +68,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help='override a scenario field (dotted key), repeatable')
     p.add_argument('--json', action='store_true', help='print one JSON object')
     p.add_argument('--plot', metavar='FILE.png', help='write a PNG plot')
+    p.add_argument('--bag', metavar='OUT', help='write the run as a rosbag2 bag (the topics, '
+                   'types and stamps the graph records)')
     p.set_defaults(func=_simulate)
     for register in _extra_parsers():
         register(sub)
@@ -69,11 +77,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _extra_parsers() -> list[Callable[[Any], None]]:
-    from flexarm_ros import (cli_bag, cli_graph, cli_rig, cli_robust, cli_ros, cli_shaper,
-                             cli_sweep, cli_trajectory, compare, demo, reproduce)
+    from flexarm_ros import (cli_bag, cli_graph, cli_identify, cli_rig, cli_robust, cli_ros,
+                             cli_shaper, cli_sweep, cli_trajectory, compare, demo, reproduce)
     return [cli_trajectory.register, cli_robust.register, cli_shaper.register, cli_ros.register,
             cli_graph.register, cli_bag.register, cli_rig.register, demo.register,
-            reproduce.register, compare.register, cli_sweep.register]
+            reproduce.register, compare.register, cli_sweep.register, cli_identify.register]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -94,7 +94,8 @@ def analyze(path: str | Path, platform: str | None = None) -> tuple[dict[str, An
     if custom.get('flexarm.scenario'):
         from flexarm_core.scenario import load_scenario
         try:
-            plat = load_scenario(custom['flexarm.scenario']).platform
+            plat = load_scenario(custom['flexarm.scenario'],
+                                 json.loads(custom.get('flexarm.overrides', '[]'))).platform
         except Exception:
             plat = None
     if plat is None:

@@ -1,0 +1,744 @@
+"""Identification of a user's arm from a recorded experiment (issue 16).
+
+The experiment (:class:`IdentificationReference`, ``reference: {type: identification}``) is
+a sequence of short, smooth motor moves between pseudo-random levels, each followed by a
+rest: the moves excite the actuator over a wide band (a move of duration tau has its energy
+up to about 1/tau Hz), and in every rest the beam rings freely on the held hub.
+
+The fit (:func:`identify`) uses the single-mass model the chapter 5 design rests on,
+(2.35)-(2.42) and (2.1)-(2.7) on the link side, in two linear least-squares regressions:
+
+* **link** -- (2.63) with ``delta = theta_m - theta_t = G_coup / c``: the gauge voltage
+  ``v_g = k_g delta + o`` obeys
+
+      v_g'' = k_g theta_m'' + k_g xi_a theta_m' - xi v_g' - w0^2 (v_g - o)
+
+  (``xi_a`` = xi for absolute damping, 0 for relative), so the regression of v_g'' on
+  ``[theta_m'', theta_m', v_g', v_g, 1]`` gives w0^2 (2.41), the damping xi (damping ratio
+  ``zeta = xi / (2 w0)``), the gauge's volts per radian of deflection ``k_g`` and its
+  offset, with no calibration of the gauge: the deflection is measured in radians as
+  ``delta = (v_g - o) / k_g``.  The noisiest signal (the gauge's second derivative) is the
+  regression's output, so its noise does not bias the estimates.
+* **motor** -- the motor equation on the link side, ``J theta_m'' + nu theta_m' +
+  tau_c sgn(theta_m') = Km nr V - c delta`` (2.1)-(2.4), on the samples where the motor moves
+  (|theta_m'| above 5 % of its peak: Coulomb friction is defined by the sign of a velocity).
+
+The two equations hold up to one common scale (multiply J, nu, tau_c, Km nr and c by the
+same number): one absolute value has to be given, the *anchor*: the motor's torque constant
+km (from its datasheet, the default: ``km`` of the base platform), or the payload mass
+(weighed: ``payload``), which with w0 and the link length gives c = w0^2 m l^2 (2.41).  The
+other follows: m = c / (w0^2 l^2), or Km.  The gauge's volts per N m is k_g / c.
+
+All signals of a regression pass through the same zero-phase Butterworth low-pass
+(``scipy.signal.butter`` + ``sosfiltfilt``) before the derivatives are taken (central
+differences): a linear filter applied to every term keeps a linear equation true, so the
+filter removes noise without biasing the fit.  The derivatives are five-point central
+differences (relative error (w dt)^4 / 30), and the command is the zero-order hold's
+staircase as seen at the sample times (:func:`zoh_at_samples`): both keep the discrete
+record consistent with the continuous equations to 1e-5 at 10 Hz and 500 Hz sampling.
+
+Uncertainty: the regression residuals are coloured by the filter, so the standard errors
+are Newey-West heteroscedasticity and autocorrelation consistent (HAC) ones (W. K. Newey and
+K. D. West, "A simple, positive semi-definite, heteroskedasticity and autocorrelation
+consistent covariance matrix", Econometrica 55(3), 703-708, 1987), Bartlett weights, lag
+window of 3 / (fc dt) samples; derived values carry them by first-order propagation.
+Where a value's standard error exceeds 10 % of it (or Coulomb friction is within two
+standard errors of zero) a warning says the excitation did not make it identifiable.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from flexarm_core.errors import ConfigError, InfeasibleError
+from flexarm_core.platforms import Platform
+from flexarm_core.validate import as_float, check_keys, non_negative, positive
+
+Array = NDArray[np.float64]
+
+# C4 smoothstep: sigma(0) = 0, sigma(1) = 1, derivatives 1..4 zero at both ends
+_SMOOTH = np.polynomial.Polynomial([0, 0, 0, 0, 0, 126, -420, 540, -315, 70])
+_SMOOTH_D = [_SMOOTH.deriv(k) for k in range(5)]
+
+
+@dataclass(frozen=True)
+class IdentificationReference:
+    """Smooth motor moves between pseudo-random levels, each followed by a rest.
+
+    Level ``i`` is ``start + amplitude * u_i`` with ``u_i`` drawn uniformly in [-1, 1]
+    (``numpy.random.default_rng(seed)``), at least ``amplitude / 2`` from the previous level,
+    and the last move returns to ``start``.  Move ``i`` lasts ``move_times[i % len]`` s and
+    follows the C4 smoothstep ``126 u^5 - 420 u^6 + 540 u^7 - 315 u^8 + 70 u^9`` (position to
+    snap continuous, zero at both ends); then the reference rests ``rest`` s.
+
+    Attributes
+    ----------
+    amplitude : float
+        Largest excursion from ``start`` (rad).
+    moves : int
+        Number of moves (>= 2).
+    move_times : tuple of float
+        Durations of the moves, cycled (s).
+    rest : float
+        Rest after every move (s).
+    start, t0 : float
+        Starting position (rad) and time of the first move (s).
+    seed : int
+        Seed of the levels.
+    """
+
+    amplitude: float
+    moves: int = 12
+    move_times: tuple[float, ...] = (0.15, 0.3, 0.6)
+    rest: float = 1.5
+    start: float = 0.0
+    t0: float = 0.5
+    seed: int = 0
+    levels: tuple[float, ...] = field(init=False, repr=False)
+    starts: tuple[float, ...] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        positive(self.amplitude, 'reference.amplitude')
+        if not isinstance(self.moves, int) or isinstance(self.moves, bool) or self.moves < 2:
+            raise ConfigError(f'must be an integer >= 2, got {self.moves!r}',
+                              key='reference.moves')
+        if not self.move_times:
+            raise ConfigError('must list at least one duration (s)', key='reference.move_times')
+        for i, tau in enumerate(self.move_times):
+            positive(tau, f'reference.move_times[{i}]')
+        non_negative(self.rest, 'reference.rest')
+        as_float(self.start, 'reference.start')
+        non_negative(self.t0, 'reference.t0')
+        rng = np.random.default_rng(self.seed)
+        levels = [0.0]
+        for _ in range(self.moves - 1):
+            while True:
+                u = float(rng.uniform(-1.0, 1.0))
+                if abs(u - levels[-1]) >= 0.5:
+                    break
+            levels.append(u)
+        levels.append(0.0)
+        object.__setattr__(self, 'levels',
+                           tuple(self.start + self.amplitude * u for u in levels))
+        starts, t = [], float(self.t0)
+        for i in range(self.moves):
+            starts.append(t)
+            t += self.move_times[i % len(self.move_times)] + self.rest
+        object.__setattr__(self, 'starts', tuple(starts))
+
+    @property
+    def target(self) -> float:
+        """Final position (rad): the start."""
+        return float(self.start)
+
+    def _tau(self, i: int) -> float:
+        return float(self.move_times[i % len(self.move_times)])
+
+    @property
+    def end_time(self) -> float:
+        """End of the last move (s); a rest follows."""
+        return self.starts[-1] + self._tau(self.moves - 1)
+
+    @property
+    def duration(self) -> float:
+        """End of the last rest (s): the experiment's length."""
+        return self.end_time + self.rest
+
+    @property
+    def breakpoints(self) -> list[float]:
+        """Start and end of every move (s)."""
+        return [x for i, s in enumerate(self.starts) for x in (s, s + self._tau(i))]
+
+    def derivatives(self, t: ArrayLike) -> Array:
+        """Position..snap at ``t``, shape ``t.shape + (5,)`` (rad, rad/s, ...)."""
+        tt = np.asarray(t, dtype=float)
+        out = np.zeros(tt.shape + (5,))
+        out[..., 0] = self.levels[0]
+        for i, s in enumerate(self.starts):
+            tau = self._tau(i)
+            lo, hi = self.levels[i], self.levels[i + 1]
+            after = tt >= s + tau
+            out[..., 0] = np.where(after, hi, out[..., 0])
+            inside = (tt >= s) & ~after
+            if np.any(inside):
+                u = np.clip((tt - s) / tau, 0.0, 1.0)
+                for k in range(5):
+                    val = (hi - lo) * _SMOOTH_D[k](u) / tau ** k + (lo if k == 0 else 0.0)
+                    out[..., k] = np.where(inside, val, out[..., k])
+        return out
+
+
+MARGIN_VOLTAGE = 0.8
+"""The experiment may plan at most this fraction of the command range (the motor loop's
+feedback needs the rest)."""
+MARGIN_DEFLECTION = 0.5
+"""... and at most this fraction of the platform's deflection limit."""
+
+
+def predicted_peaks(ref: IdentificationReference, platform: Platform, payload: float,
+                    dt: float = 1e-3) -> dict[str, float]:
+    """Peak deflection (rad) and voltage (V) the experiment asks of the arm.
+
+    The motor is assumed to follow the reference exactly; the undamped single-mass beam
+    (2.41) then deflects by delta'' + w0^2 delta = theta_r'' (solved exactly with the
+    acceleration held over steps of ``dt``), and the motor equation (2.1) needs
+    ``V = (J theta_r'' + nu theta_r' + c delta) / (Km nr)``.
+    """
+    act = platform.actuator
+    c = platform.link.stiffness
+    w0 = platform.omega0(payload)
+    t = np.arange(0.0, ref.duration + dt, dt)
+    d = ref.derivatives(t)
+    acc = d[:, 2]
+    # exact discretisation of the oscillator driven by a piecewise-constant acceleration
+    cw, sw = math.cos(w0 * dt), math.sin(w0 * dt)
+    phi = np.array([[cw, sw / w0], [-w0 * sw, cw]])
+    gam = np.array([(1.0 - cw) / w0 ** 2, sw / w0])
+    x = np.zeros(2)
+    delta = np.empty(len(t))
+    for k in range(len(t)):
+        delta[k] = x[0]
+        x = phi @ x + gam * acc[k]
+    volts = (act.j_link * acc + act.nu_link * d[:, 1] + c * delta) / act.torque_gain
+    return {'deflection': float(np.max(np.abs(delta))), 'voltage': float(np.max(np.abs(volts))),
+            'duration': float(ref.duration)}
+
+
+def check_feasible(ref: IdentificationReference, platform: Platform, payload: float) -> None:
+    """Refuse an experiment beyond the platform's limits, naming the bound.
+
+    Raises
+    ------
+    InfeasibleError
+        ``identification voltage`` when the planned command exceeds
+        :data:`MARGIN_VOLTAGE` v_max, ``identification deflection`` when the beam would
+        deflect more than :data:`MARGIN_DEFLECTION` of ``limits.deflection``.
+    """
+    peaks = predicted_peaks(ref, platform, payload)
+    v_lim = MARGIN_VOLTAGE * platform.actuator.v_max
+    if peaks['voltage'] > v_lim:
+        raise InfeasibleError(
+            'identification voltage', f"the moves need {peaks['voltage']:.3g} V > "
+            f'{MARGIN_VOLTAGE:g} v_max = {v_lim:.3g} V: lower reference.amplitude or lengthen '
+            'reference.move_times')
+    d_lim = MARGIN_DEFLECTION * platform.limits.deflection
+    if peaks['deflection'] > d_lim:
+        raise InfeasibleError(
+            'identification deflection', f"the beam would deflect {peaks['deflection']:.3g} rad"
+            f' > {MARGIN_DEFLECTION:g} limits.deflection = {d_lim:.3g} rad: lower '
+            'reference.amplitude')
+
+
+REFERENCE_KEYS = {'type', 'amplitude', 'moves', 'move_times', 'rest', 'start', 't0', 'seed'}
+
+
+def identification_reference(cfg: dict[str, Any], scenario: Any, source: str | None
+                             ) -> IdentificationReference:
+    """Build ``reference: {type: identification, ...}`` and check it against the platform."""
+    check_keys(cfg, REFERENCE_KEYS, {'amplitude'}, 'reference', source)
+    times = cfg.get('move_times', (0.15, 0.3, 0.6))
+    if not isinstance(times, (list, tuple)):
+        times = [times]
+    seed = cfg.get('seed', 0)
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise ConfigError(f'must be a non-negative integer, got {seed!r}', source,
+                          'reference.seed')
+    try:
+        ref = IdentificationReference(
+            amplitude=cfg['amplitude'], moves=cfg.get('moves', 12),
+            move_times=tuple(as_float(x, f'reference.move_times[{i}]')
+                             for i, x in enumerate(times)),
+            rest=cfg.get('rest', 1.5), start=cfg.get('start', 0.0), t0=cfg.get('t0', 0.5),
+            seed=seed)
+    except ConfigError as exc:
+        raise ConfigError(str(exc), source) from None
+    check_feasible(ref, scenario.platform, scenario.payload)
+    return ref
+
+
+# --- the fit ------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ExperimentData:
+    """One recorded experiment, sampled every ``dt``.
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        Sample times (s), uniform.
+    theta_m : ndarray, shape (N,)
+        Encoder angle, link side (rad).
+    gauge : ndarray, shape (N,)
+        Strain-gauge amplifier output (V), raw (not tared).
+    command : ndarray, shape (N,)
+        Motor command applied from sample k to sample k + 1 (V).
+    """
+
+    t: Array
+    theta_m: Array
+    gauge: Array
+    command: Array
+
+    def __post_init__(self) -> None:
+        n = None
+        for key in ('t', 'theta_m', 'gauge', 'command'):
+            v = np.asarray(getattr(self, key), dtype=float)
+            if v.ndim != 1:
+                raise ConfigError(f'must be one-dimensional, got shape {v.shape}', key=key)
+            if not np.all(np.isfinite(v)):
+                raise ConfigError(f'{int(np.sum(~np.isfinite(v)))} non-finite samples',
+                                  key=key)
+            n = len(v) if n is None else n
+            if len(v) != n:
+                raise ConfigError(f'has {len(v)} samples, t has {n}', key=key)
+            object.__setattr__(self, key, v)
+        if n is None or n < 200:
+            raise ConfigError(f'need at least 200 samples, got {n}', key='t')
+        steps = np.diff(self.t)
+        dt = float(np.median(steps))
+        if dt <= 0 or np.max(np.abs(steps - dt)) > 1e-3 * dt:
+            raise ConfigError(f'samples must be uniform in time: steps from {steps.min():.6g} '
+                              f'to {steps.max():.6g} s', key='t')
+
+    @property
+    def dt(self) -> float:
+        """Sample time (s)."""
+        return float(np.median(np.diff(self.t)))
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A value with its standard error; ``given`` when it was an input, not a fit."""
+
+    value: float
+    std: float
+    given: bool = False
+
+    def as_dict(self) -> dict[str, Any]:
+        """``{value, std}`` (and ``given: true`` for an anchor)."""
+        out: dict[str, Any] = {'value': self.value, 'std': self.std}
+        if self.given:
+            out['given'] = True
+        return out
+
+
+@dataclass
+class IdentificationResult:
+    """What :func:`identify` found.
+
+    Attributes
+    ----------
+    values : dict of str to Estimate
+        ``natural_frequency`` (rad/s), ``damping_ratio``, ``damping`` (xi, 1/s),
+        ``stiffness`` (c, N m/rad), ``payload`` (kg), ``jm`` (kg m^2) and ``nu`` (N m s),
+        ``coulomb`` (N m) on the motor side, ``km`` (N m/V), ``gauge_gain`` (V per N m),
+        ``gauge_per_rad`` (k_g, V/rad), ``gauge_offset`` (V).
+    fit : dict
+        Per regression: ``fit_percent`` 100 (1 - |y - y_hat| / |y - mean y|), ``samples``,
+        ``cutoff`` (Hz).
+    warnings : list of str
+        Values the excitation did not make identifiable, and other doubts.
+    anchor : str
+        ``km`` or ``payload``.
+    """
+
+    values: dict[str, Estimate]
+    fit: dict[str, dict[str, float]]
+    warnings: list[str]
+    anchor: str
+    base: Platform
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready mapping."""
+        out: dict[str, Any] = {k: v.as_dict() for k, v in self.values.items()}
+        fit = {name: {k: (v if not isinstance(v, float) or math.isfinite(v) else None)
+                      for k, v in d.items()} for name, d in self.fit.items()}
+        out.update({'fit': fit, 'warnings': list(self.warnings), 'anchor': self.anchor,
+                    'base_platform': self.base.name})
+        return out
+
+
+def _lowpass(x: Array, fc: float, dt: float) -> Array:
+    from scipy.signal import butter, sosfiltfilt
+    sos = butter(4, fc, fs=1.0 / dt, output='sos')
+    return sosfiltfilt(sos, x)
+
+
+_D5 = np.array([-1.0, 8.0, 0.0, -8.0, 1.0]) / 12.0
+"""Five-point central difference, relative error (w dt)^4 / 30 at w."""
+_ZOH = np.array([-1.0, 25.0, 25.0, -1.0]) / 48.0
+"""Weights of V[k-2], V[k-1], V[k], V[k+1]: the zero-order-hold command seen at t_k, i.e. a
+half-sample delay with the hold's amplitude sinc(w dt / 2), to (w dt)^4."""
+
+
+def _d(x: Array, dt: float) -> Array:
+    out = np.gradient(x, dt)
+    out[2:-2] = np.convolve(x, _D5, mode='valid') / dt
+    return out
+
+
+def zoh_at_samples(command: Array) -> Array:
+    """The held command V(t) of a zero-order hold, as seen at the sample times t_k.
+
+    ``command[k]`` acts from t_k to t_(k+1); a continuous equation evaluated at t_k sees the
+    hold's staircase, whose spectrum is the sequence's times ``sinc(w dt/2) e^(-i w dt/2)``.
+    The four-tap filter :data:`_ZOH` has that response to fourth order in w dt (the plain
+    mean of V[k-1] and V[k] has cos(w dt/2) instead, 0.13 % low at 10 Hz and 500 Hz).
+    """
+    v = np.asarray(command, dtype=float)
+    padded = np.concatenate([[v[0], v[0]], v, [v[-1]]])
+    return np.convolve(padded, _ZOH[::-1], mode='valid')
+
+
+def hac_regression(x: Array, y: Array, lags: int) -> tuple[Array, Array, float]:
+    """Least squares ``y ~ x`` with Newey-West (1987) HAC covariance.
+
+    Parameters
+    ----------
+    x : ndarray, shape (N, p)
+        Regressors.
+    y : ndarray, shape (N,)
+        Output.
+    lags : int
+        Bartlett window length L (samples).
+
+    Returns
+    -------
+    beta : ndarray, shape (p,)
+    cov : ndarray, shape (p, p)
+        (X'X)^-1 S (X'X)^-1 with S = G_0 + sum_l (1 - l/(L+1)) (G_l + G_l'),
+        G_l = sum_t u_t u_(t-l)', u_t = x_t e_t.
+    fit_percent : float
+        100 (1 - |e| / |y - mean y|).
+    """
+    scale = np.sqrt(np.mean(x * x, axis=0))
+    scale[scale == 0] = 1.0
+    xs = x / scale
+    beta_s, *_ = np.linalg.lstsq(xs, y, rcond=None)
+    e = y - xs @ beta_s
+    u = xs * e[:, None]
+    s = u.T @ u
+    for lag in range(1, max(0, lags) + 1):
+        g = u[lag:].T @ u[:-lag]
+        s += (1.0 - lag / (lags + 1.0)) * (g + g.T)
+    xtx_inv = np.linalg.pinv(xs.T @ xs)
+    cov_s = xtx_inv @ s @ xtx_inv
+    beta = beta_s / scale
+    cov = cov_s / np.outer(scale, scale)
+    den = float(np.linalg.norm(y - np.mean(y)))
+    fit = 100.0 * (1.0 - float(np.linalg.norm(e)) / den) if den > 0 else float('nan')
+    return beta, cov, fit
+
+
+def _noise_gain(fc: float, dt: float, order: int) -> float:
+    """Variance gain sum(h^2) of low-pass then ``order`` derivatives, for white noise."""
+    n = int(round(40.0 / (fc * dt))) | 1
+    imp = np.zeros(2 * n + 1)
+    imp[n] = 1.0
+    h = _lowpass(imp, fc, dt)
+    for _ in range(order):
+        h = _d(h, dt)
+    return float(np.sum(h[5:-5] ** 2))
+
+
+MOTOR_CUTOFFS = (20.0, 14.0, 10.0, 7.0, 5.0, 3.5, 2.5)
+"""Candidate low-pass frequencies (Hz) of the motor regression, highest first."""
+EIV_BOUND = 1e-3
+"""Largest ratio of the encoder's quantisation noise to the acceleration column's variance:
+the errors-in-variables bias of J (an attenuation by that ratio) stays below 0.1 %."""
+
+
+def motor_cutoff_for(theta_m: Array, dt: float, resolution: float) -> tuple[float, float]:
+    """The highest of :data:`MOTOR_CUTOFFS` (below 0.4 Nyquist) meeting :data:`EIV_BOUND`.
+
+    The encoder's quantisation error, uniform over one count (variance res^2 / 12, white),
+    reaches the acceleration column through the low-pass and two differentiators, whose
+    variance gain sum(h^2) is computed from their impulse response; the signal's variance is
+    that of the filtered acceleration itself.  Returns (cutoff, noise ratio).
+    """
+    best = (MOTOR_CUTOFFS[-1], float('inf'))
+    for fc in MOTOR_CUTOFFS:
+        if fc >= 0.2 / dt:
+            continue
+        acc = _d(_d(_lowpass(theta_m, fc, dt), dt), dt)
+        sig = float(np.var(acc))
+        ratio = resolution ** 2 / 12.0 * _noise_gain(fc, dt, 2) / sig if sig > 0 else 0.0
+        if ratio <= EIV_BOUND:
+            return fc, ratio
+        best = (fc, ratio)
+    return best
+
+
+MIN_INDEPENDENT = 50
+"""Fewest independent samples (samples x 2 cutoff x dt, the low-pass's bandwidth) for a
+regression's values to be trusted: ten per coefficient."""
+FIT_WARN = 80.0
+"""A regression explaining less than this percentage of its output flags its values."""
+REL_STD_WARN = 0.10
+"""A value whose standard error exceeds this fraction of it is reported as not identified."""
+
+
+def identify(data: ExperimentData, base: Platform, payload: float | None = None,
+             damping_mode: str = 'absolute', cutoff: float | None = None,
+             motor_cutoff: float | None = None, max_delay: int = 0) -> IdentificationResult:
+    """Identify the single-mass arm of ``data`` (see the module docstring for the method).
+
+    Parameters
+    ----------
+    data : ExperimentData
+        The recorded experiment.
+    base : Platform
+        Gives what is not identified: gear ratio nr, link length l, and the anchor km
+        unless ``payload`` is given.
+    payload : float, optional
+        Weighed payload (kg): the anchor instead of km, which is then identified.
+    damping_mode : str
+        ``absolute`` or ``relative`` damping in (2.63) (the regression's theta_m' column).
+    cutoff : float, optional
+        Low-pass of the link regression (Hz); default 3 times the gauge's spectral peak,
+        at least 2 Hz.
+    motor_cutoff : float, optional
+        Low-pass of the motor regression (Hz); default from :func:`motor_cutoff_for` with
+        the base's encoder resolution.
+    max_delay : int
+        Largest command delay (samples) to look for: a rig driven in realtime applies a
+        command some samples after the one it was computed for; the delay that explains the
+        motor equation best (highest fit) is used and reported (``fit.motor.delay``).
+
+    Returns
+    -------
+    IdentificationResult
+    """
+    if damping_mode not in ('absolute', 'relative'):
+        raise ConfigError(f"must be 'absolute' or 'relative', got {damping_mode!r}",
+                          key='damping_mode')
+    dt = data.dt
+    fs = 1.0 / dt
+    nyq = 0.5 * fs
+    ell = base.link.length
+    nr = base.actuator.nr
+    warnings: list[str] = []
+    from scipy.signal import welch
+    g0 = data.gauge - np.mean(data.gauge)
+    f, pxx = welch(g0, fs=fs, nperseg=min(len(g0), int(round(8.0 * fs))))
+    band = f > 0.2
+    f_peak = float(f[band][np.argmax(pxx[band])]) if np.any(band) else 1.0
+    fc = positive(cutoff, 'cutoff') if cutoff is not None else max(2.0, 3.0 * f_peak)
+    eiv = float('nan')
+    if motor_cutoff is None:
+        motor_cutoff, eiv = motor_cutoff_for(data.theta_m, dt, base.sensors.encoder_resolution)
+        if eiv > EIV_BOUND:
+            warnings.append(f'the encoder quantisation is {eiv:.2g} of the acceleration '
+                            f'variance even at {motor_cutoff:g} Hz: jm, nu and coulomb may be '
+                            'biased by about that fraction and more (move faster or farther)')
+    positive(motor_cutoff, 'motor_cutoff')
+    if fc >= 0.8 * nyq or motor_cutoff >= 0.8 * nyq:
+        raise ConfigError(f'must be below 0.8 of the Nyquist frequency {nyq:g} Hz, got '
+                          f'{max(fc, motor_cutoff):g} Hz', key='cutoff')
+    trim = int(round(3.0 / (min(fc, motor_cutoff) * dt)))
+    keep = slice(trim, len(data.t) - trim)
+    if len(data.t) - 2 * trim < 100:
+        raise ConfigError(f'too short: {len(data.t)} samples, the filters need '
+                          f'{2 * trim + 100}', key='t')
+
+    # link regression: v_g'' = k theta_m'' + k xi_a theta_m' - xi v_g' - w0^2 v_g + w0^2 o
+    th = _lowpass(data.theta_m, fc, dt)
+    vg = _lowpass(data.gauge, fc, dt)
+    th1, vg1 = _d(th, dt), _d(vg, dt)
+    th2, vg2 = _d(th1, dt), _d(vg1, dt)
+    cols = [th2, vg1, vg, np.ones_like(vg)]
+    if damping_mode == 'absolute':
+        cols.insert(1, th1)
+    xl = np.column_stack(cols)[keep]
+    lags = int(round(3.0 / (fc * dt)))
+    bl, cl, fit_link = hac_regression(xl, vg2[keep], lags)
+    sig = float(np.var(th2[keep]))
+    eiv_link = (base.sensors.encoder_resolution ** 2 / 12.0 * _noise_gain(fc, dt, 2) / sig
+                if sig > 0 else float('inf'))
+    if eiv_link > EIV_BOUND:
+        warnings.append(f'the encoder quantisation is {eiv_link:.2g} of the acceleration '
+                        f'variance at {fc:.3g} Hz: natural_frequency, damping_ratio, '
+                        'gauge_per_rad, stiffness and payload may be biased (move farther)')
+    i_vg1, i_vg, i_one = (2, 3, 4) if damping_mode == 'absolute' else (1, 2, 3)
+    k_g, s_k = float(bl[0]), float(math.sqrt(cl[0, 0]))
+    w2, s_w2 = -float(bl[i_vg]), float(math.sqrt(cl[i_vg, i_vg]))
+    xi, s_xi = -float(bl[i_vg1]), float(math.sqrt(cl[i_vg1, i_vg1]))
+    if not w2 > 0 or k_g == 0:
+        raise InfeasibleError('identification link fit',
+                              f'no beam vibration in the record (w0^2 = {w2:.3g}, '
+                              f'volts per rad = {k_g:.3g}): the experiment must include rests '
+                              'in which the beam rings')
+    w0 = math.sqrt(w2)
+    s_w0 = s_w2 / (2.0 * w0)
+    offset = float(bl[i_one]) / w2
+    s_off = abs(offset) * math.hypot(math.sqrt(cl[i_one, i_one]) / max(abs(bl[i_one]), 1e-300),
+                                     s_w2 / w2)
+    zeta = xi / (2.0 * w0)
+    s_zeta = abs(zeta) * math.hypot(s_xi / xi if xi else 0.0, s_w0 / w0) if xi else s_xi / (
+        2.0 * w0)
+
+    # motor regression: Km nr V = J theta_m'' + nu theta_m' + tau_c sgn(theta_m') + c delta
+    if not isinstance(max_delay, int) or max_delay < 0:
+        raise ConfigError(f'must be an integer >= 0, got {max_delay!r}', key='max_delay')
+    thm = _lowpass(data.theta_m, motor_cutoff, dt)
+    gv = _lowpass(data.gauge, motor_cutoff, dt) - offset       # volts, G_coup = b gv
+    thm1 = _d(thm, dt)
+    thm2 = _d(thm1, dt)
+    moving = np.zeros(len(thm1), dtype=bool)
+    moving[keep] = True
+    moving &= np.abs(thm1) > 0.05 * np.max(np.abs(thm1[keep]))
+    n_moving = int(np.sum(moving))
+    if n_moving < 50:
+        raise InfeasibleError('identification motor fit',
+                              f'the motor moved in {n_moving} samples: the experiment must '
+                              'include motor moves')
+    sgn = np.sign(thm1)
+    lags_m = int(round(3.0 / (motor_cutoff * dt)))
+    values: dict[str, Estimate] = {}
+    length2 = ell * ell
+    rel_k = s_k / abs(k_g)
+
+    def shifted(delay: int) -> Array:
+        cmd = np.concatenate([np.full(delay, data.command[0]), data.command])[:len(data.command)]
+        return _lowpass(zoh_at_samples(cmd), motor_cutoff, dt)
+
+    def best_delay(fit_one: Any) -> tuple[int, Any]:
+        best: tuple[int, Any] | None = None
+        for delay in range(max_delay + 1):
+            out = fit_one(shifted(delay))
+            if best is None or out[2] > best[1][2]:
+                best = (delay, out)
+        assert best is not None
+        return best
+    if payload is None:
+        # Km nr V = J theta_m'' + nu theta_m' + tau_c sgn + b gv, b = c / k_g (N m per V)
+        anchor = 'km'
+        kk = base.actuator.km * nr
+        xm = np.column_stack([thm2, thm1, sgn, gv])[moving]
+        delay, (bm, cm, fit_motor) = best_delay(
+            lambda vm: hac_regression(xm, kk * vm[moving], lags_m))
+        j_l, nu_l, tc_l, b = (float(v) for v in bm)
+        s_j, s_nu, s_tc, s_b = (float(v) for v in np.sqrt(np.diag(cm)))
+        c = b * k_g
+        s_c = abs(c) * math.hypot(s_b / b, rel_k)
+        values['km'] = Estimate(base.actuator.km, 0.0, given=True)
+        m = c / (w2 * length2)
+        s_m = abs(m) * math.hypot(s_c / c, s_w2 / w2)
+        values['payload'] = Estimate(m, s_m)
+    else:
+        # c = w0^2 m l^2 (2.41); b gv = Km nr V - J theta_m'' - nu theta_m' - tau_c sgn
+        anchor = 'payload'
+        m = positive(payload, 'payload')
+        c = w2 * m * length2
+        s_c = s_w2 * m * length2
+        b = c / k_g
+        s_b = abs(b) * math.hypot(s_c / c, rel_k)
+        delay, (bm, cm, fit_motor) = best_delay(lambda vm: hac_regression(
+            np.column_stack([vm, -thm2, -thm1, -sgn])[moving], b * gv[moving], lags_m))
+        kk, j_l, nu_l, tc_l = (float(v) for v in bm)
+        rel_b = s_b / abs(b)
+        # every coefficient scales with b: its relative error adds in quadrature
+        s_kk, s_j, s_nu, s_tc = (math.hypot(float(sd), abs(v) * rel_b)
+                                 for sd, v in zip(np.sqrt(np.diag(cm)), (kk, j_l, nu_l, tc_l)))
+        values['km'] = Estimate(kk / nr, s_kk / nr)
+        values['payload'] = Estimate(m, 0.0, given=True)
+    values['natural_frequency'] = Estimate(w0, s_w0)
+    values['damping_ratio'] = Estimate(zeta, s_zeta)
+    values['damping'] = Estimate(xi, s_xi)
+    values['stiffness'] = Estimate(c, s_c)
+    values['jm'] = Estimate(j_l / nr ** 2, s_j / nr ** 2)
+    values['nu'] = Estimate(nu_l / nr ** 2, s_nu / nr ** 2)
+    values['coulomb'] = Estimate(tc_l / nr, s_tc / nr)
+    values['gauge_gain'] = Estimate(1.0 / b, s_b / b ** 2)
+    values['gauge_per_rad'] = Estimate(k_g, s_k)
+    values['gauge_offset'] = Estimate(offset, s_off)
+    for key, est in values.items():
+        if est.given or key in ('coulomb', 'damping', 'damping_ratio', 'gauge_offset'):
+            continue
+        if not est.std <= REL_STD_WARN * abs(est.value):
+            warnings.append(f'{key} not identifiable from this excitation: {est.value:.4g} '
+                            f'+- {est.std:.2g} (standard error above '
+                            f'{REL_STD_WARN:.0%} of the value)')
+    for key in ('damping_ratio', 'coulomb'):
+        est = values[key]
+        if not abs(est.value) > 2.0 * est.std:
+            warnings.append(f'{key} not distinguishable from 0: {est.value:.3g} +- '
+                            f'{est.std:.2g}')
+    if values['jm'].value <= 0 or values['nu'].value < 0 or c <= 0 or m <= 0:
+        warnings.append('a physical parameter came out non-positive (jm, nu, stiffness or '
+                        'payload): the fit does not describe this record')
+    fit = {'link': {'fit_percent': fit_link, 'samples': int(xl.shape[0]), 'cutoff': fc,
+                    'quantisation_ratio': eiv_link},
+           'motor': {'fit_percent': fit_motor, 'samples': n_moving, 'cutoff': motor_cutoff,
+                     'quantisation_ratio': eiv, 'delay': delay}}
+    for name, d in fit.items():
+        d['independent_samples'] = d['samples'] * 2.0 * d['cutoff'] * dt
+    names = {'link': 'natural_frequency, damping_ratio, gauge_per_rad, stiffness, payload',
+             'motor': 'jm, nu, coulomb, km, stiffness, payload, gauge_gain'}
+    for name, d in fit.items():
+        if not d['fit_percent'] > FIT_WARN:
+            warnings.append(f'{name} equation explains the record poorly (fit '
+                            f"{d['fit_percent']:.1f} % < {FIT_WARN:g} %): {names[name]} are not "
+                            'reliable')
+        if not d['independent_samples'] >= MIN_INDEPENDENT:
+            warnings.append(f"{name} equation fitted on {d['independent_samples']:.0f} "
+                            f'independent samples (< {MIN_INDEPENDENT}: the record is short for '
+                            f"its {d['cutoff']:.3g} Hz low-pass): {names[name]} are not reliable")
+    return IdentificationResult(values, fit, warnings, anchor, base)
+
+
+def identified_platform(result: IdentificationResult, name: str, source: str = ''
+                        ) -> dict[str, Any]:
+    """The platform mapping (format of ``config/platforms``) of an identification.
+
+    The link keeps the base's length, second moment Iz and diameter; its Young's modulus
+    becomes ``E = c l / (3 Iz)`` (2.38).  The amplifier gain is set so that the gauge
+    constant the file implies, ``G_amp V_exc GF d / (4 E Iz)``, equals the identified volts
+    per N m.  The payload range is the base's, widened to hold the identified payload.
+    ``identification`` keeps every value with its standard error and the warnings.
+    """
+    base = result.base
+    v = {k: e.value for k, e in result.values.items()}
+    link, sens, act = base.link, base.sensors, base.actuator
+    ei = v['stiffness'] * link.length / 3.0
+    e_mod = ei / link.iz
+    amp = (v['gauge_gain'] * 4.0 * ei
+           / (sens.bridge_excitation * sens.gauge_factor * link.diameter))
+    m = v['payload']
+    out: dict[str, Any] = {
+        'name': name,
+        'description': f'identified by flexarm identify on base platform {base.name}',
+        'source': source or 'flexarm identify',
+        'actuator': {'jm': v['jm'], 'nu': max(v['nu'], 0.0), 'km': v['km'], 'nr': act.nr,
+                     'v_max': act.v_max, 'coulomb': max(v['coulomb'], 0.0)},
+        'link': {'youngs_modulus': e_mod, 'iz': link.iz, 'length': link.length,
+                 'mass': link.mass, 'diameter': link.diameter},
+        'payload': {'nominal': m, 'min': min(base.payload.min, m),
+                    'max': max(base.payload.max, m), 'inertia': base.payload.inertia},
+        'sensors': {'encoder_resolution': sens.encoder_resolution,
+                    'gauge_factor': sens.gauge_factor,
+                    'bridge_excitation': sens.bridge_excitation, 'amplifier_gain': amp,
+                    'strain_noise_std': sens.strain_noise_std},
+        'limits': {'motor_angle': base.limits.motor_angle,
+                   'deflection': base.limits.deflection,
+                   'saturation_time': base.limits.saturation_time},
+        'identification': {**{k: e.as_dict() for k, e in result.values.items()},
+                           'anchor': result.anchor, 'fit': result.as_dict()['fit'],
+                           'warnings': list(result.warnings)},
+    }
+    if link.yield_strength:
+        out['link']['yield_strength'] = link.yield_strength
+    return out
+
+
+def _register() -> None:
+    from flexarm_core.scenario import REFERENCE_BUILDERS
+    REFERENCE_BUILDERS['identification'] = identification_reference
+
+
+_register()

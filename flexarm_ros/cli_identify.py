@@ -1,0 +1,140 @@
+"""``flexarm identify BAG``: the platform file of the arm a bag recorded.
+
+Reads ``joint_states`` (joint ``motor``), ``strain_gauge/raw`` and ``motor_command/applied``
+of a rosbag2 bag (recorded from the rig through the bridge, from the simulated graph, or
+written by ``flexarm simulate --bag``), fits the single-mass arm
+(:func:`flexarm_core.identification.identify`) and prints every value with its standard
+error, the fit quality and the warnings; ``--out`` writes a platform YAML that every
+command and node accepts.  Exit 2 on a bag that cannot be read or lacks a topic (named),
+or a record the fit cannot use.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+import sys
+from typing import Any
+
+import numpy as np
+import yaml
+
+from flexarm_core.errors import ConfigError
+from flexarm_core.identification import ExperimentData
+
+TOPICS = ('joint_states', 'strain_gauge/raw', 'motor_command/applied')
+"""The topics identification reads (relative to the bag's namespace)."""
+
+
+def experiment_from_bag(path: str | Path) -> tuple[ExperimentData, dict[str, str]]:
+    """The experiment of a bag, and the bag's custom metadata.
+
+    Encoder and gauge samples are joined on their header stamps; the applied commands
+    (std_msgs/Float64, no stamp) are matched by order when there is one per sample (a
+    lockstep or offline run), else by bag time: sample k gets the last command the bag
+    received before sample k + 1.
+    """
+    from flexarm_ros.cli_bag import read_bag
+    data, custom = read_bag(path)
+    for topic in TOPICS:
+        if topic not in data:
+            raise ConfigError(f'topic {topic} missing (identification reads '
+                              f'{", ".join(TOPICS)})', str(path), topic)
+    js, raw, cmd = (data[t] for t in TOPICS)
+    if 'motor' not in js:
+        raise ConfigError('no joint named motor', str(path), 'joint_states')
+    t_js = np.round(js['t'] * 1e9).astype(np.int64)
+    t_raw = np.round(raw['t'] * 1e9).astype(np.int64)
+    common, i_js, i_raw = np.intersect1d(t_js, t_raw, return_indices=True)
+    if len(common) < 200:
+        raise ConfigError(f'only {len(common)} samples carry both an encoder angle and a '
+                          'gauge voltage', str(path), 'strain_gauge/raw')
+    n_cmd = len(cmd['data'])
+    if n_cmd == len(t_js):
+        v = cmd['data'][i_js]
+    else:
+        bag_js = js['bag_t'][i_js]
+        nxt = np.concatenate([bag_js[1:], [np.inf]])
+        idx = np.searchsorted(cmd['bag_t'], nxt, side='left') - 1
+        v = np.where(idx >= 0, cmd['data'][np.clip(idx, 0, n_cmd - 1)], 0.0)
+    exp = ExperimentData(t=common * 1e-9, theta_m=js['motor'][i_js],
+                         gauge=raw['torque'][i_raw], command=np.asarray(v, dtype=float))
+    return exp, custom
+
+
+def _base_platform(args: argparse.Namespace, custom: dict[str, str]) -> Any:
+    from flexarm_core.platforms import load_platform
+    if args.platform:
+        return load_platform(args.platform)
+    if custom.get('flexarm.scenario'):
+        from flexarm_core.scenario import load_scenario
+        overrides = json.loads(custom.get('flexarm.overrides', '[]'))
+        return load_scenario(custom['flexarm.scenario'], overrides).platform
+    raise ConfigError('the bag names no scenario: give the base platform (nr, link length, '
+                      'sensors, and km unless --payload)', key='--platform')
+
+
+def _identify(args: argparse.Namespace) -> int:
+    from flexarm_core.identification import identified_platform, identify
+    from flexarm_ros.cli_bag import BagError
+    try:
+        exp, custom = experiment_from_bag(args.bag)
+    except BagError as exc:
+        raise ConfigError(str(exc)) from None
+    base = _base_platform(args, custom)
+    res = identify(exp, base, payload=args.payload, damping_mode=args.damping_mode,
+                   max_delay=args.max_delay)
+    report = res.as_dict()
+    if args.out:
+        out = Path(args.out)
+        name = args.name or out.stem
+        doc = identified_platform(res, name, f'flexarm identify {Path(args.bag).name}')
+        text = (f'# {name}: identified from {args.bag} by flexarm identify (anchor: '
+                f'{res.anchor});\n# the identification section keeps each value with its '
+                'standard error\n') + yaml.safe_dump(doc, sort_keys=False)
+        from flexarm_core.platforms import platform_from_dict
+        platform_from_dict(yaml.safe_load(text), str(out))      # what we write must load
+        out.write_text(text)
+        report['out'] = str(out)
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        units = {'natural_frequency': 'rad/s', 'damping_ratio': '', 'damping': '1/s',
+                 'stiffness': 'N m/rad', 'payload': 'kg', 'jm': 'kg m^2', 'nu': 'N m s',
+                 'coulomb': 'N m', 'km': 'N m/V', 'gauge_gain': 'V/(N m)',
+                 'gauge_per_rad': 'V/rad', 'gauge_offset': 'V'}
+        print(f'{args.bag}: base platform {base.name}, anchor {res.anchor}')
+        for k, u in units.items():
+            e = res.values[k]
+            tag = '  (given)' if e.given else ''
+            print(f'  {k:18s} {e.value:12.6g} +- {e.std:9.3g} {u}{tag}')
+        for name, f in res.fit.items():
+            print(f"  {name} fit {f['fit_percent']:.2f} % over {f['samples']} samples, "
+                  f"low-pass {f['cutoff']:.3g} Hz")
+        for w in res.warnings:
+            print(f'  warning: {w}')
+        if args.out:
+            print(f'  platform file: {args.out}')
+    for w in res.warnings:
+        print(f'flexarm identify: warning: {w}', file=sys.stderr)
+    return 0
+
+
+def register(sub: Any) -> None:
+    """Add ``identify`` to the ``flexarm`` parser."""
+    p = sub.add_parser('identify', help='identify the arm of a recorded experiment')
+    p.add_argument('bag', help='rosbag2 bag directory')
+    p.add_argument('--platform', help='base platform (name or YAML): nr, link length, '
+                   'sensors, km (default: the platform of the scenario the bag names)')
+    p.add_argument('--payload', type=float, metavar='KG',
+                   help='weighed payload (kg): the anchor instead of the base km, which is '
+                   'then identified')
+    p.add_argument('--damping-mode', choices=('absolute', 'relative'), default='absolute',
+                   help='damping term of (2.63)')
+    p.add_argument('--max-delay', type=int, default=10, metavar='SAMPLES',
+                   help='largest command delay to look for (default 10)')
+    p.add_argument('--out', metavar='FILE.yaml', help='write the identified platform file')
+    p.add_argument('--name', help='platform name in --out (default: the file stem)')
+    p.add_argument('--json', action='store_true', help='print one JSON object')
+    p.set_defaults(func=_identify)

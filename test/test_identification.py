@@ -1,0 +1,291 @@
+"""Identification of an arm from a recorded experiment (issue 16).
+
+Every expected value is the simulated plant's own constant (its platform file, the
+scenario's damping, the gauge constant the plant's sensor applies); a value passes when it
+lies within four of its reported standard errors (a Gaussian estimate leaves that band with
+probability 6e-5; the simulations are seeded, so the outcome is deterministic).
+"""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from flexarm_core.errors import ConfigError, InfeasibleError
+from flexarm_core.identification import (ExperimentData, hac_regression,
+                                         IdentificationReference, identify, predicted_peaks)
+from flexarm_core.platforms import load_platform
+from flexarm_core.scenario import load_scenario
+from flexarm_ros.cli import main as flexarm
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIO = str(ROOT / 'config' / 'scenarios' / 'identify_carbon.yaml')
+XI = 0.0458         # 1/s: the scenario's beam damping (Table 2.6's xi)
+SETTINGS = {        # the experiment per platform: the scenario, or overrides a slower or
+    'carbon_fibre': [],                             # heavier arm needs
+    'glass_fibre': ['platform=glass_fibre', 'reference.amplitude=0.06', 'reference.rest=4',
+                    'duration=54'],
+    'duraluminium': ['platform=duraluminium', 'reference.amplitude=0.05',
+                     'reference.move_times=[0.4, 0.8, 1.2]', 'duration=32'],
+    'duraluminium_ch4': ['platform=duraluminium_ch4', 'reference.amplitude=0.05',
+                         'reference.move_times=[0.4, 0.8, 1.2]', 'duration=32'],
+}
+
+
+def _truth(sc):
+    p = sc.platform
+    a = p.actuator
+    w0 = math.sqrt(p.link.stiffness / (sc.payload * p.link.length ** 2))     # (2.41)
+    return {'natural_frequency': w0, 'damping_ratio': XI / (2.0 * w0), 'damping': XI,
+            'stiffness': 3.0 * p.link.youngs_modulus * p.link.iz / p.link.length,  # (2.38)
+            'payload': sc.payload, 'jm': a.jm, 'nu': a.nu, 'km': a.km, 'coulomb': a.coulomb,
+            'gauge_gain': sc.sensors().gauge.gain}
+
+
+def _bag(tmp_path, overrides, name='bag'):
+    out = tmp_path / name
+    args = ['simulate', SCENARIO, '--bag', str(out)]
+    for o in overrides:
+        args += ['--set', o]
+    assert flexarm(args) == 0
+    return out
+
+
+def _identify(capsys, bag, *extra):
+    capsys.readouterr()
+    assert flexarm(['identify', str(bag), '--json', *extra]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def _assert_within(found, truth, sigmas=4.0):
+    for key, true in truth.items():
+        est = found[key]
+        if est.get('given'):
+            assert est['value'] == pytest.approx(true, rel=1e-12), key
+            continue
+        assert abs(est['value'] - true) <= sigmas * est['std'], (
+            f"{key}: {est['value']:.6g} +- {est['std']:.3g}, true {true:.6g}")
+
+
+@pytest.mark.parametrize('platform', sorted(SETTINGS))
+def test_every_platform_is_identified_from_a_simulated_bag_within_four_standard_errors(
+        platform, tmp_path, capsys):
+    overrides = ['noise.strain_variance=1e-5'] + SETTINGS[platform]   # the thesis' gauge noise
+    sc = load_scenario(SCENARIO, overrides)
+    assert sc.platform.name == platform
+    bag = _bag(tmp_path, overrides)
+    truth = _truth(sc)
+    by_km = _identify(capsys, bag, '--out', str(tmp_path / 'mine.yaml'))
+    assert by_km['anchor'] == 'km' and by_km['km']['given']
+    _assert_within(by_km, truth)
+    # weighed payload as the anchor instead: km is then identified
+    by_mass = _identify(capsys, bag, '--payload', str(sc.payload))
+    assert by_mass['anchor'] == 'payload' and not by_mass['km'].get('given')
+    _assert_within(by_mass, truth)
+    # a real fit, not a loose one: the frequency to 0.5 %, the payload and jm to 3 %
+    assert by_km['natural_frequency']['std'] < 5e-3 * truth['natural_frequency']
+    assert by_km['payload']['std'] < 0.03 * truth['payload']
+    assert by_km['jm']['std'] < 0.03 * truth['jm']
+    assert all(f['fit_percent'] > 90.0 for f in by_km['fit'].values())
+    # the written platform loads everywhere a platform file is accepted and carries the values
+    mine = load_platform(tmp_path / 'mine.yaml')
+    assert mine.payload.nominal == pytest.approx(by_km['payload']['value'], rel=1e-12)
+    assert mine.link.stiffness == pytest.approx(by_km['stiffness']['value'], rel=1e-9)
+    assert mine.actuator.jm == pytest.approx(by_km['jm']['value'], rel=1e-12)
+    again = load_scenario(SCENARIO, overrides + [f'platform={tmp_path / "mine.yaml"}'])
+    assert again.sensors().gauge.gain == pytest.approx(by_km['gauge_gain']['value'], rel=1e-9)
+
+
+def test_coulomb_friction_is_identified_when_the_rig_has_it(tmp_path, capsys):
+    data = yaml.safe_load((ROOT / 'config' / 'platforms' / 'carbon_fibre.yaml').read_text())
+    data['name'] = 'carbon_with_friction'
+    data['actuator']['coulomb'] = 2.0e-3           # N m, motor side: 0.1 N m at the link
+    plat = tmp_path / 'carbon_with_friction.yaml'
+    plat.write_text(yaml.safe_dump(data))
+    overrides = [f'platform={plat}']
+    sc = load_scenario(SCENARIO, overrides)
+    found = _identify(capsys, _bag(tmp_path, overrides))
+    _assert_within(found, _truth(sc))
+    assert found['coulomb']['std'] < 0.1 * 2.0e-3
+    assert not any(w.startswith('coulomb') for w in found['warnings'])
+
+
+def test_the_chapter_5_design_from_the_identified_file_matches_the_true_one(tmp_path, capsys):
+    from flexarm_core.control.adaptive import design_pd
+    from flexarm_core.control.motor import gains_from_a
+    bag = _bag(tmp_path, [])
+    _identify(capsys, bag, '--out', str(tmp_path / 'mine.yaml'))
+    true, mine = load_platform('carbon_fibre'), load_platform(tmp_path / 'mine.yaml')
+    a = 0.02                                         # s, the chapter 5 inner loop
+    for p in (true, mine):
+        assert p.actuator.nr == 50
+    g_true = gains_from_a(true.actuator.jm, true.actuator.nu, true.actuator.km, a)   # (3.4)
+    g_mine = gains_from_a(mine.actuator.jm, mine.actuator.nu, mine.actuator.km, a)
+    assert g_mine.kpm == pytest.approx(g_true.kpm, rel=0.01)
+    assert g_mine.kvm == pytest.approx(g_true.kvm, rel=0.01)
+    m = true.payload.nominal
+    outer_true = design_pd(a, true.omega0(m))       # Table 5.6's rule, Mp = 0, ts = 1 s
+    outer_mine = design_pd(a, mine.omega0(mine.payload.nominal))
+    np.testing.assert_allclose(outer_mine, outer_true, rtol=0.01)
+
+
+def test_a_bag_with_too_little_excitation_gets_warnings_not_confident_numbers(
+        tmp_path, capsys):
+    # moves of 0.5 mrad (seven encoder counts): every value more than four standard errors
+    # off the truth must be named in a warning
+    overrides = ['reference.amplitude=0.0005']
+    sc = load_scenario(SCENARIO, overrides)
+    found = _identify(capsys, _bag(tmp_path, overrides))
+    assert found['warnings']
+    text = ' '.join(found['warnings'])
+    truth = _truth(sc)
+    wrong = [k for k, v in truth.items() if not found[k].get('given')
+             and abs(found[k]['value'] - v) > 4.0 * found[k]['std']]
+    assert wrong, 'the test needs a record that misleads the fit'
+    assert all(k in text for k in wrong), (wrong, found['warnings'])
+    # the short chapter 5 manoeuvre (4 s, the vibration controlled away): flagged likewise
+    bag = tmp_path / 'ch5'
+    assert flexarm(['simulate', str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml'),
+                    '--bag', str(bag)]) == 0
+    found = _identify(capsys, bag)
+    sc = load_scenario(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')
+    truth = _truth(sc)
+    truth['damping'], truth['damping_ratio'] = 0.0, 0.0          # that model is undamped
+    text = ' '.join(found['warnings'])
+    wrong = [k for k, v in truth.items() if not found[k].get('given')
+             and abs(found[k]['value'] - v) > 4.0 * found[k]['std']]
+    assert all(k in text for k in wrong), (wrong, found['warnings'])
+
+
+def test_a_record_without_motor_moves_is_refused_naming_what_is_missing(tmp_path, capsys):
+    bag = _bag(tmp_path, ['reference={type: step, target: 0.0}', 'duration=6'])
+    capsys.readouterr()
+    assert flexarm(['identify', str(bag)]) == 2
+    err = capsys.readouterr().err
+    assert 'identification' in err and ('motor moves' in err or 'rests' in err)
+
+
+def test_a_bag_missing_a_topic_is_refused_naming_it(tmp_path, capsys):
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import get_typestore, Stores
+    bag = tmp_path / 'empty'
+    with Writer(bag, version=9) as w:
+        w.add_connection('/flexarm/joint_states', 'sensor_msgs/msg/JointState',
+                         typestore=get_typestore(Stores.ROS2_JAZZY))
+    capsys.readouterr()
+    assert flexarm(['identify', str(bag), '--platform', 'carbon_fibre']) == 2
+    assert 'strain_gauge/raw' in capsys.readouterr().err
+
+
+def test_simulate_bag_is_read_back_by_analyze_to_the_same_metrics(tmp_path, capsys):
+    from flexarm_ros.cli_bag import analyze
+    sc_path = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
+    bag = tmp_path / 'robust'
+    capsys.readouterr()
+    assert flexarm(['simulate', sc_path, '--json', '--bag', str(bag)]) == 0
+    sim = json.loads(capsys.readouterr().out)
+    out, missing = analyze(bag)
+    assert missing == ['payload']          # offline, no payload estimator publishes
+    n = int(round(sim['duration'] / sim['sample_time'])) + 1
+    for topic in ('joint_states', 'strain_gauge/raw', 'ground_truth/joint_states', 'reference',
+                  'motor_command/applied', 'coupling_torque', 'tip/joint_states'):
+        assert out['counts'][topic] == n
+    for key in ('overshoot', 'steady_state_error', 'residual_vibration', 'max_tracking_error',
+                'peak_voltage', 'energy'):
+        assert out[key] == pytest.approx(sim[key], rel=1e-9, abs=1e-12), key
+    assert out['settling_time'] == pytest.approx(sim['settling_time'], abs=1e-6)
+    # a bag is never overwritten
+    assert flexarm(['simulate', sc_path, '--bag', str(bag)]) == 2
+    assert 'exists' in capsys.readouterr().err
+
+
+def test_the_experiment_stays_inside_the_platform_limits_or_names_the_bound():
+    sc = load_scenario(SCENARIO)
+    ref = sc.build_reference()
+    peaks = predicted_peaks(ref, sc.platform, sc.payload)
+    assert peaks['voltage'] <= 0.8 * sc.platform.actuator.v_max
+    assert peaks['deflection'] <= 0.5 * sc.platform.limits.deflection
+    res, _ = sc.run()              # and the simulated run keeps them (the loop's lag included)
+    assert np.max(np.abs(res.command)) <= 0.8 * sc.platform.actuator.v_max
+    defl = res.outputs['theta_m'][0] - res.outputs['theta_t'][0]
+    assert np.max(np.abs(defl)) <= 0.5 * sc.platform.limits.deflection
+    with pytest.raises(InfeasibleError, match='identification deflection.*reference.amplitude'):
+        load_scenario(SCENARIO, ['reference.amplitude=0.1'])
+    with pytest.raises(InfeasibleError, match='identification voltage.*v_max'):
+        load_scenario(SCENARIO, ['platform=duraluminium'])
+    with pytest.raises(ConfigError, match='reference.moves'):
+        load_scenario(SCENARIO, ['reference.moves=1'])
+    with pytest.raises(ConfigError, match=r'reference.move_times\[1\]'):
+        load_scenario(SCENARIO, ['reference.move_times=[0.2, -1]'])
+
+
+def test_the_experiment_reference_is_smooth_and_its_derivatives_are_consistent():
+    ref = IdentificationReference(amplitude=0.1, moves=6, move_times=(0.2, 0.5), rest=1.0)
+    dt = 2e-5
+    t = np.arange(0.0, ref.duration, dt)
+    d = ref.derivatives(t)
+    # each column is the time derivative of the one before: central differences, whose error
+    # is O(dt^2) where the column is smooth and O(dt / tau) at a move's ends, where the snap
+    # has a kink (C4, not C5): below 1e-3 of the column's peak at dt = 2e-5 s
+    for k in range(4):
+        num = np.gradient(d[:, k], dt)
+        scale = np.max(np.abs(d[:, k + 1]))
+        assert np.max(np.abs(num[1:-1] - d[1:-1, k + 1])) < 1e-3 * scale, k
+    assert d[0, 0] == 0.0 and d[-1, 0] == pytest.approx(0.0, abs=1e-12)
+    assert np.max(np.abs(d[:, 0])) <= 0.1 + 1e-12
+    levels = np.asarray(ref.levels)
+    assert np.all(np.abs(np.diff(levels[:-1])) >= 0.05 - 1e-12)   # moves of half the amplitude
+    rests = [(s + tau, s + tau + ref.rest) for s, tau in
+             zip(ref.starts, [ref.move_times[i % 2] for i in range(6)])]
+    for lo, hi in rests:                                           # still during the rests
+        inside = (t > lo + dt) & (t < hi - dt)
+        assert np.all(d[inside, 1:] == 0.0)
+
+
+def test_hac_standard_errors_match_the_analytic_variance_under_autocorrelation():
+    # y = b x + e with x and e independent AR(1) (coefficients phi, rho): the OLS slope has
+    # variance sigma_e^2 / (N sigma_x^2) (1 + phi rho) / (1 - phi rho) for large N
+    rng = np.random.default_rng(5)
+    n, phi, rho, reps = 4000, 0.9, 0.8, 200
+
+    def ar1(c, size):
+        w = rng.standard_normal((size, n))
+        out = np.empty_like(w)
+        out[:, 0] = w[:, 0] / math.sqrt(1 - c * c)
+        for k in range(1, n):
+            out[:, k] = c * out[:, k - 1] + w[:, k]
+        return out * math.sqrt(1 - c * c)          # unit variance
+    xs, es = ar1(phi, reps), ar1(rho, reps)
+    true_var = (1 + phi * rho) / (1 - phi * rho) / n
+    slopes, variances = [], []
+    for x, e in zip(xs, es):
+        b, cov, _ = hac_regression(x[:, None], 2.0 * x + e, lags=60)
+        slopes.append(b[0])
+        variances.append(cov[0, 0])
+    # the Monte Carlo variance of 200 slopes is within 20 % of the analytic one (its own
+    # relative standard error is sqrt(2/200) = 10 %); the mean HAC variance within 25 %
+    # (Bartlett's window is biased low by about the autocorrelation mass beyond the lag)
+    assert np.var(slopes) == pytest.approx(true_var, rel=0.2)
+    assert np.mean(variances) == pytest.approx(true_var, rel=0.25)
+    assert np.mean(slopes) == pytest.approx(2.0, abs=4 * math.sqrt(true_var / reps))
+
+
+def test_bad_experiment_data_is_refused_naming_the_field():
+    t = np.arange(1000) * 0.002
+    ok = np.zeros(1000)
+    bad = ok.copy()
+    bad[10] = np.nan
+    with pytest.raises(ConfigError, match='gauge: 1 non-finite'):
+        ExperimentData(t, ok, bad, ok)
+    with pytest.raises(ConfigError, match='command: has 999 samples'):
+        ExperimentData(t, ok, ok, ok[:-1])
+    jitter = t.copy()
+    jitter[500:] += 0.001
+    with pytest.raises(ConfigError, match='t: samples must be uniform'):
+        ExperimentData(jitter, ok, ok, ok)
+    data = ExperimentData(t, ok, ok, ok)
+    with pytest.raises(ConfigError, match='damping_mode'):
+        identify(data, load_platform('carbon_fibre'), damping_mode='viscous')
