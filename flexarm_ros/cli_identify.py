@@ -31,9 +31,8 @@ def experiment_from_bag(path: str | Path) -> tuple[ExperimentData, dict[str, str
     """The experiment of a bag, and the bag's custom metadata.
 
     Encoder and gauge samples are joined on their header stamps; the applied commands
-    (std_msgs/Float64, no stamp) are matched by order when there is one per sample (a
-    lockstep or offline run), else by bag time: sample k gets the last command the bag
-    received before sample k + 1.
+    (std_msgs/Float64, no stamp) are matched by bag time: sample k gets the last command
+    the bag received before sample k + 1.
     """
     from flexarm_ros.cli_bag import read_bag
     data, custom = read_bag(path)
@@ -51,13 +50,15 @@ def experiment_from_bag(path: str | Path) -> tuple[ExperimentData, dict[str, str
         raise ConfigError(f'only {len(common)} samples carry both an encoder angle and a '
                           'gauge voltage', str(path), 'strain_gauge/raw')
     n_cmd = len(cmd['data'])
-    if n_cmd == len(t_js):
-        v = cmd['data'][i_js]
-    else:
-        bag_js = js['bag_t'][i_js]
-        nxt = np.concatenate([bag_js[1:], [np.inf]])
-        idx = np.searchsorted(cmd['bag_t'], nxt, side='left') - 1
-        v = np.where(idx >= 0, cmd['data'][np.clip(idx, 0, n_cmd - 1)], 0.0)
+    if n_cmd == 0:
+        raise ConfigError('no command in the bag', str(path), 'motor_command/applied')
+    # by bag time: sample k gets the last command the bag received before sample k + 1
+    # (offline bags stamp both at t_k; a recorder stamps its receive time, and the command
+    # answering sample k arrives after it and before sample k + 1 when the loop keeps up)
+    bag_js = js['bag_t'][i_js]
+    nxt = np.concatenate([bag_js[1:], [np.inf]])
+    idx = np.searchsorted(cmd['bag_t'], nxt, side='left') - 1
+    v = np.where(idx >= 0, cmd['data'][np.clip(idx, 0, n_cmd - 1)], 0.0)
     exp = ExperimentData(t=common * 1e-9, theta_m=js['motor'][i_js],
                          gauge=raw['torque'][i_raw], command=np.asarray(v, dtype=float))
     return exp, custom

@@ -244,3 +244,70 @@ def test_an_unstable_loop_trips_the_bridge_to_0_v_on_the_rig_latched_until_reset
     assert np.unique(cmd[samples:zero]).size <= 1            # only the held last command
     held = cmd[zero:zero + 700]                            # 1.4 s of the latched trip
     assert len(held) == 700 and np.all(held == 0.0)
+
+
+IDENTIFY = str(ROOT / 'config' / 'scenarios' / 'identify_carbon.yaml')
+
+
+def test_the_arm_is_identified_from_a_bag_recorded_through_the_bridge(env, probe, tmp_path,
+                                                                      capsys):
+    # the identification experiment in real time: the emulated rig, the bridge, the
+    # trajectory server playing the experiment, the motor PD, and the recorder; then
+    # flexarm identify on the recorded bag, as a user does with the real arm
+    import json
+    from std_msgs.msg import Float64, String
+    from flexarm_ros.cli import main as flexarm
+    from flexarm_ros.nodes.recorder import LATCHED
+    bag = tmp_path / 'experiment'
+    status = probe.collect(String, 'recorder/status', LATCHED)
+    applied = probe.collect(Float64, 'motor_command/applied')
+    procs = []
+    try:
+        emu, port = _emulator(env, tmp_path, scenario=IDENTIFY)
+        procs.append(emu)
+        sc = f'scenario:={IDENTIFY}'
+        procs.append(start_node(env, 'recorder', [f'bag_path:={bag}', sc, 'topics:=['
+                                                  'joint_states,strain_gauge/raw,'
+                                                  'motor_command/applied]']))
+        assert probe.spin_until(lambda: bool(status), 60, procs)
+        for node in ('strain_torque_estimator', 'trajectory_server', 'open_loop_controller'):
+            procs.append(start_node(env, node, [sc, 'play_scenario:=true']))
+        bridge = start_node(env, 'hardware_bridge', [sc, f'port:={port}'])
+        procs.append(bridge)
+        # the experiment lasts 22.7 s of rig time from the first command
+        assert probe.spin_until(lambda: nonzero_count(applied) >= 1, 90, [emu, bridge])
+        n0 = len(applied)
+        assert probe.spin_until(lambda: len(applied) >= n0 + int(23.5 / 0.002), 120,
+                                [emu, bridge])
+    finally:
+        stop_all(procs)                    # SIGINT: the recorder closes the bag
+    rec = np.load(tmp_path / 'rig.npz')
+    lag = rec['lag'][rec['lag'] >= 0]
+    late = float(np.mean(lag > LATE))
+    capsys.readouterr()
+    assert flexarm(['identify', str(bag), '--json']) == 0
+    found = json.loads(capsys.readouterr().out)
+    # the base comes from the scenario the recorder noted; the anchor is its km
+    assert found['anchor'] == 'km' and found['base_platform'] == 'carbon_fibre'
+    from flexarm_core.scenario import load_scenario
+    s = load_scenario(IDENTIFY)
+    p = s.platform
+    w0 = (p.link.stiffness / (s.payload * p.link.length ** 2)) ** 0.5       # (2.41)
+    # over real time a command reaches the rig 0-5 samples after the sample it answers, and
+    # the bag's receive times place it within a sample or two (measured: 10-20 % of the
+    # samples under another command than the bag says): an error in the motor regression's
+    # output, which widens its residuals (and so the HAC standard errors) without biasing
+    # it.  So, as offline: every value within 4 of its standard errors of the truth, and a
+    # value more than 10 % off must be named in a warning (measured: payload 0.0526 +-
+    # 0.0085 and 0.117 +- 0.039, both flagged, in 2 of 10 runs; 0.064 +- 0.0026 the worst
+    # unflagged one)
+    assert 0 <= found['fit']['motor']['delay'] <= 10
+    text = ' '.join(found['warnings'])
+    for key, true in (('natural_frequency', w0), ('payload', s.payload),
+                      ('stiffness', p.link.stiffness), ('jm', p.actuator.jm),
+                      ('nu', p.actuator.nu)):
+        est = found[key]
+        assert abs(est['value'] - true) <= 4 * est['std'], (key, late, est, true)
+        assert abs(est['value'] - true) <= 0.1 * true or key in text, (key, est, text)
+    # the link's values come from the gauge and the encoder alone (no timing): as offline
+    assert found['natural_frequency']['std'] < 5e-3 * w0
