@@ -88,6 +88,11 @@ def _identify(args: argparse.Namespace) -> int:
                    max_delay=args.max_delay)
     report = res.as_dict()
     if args.out:
+        bad = [k for k in ('jm', 'stiffness', 'payload', 'km') if not res.values[k].value > 0]
+        if bad:
+            raise ConfigError(f'{", ".join(bad)} came out non-positive: the fit does not '
+                              'describe this record (see the warnings); no platform file '
+                              'written', args.bag, '--out')
         out = Path(args.out)
         name = args.name or out.stem
         doc = identified_platform(res, name, f'flexarm identify {Path(args.bag).name}')

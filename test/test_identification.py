@@ -160,6 +160,30 @@ def test_a_bag_with_too_little_excitation_gets_warnings_not_confident_numbers(
     assert all(k in text for k in wrong), (wrong, found['warnings'])
 
 
+def test_no_platform_file_is_written_from_a_fit_with_non_physical_values(tmp_path, capsys):
+    # the command sign flipped in the bag (a miswired amplifier): the motor equation makes
+    # the inertia negative; identify says so and writes nothing
+    from rosbags.rosbag2 import Reader, Writer
+    from rosbags.typesys import get_typestore, Stores
+    src = _bag(tmp_path, [], name='src')
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    flipped = tmp_path / 'flipped'
+    with Reader(src) as r, Writer(flipped, version=9) as w:
+        conns = {c.id: w.add_connection(c.topic, c.msgtype, typestore=ts) for c in r.connections}
+        for c, stamp, raw in r.messages():
+            if c.topic.endswith('motor_command/applied'):
+                msg = ts.deserialize_cdr(raw, c.msgtype)
+                msg.data = -msg.data
+                raw = ts.serialize_cdr(msg, c.msgtype)
+            w.write(conns[c.id], stamp, raw)
+    out = tmp_path / 'never.yaml'
+    capsys.readouterr()
+    assert flexarm(['identify', str(flipped), '--platform', 'carbon_fibre', '--out',
+                    str(out)]) == 2
+    err = capsys.readouterr().err
+    assert 'non-positive' in err and 'no platform file written' in err and not out.exists()
+
+
 def test_a_record_without_motor_moves_is_refused_naming_what_is_missing(tmp_path, capsys):
     bag = _bag(tmp_path, ['reference={type: step, target: 0.0}', 'duration=6'])
     capsys.readouterr()
