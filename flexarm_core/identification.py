@@ -146,7 +146,7 @@ class IdentificationReference:
 
     @property
     def duration(self) -> float:
-        """End of the last rest (s): the experiment's length."""
+        """End of the last rest (s); the experiment lasts ``duration - t0``."""
         return self.end_time + self.rest
 
     @property
@@ -192,7 +192,7 @@ def predicted_peaks(ref: IdentificationReference, platform: Platform, payload: f
     act = platform.actuator
     c = platform.link.stiffness
     w0 = platform.omega0(payload)
-    t = np.arange(0.0, ref.duration + dt, dt)
+    t = np.arange(ref.t0, ref.duration + dt, dt)      # at rest before the first move
     d = ref.derivatives(t)
     acc = d[:, 2]
     # exact discretisation of the oscillator driven by a piecewise-constant acceleration
@@ -206,7 +206,7 @@ def predicted_peaks(ref: IdentificationReference, platform: Platform, payload: f
         x = phi @ x + gam * acc[k]
     volts = (act.j_link * acc + act.nu_link * d[:, 1] + c * delta) / act.torque_gain
     return {'deflection': float(np.max(np.abs(delta))), 'voltage': float(np.max(np.abs(volts))),
-            'duration': float(ref.duration)}
+            'duration': float(ref.duration - ref.t0)}
 
 
 def check_feasible(ref: IdentificationReference, platform: Platform, payload: float) -> None:

@@ -380,3 +380,50 @@ def test_the_recorder_writes_mcap_chunks_compressed_as_asked(graph, tmp_path, co
         assert sum(c.msgcount for c in reader.connections) == 50
     data = b''.join(f.read_bytes() for f in bag.glob('*.mcap'))
     assert (b'zstd' in data) == (compression == 'zstd')
+
+
+def test_identify_runs_the_experiment_from_where_the_arm_holds_and_refuses_otherwise(graph):
+    from rosgraph_msgs.msg import Clock
+    from std_srvs.srv import Trigger
+    from flexarm_ros.nodes.trajectory_server import TrajectoryServer
+    ident = str(ROOT / 'config' / 'scenarios' / 'identify_carbon.yaml')
+    g = graph(TrajectoryServer, scenario=ident)
+    clock = g.probe.create_publisher(Clock, '/clock', REL)
+    refs = g.collect(JointState, 'reference')
+    answers = _Texts(g.collect(String, 'reference/status', 10))
+    js = g.probe.create_publisher(JointState, 'joint_states', REL)
+    assert g.spin_until(lambda: js.get_subscription_count() >= 1)
+    js.publish(JointState(name=['motor'], position=[0.3]))
+    assert g.spin_until(lambda: g.node.reference is not None)
+    k = 5000                                          # 10 s into the run: the arm holds 0.3
+    assert _tick(g, clock, refs, k).position[0] == 0.3
+    reply = g.call(Trigger, 'trajectory_server/identify', Trigger.Request())
+    assert reply.success and reply.message.startswith('accepted: identification experiment'), \
+        reply.message
+    # the first move starts reference.t0 = 0.5 s after the call, from 0.3 rad, and every
+    # level stays within reference.amplitude = 0.08 rad of it
+    assert _tick(g, clock, refs, k + 250).position[0] == 0.3
+    assert _tick(g, clock, refs, k + 251).position[0] != 0.3
+    # during the experiment: a goal and a second experiment are refused, saying why
+    goal = g.probe.create_publisher(Float64, 'goal', 10)
+    assert g.spin_until(lambda: goal.get_subscription_count() >= 1)
+    n = len(answers)
+    goal.publish(Float64(data=1.0))
+    assert g.spin_until(lambda: len(answers) > n)
+    assert answers[-1].startswith('refused: the identification experiment runs until')
+    again = g.call(Trigger, 'trajectory_server/identify', Trigger.Request())
+    assert not again.success and 'moving' in again.message
+    seen = [_tick(g, clock, refs, j).position[0] for j in range(k + 251, k + 11600, 97)]
+    assert max(abs(p - 0.3) for p in seen) <= 0.08 + 1e-12
+    assert max(abs(p - 0.3) for p in seen) >= 0.04
+    # 12 moves and their rests: 22.2 s after the first move the arm holds 0.3 again
+    assert _tick(g, clock, refs, k + 250 + 11200).position[0] == pytest.approx(0.3, abs=1e-12)
+
+
+def test_identify_is_refused_when_the_scenario_has_no_experiment(graph):
+    from std_srvs.srv import Trigger
+    from flexarm_ros.nodes.trajectory_server import TrajectoryServer
+    g = graph(TrajectoryServer, play_scenario=True)        # robust_carbon: a polynomial move
+    reply = g.call(Trigger, 'trajectory_server/identify', Trigger.Request())
+    assert not reply.success
+    assert "reference is 'polynomial', not an identification experiment" in reply.message

@@ -21,6 +21,12 @@ being designed or waiting.  The answer, ``accepted: ...`` (saying when it starts
 ``refused: <the violated constraint>``, goes on ``reference/status`` (std_msgs/String) once
 planned.  With ``inversion`` = beam | system the message also carries joint ``motor``: the
 inverted motor reference (3.6)/(3.8) for the scenario's payload and ``a``.
+
+``~/identify`` (std_srvs/Trigger) runs the scenario's identification experiment
+(``reference: {type: identification}``, :mod:`flexarm_core.identification`) from where the
+arm holds, its first move ``reference.t0`` s after the call; refused (with the reason) while
+the arm moves or a goal is being planned, or when the scenario's reference is another type.
+Goals are refused while the experiment runs; at its end the arm holds where it started.
 """
 
 from __future__ import annotations
@@ -30,8 +36,10 @@ from typing import Any, NamedTuple
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
+from std_srvs.srv import Trigger
 
 from flexarm_core.errors import FlexarmError
+from flexarm_core.identification import identification_reference, IdentificationReference
 from flexarm_core.inversion import invert
 from flexarm_core.planner import PlannerProcess, Reply
 from flexarm_core.reference import Step, Superposition
@@ -131,6 +139,7 @@ class TrajectoryServer(FlexarmNode):
             JointState, 'joint_states', self._on_js, rel)
         intra.subscription(self, Clock, '/clock', self._on_clock, rel)
         self.create_subscription(Float64, 'goal', self._on_goal, 10)
+        self.create_service(Trigger, '~/identify', self._on_identify)
         self._now = 0.0
 
     def check(self, params: list[Any]) -> str | None:
@@ -166,7 +175,8 @@ class TrajectoryServer(FlexarmNode):
             self._next = None
             self.reference = build(t)                # the move starts at this sample
             self.get_logger().info(f'{text}: starting at {t:.6g} s')
-        if isinstance(self.reference, Superposition) and t >= self.reference.end_time:
+        if isinstance(self.reference, (Superposition, IdentificationReference)) and \
+                t >= self.reference.end_time:
             self.reference = Step(self.reference.target, self.reference.target)   # at rest
         d = self.reference.derivatives(t)
         msg = reference_message(d, t)
@@ -179,9 +189,45 @@ class TrajectoryServer(FlexarmNode):
             msg.effort.append(0.0)
         self.pub.publish(msg)
 
+    def _on_identify(self, request: Any, response: Any) -> Any:
+        """Start the identification experiment from the held position (std_srvs/Trigger)."""
+        cfg = dict(self.scenario.data.get('reference') or {})
+        ref = self.reference
+        why = None
+        if cfg.get('type') != 'identification':
+            why = (f"the scenario's reference is {cfg.get('type', 'step')!r}, not an "
+                   'identification experiment (reference.type: identification)')
+        elif ref is None:
+            why = 'no position known yet (no joint_states received)'
+        elif self._now < ref.end_time or self._next is not None or self._ready is not None \
+                or self._wanted is not None:
+            why = ('the arm is moving or a goal is being planned (motion until '
+                   f'{ref.end_time:.6g} s)')
+        if why is None:
+            lead = float(cfg.get('t0', 0.5))
+            cfg.update(start=float(ref.target), t0=self._now + lead)
+            try:
+                exp = identification_reference(cfg, self.scenario, self.scenario.source)
+            except FlexarmError as exc:
+                why = str(exc)
+        response.success = why is None
+        if why is not None:
+            response.message = f'refused: {why}'
+        else:
+            self.reference = exp
+            response.message = (f'accepted: identification experiment from {exp.start:.6g} '
+                                f'rad, {exp.moves} moves, first at {exp.t0:.6g} s, last ending '
+                                f'at {exp.end_time:.6g} s, rest until {exp.duration:.6g} s')
+        self._answer(response.message)
+        return response
+
     def _on_goal(self, msg: Float64) -> None:
         """Take a goal: designed by the planner process, started at a later sample."""
         target = float(msg.data)
+        if isinstance(self.reference, IdentificationReference):
+            self._answer('refused: the identification experiment runs until '
+                         f'{self.reference.end_time:.6g} s')
+            return
         if not HoldLast().good(target):
             self._answer(f'refused: goal must be a finite angle within +-{INPUT_BOUND:g} '
                          f'rad, got {target}')
