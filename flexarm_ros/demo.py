@@ -1,39 +1,98 @@
-"""``flexarm demo``: the whole node graph on the default manoeuvre, recorded, with a report.
+"""``flexarm demo``: the whole node graph on the study's manoeuvre, recorded, with a report.
 
-Part 1: carbon-fibre arm, nominal payload, 1 rad, robust controller, payload estimator
-running.  Part 2: the payload is changed (default 150.23 g) and the manoeuvre repeated with
-the adaptive controller, whose gains follow the online estimate.  Each part runs the nodes
-as separate processes on a private ROS domain (lockstep by default, ``--realtime`` for the
-500 Hz loop), recorded by the recorder node; ``demo-output/`` receives the bags,
-``metrics.json`` (flexarm analyze of each bag beside flexarm simulate of the same scenario)
-and PNG plots.
+The demo shows vibration suppressed: its controllers are the ones the comparison study
+(:mod:`flexarm_core.study`, ``flexarm compare``) measures leaving a residual vibration under
+1 % of the 1 rad move within 1 s of the reference's end at the demo's payloads, with the
+thesis' gauge noise, and a command not dominated by that noise (its RMS above 20 Hz under
+10 % of the peak command).  Part 1: carbon-fibre arm, nominal payload (60.82 g), the
+chapter 3 open-loop system inversion (3.8), exact at the payload it was designed for.
+Part 2: the payload changed (default 150.23 g) and the manoeuvre repeated with the chapter 6
+force waves, which the payload change does not upset (the inversion would ring at
+0.36 rad there).  The payload estimator runs in both.  Each part runs the nodes as separate
+processes on a private ROS domain (lockstep by default, ``--realtime`` for the 500 Hz loop),
+recorded by the recorder node; ``demo-output/`` receives the bags, ``metrics.json``
+(flexarm analyze of each bag beside flexarm simulate of the same scenario, the residual 1 s
+after the reference and the command noise measured on the run, and why the controller was
+chosen: the study's figures at that payload) and PNG plots.
 """
 
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 from pathlib import Path
 import subprocess
 import time
 from typing import Any
 
+import numpy as np
 import yaml
 
-from flexarm_core.paths import config_dir
 from flexarm_ros.processes import start_node, stop_all
 
 
-def _scenario_file(out: Path, name: str, base: str, overrides: dict[str, Any]) -> Path:
-    data = yaml.safe_load((config_dir() / 'scenarios' / base).read_text())
-    data = copy.deepcopy(data)
-    for k, v in overrides.items():
-        data[k] = v
-    data['name'] = name
+CHOICES = {
+    'open_loop': 'open-loop inversion', 'pid': 'PD (Table 5.6 at 60.82 g)', 'robust': 'robust',
+    'adaptive': 'adaptive', 'wave': 'wave (force)', 'shaped': 'shaped zv', 'lqr': 'lqr',
+}
+"""Demo controller -> the study's controller (the same design, the same manoeuvre)."""
+RESIDUAL_BOUND = 0.01
+"""rad: 1 % of the 1 rad move, 1 s after the reference ends."""
+NOISE_SHARE = 0.1
+"""Largest command noise (RMS above 20 Hz) as a fraction of the peak command."""
+
+
+def _scenario_file(out: Path, name: str, kind: str, payload: float,
+                   platform: str | None) -> Path:
+    from flexarm_core.study import CONTROLLERS, scenario_for
+    data = scenario_for(CONTROLLERS[CHOICES[kind]][1], (payload,), 1)
+    data.pop('payloads')
+    data.update(name=name, payload=payload, batch=1)
+    if platform:
+        data['platform'] = platform
     path = out / f'{name}.yaml'
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     return path
+
+
+def _tidy(value: Any) -> Any:
+    """Floats to 6 significant digits (no 0.8720000000000001 in the report)."""
+    if isinstance(value, float):
+        return float(f'{value:.6g}') if np.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _tidy(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_tidy(v) for v in value]
+    return value
+
+
+def _measured(record: Path, t_end: float) -> dict[str, float]:
+    """Residual 1 s after the reference and the command noise of the plant's record."""
+    from flexarm_core.metrics import residual_vibration
+    from flexarm_core.study import command_noise
+    rec = np.load(record)
+    t, tip, cmd = rec['t'], rec['theta_t'][None, :], rec['command']
+    return {'residual_after_1s': float(residual_vibration(t, tip, t_end + 1.0)[0]),
+            'command_noise': float(command_noise(t, cmd)[0]),
+            'peak_voltage': float(np.max(np.abs(cmd)))}
+
+
+def _why(kind: str, payload: float) -> dict[str, Any]:
+    """The study's figures for ``kind`` at ``payload`` (mean of its three noise seeds)."""
+    from flexarm_core.study import CONTROLLERS, run_study
+    name = CHOICES[kind]
+    res = run_study({name: CONTROLLERS[name]}, payloads=(payload,), seeds=3)
+    keys = ('residual_after_1s', 'command_noise', 'peak_voltage')
+    fig = {m: res.at(name, m, payload) for m in keys}
+    ok = (fig['residual_after_1s'] < RESIDUAL_BOUND
+          and fig['command_noise'] < NOISE_SHARE * fig['peak_voltage'])
+    side = 'under' if fig['residual_after_1s'] < RESIDUAL_BOUND else 'over'
+    text = (f'{name} ({res.families[name]}): the study measures '
+            f"{fig['residual_after_1s']:.2g} rad of residual vibration 1 s after the reference "
+            f'at {payload * 1e3:.2f} g ({side} 1 % of the move) and '
+            f"{fig['command_noise']:.2g} V of command noise on a {fig['peak_voltage']:.2g} V "
+            'peak')
+    return {'study_controller': name, 'study': fig, 'suppresses_vibration': ok, 'text': text}
 
 
 def _part(out: Path, name: str, scenario: Path, controller: str, realtime: bool,
@@ -86,29 +145,31 @@ def _run_demo(args: argparse.Namespace, env: dict[str, str]) -> int:
     from flexarm_ros.cli_bag import analyze, plot_bag
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    extra = {'platform': args.platform} if args.platform else {}
-    parts = [
-        ('part1_robust', _scenario_file(out, 'part1_robust', 'robust_carbon.yaml',
-                                        {'payload': args.payload, **extra}),
-         'robust_controller'),
-        ('part2_adaptive', _scenario_file(out, 'part2_adaptive', 'adaptive_carbon.yaml',
-                                          {'payload': args.new_payload, **extra}),
-         f'{args.controller}_controller'),
-    ]
+    parts = [(f'part1_{args.first_controller}', args.first_controller, args.payload),
+             (f'part2_{args.controller}', args.controller, args.new_payload)]
     report: dict[str, Any] = {}
-    for name, scenario, controller in parts:
-        print(f'{name}: {controller} on {scenario.name} ...', flush=True)
+    for name, kind, payload in parts:
+        scenario = _scenario_file(out, name, kind, payload, args.platform)
+        controller = f'{kind}_controller'
+        why = _why(kind, payload)
+        print(f'{name}: {controller} at {payload * 1e3:.2f} g: {why["text"]}', flush=True)
         bag = _part(out, name, scenario, controller, args.realtime, env)
         metrics, missing = analyze(bag)
-        res, sim = load_scenario(scenario).run()
+        sc = load_scenario(scenario)
+        res, sim = sc.run()
         metrics['flexarm_simulate'] = to_jsonable(sim)
+        metrics.update(_measured(out / f'{name}.npz', sc.build_reference().end_time))
+        metrics['why'] = why
         metrics['plots'] = plot_bag(bag, out)
         metrics['bag'] = str(bag)
-        report[name] = metrics
-        print(f'  {name}: overshoot {metrics.get("overshoot", 0) * 100:.2f} %, settling '
-              f'{metrics.get("settling_time")} s, max tracking error '
-              f'{metrics.get("max_tracking_error", float("nan")):.4f} rad, payload estimate '
-              f'{metrics.get("payload_estimate", float("nan")) * 1e3:.2f} g', flush=True)
+        report[name] = _tidy(metrics)
+        settle = metrics.get('settling_time')
+        print(f'  {name}: residual {metrics["residual_after_1s"]:.2g} rad 1 s after the '
+              f'reference, settling {"never" if settle is None else f"{settle:.3g} s"}, '
+              f'overshoot {metrics.get("overshoot", 0.0) * 100:.2f} %, peak '
+              f'{metrics["peak_voltage"]:.3g} V, command noise {metrics["command_noise"]:.2g} '
+              f'V, payload estimate {metrics.get("payload_estimate", float("nan")) * 1e3:.2f} '
+              'g', flush=True)
     (out / 'metrics.json').write_text(json.dumps(report, indent=2))
     print(f'wrote {out / "metrics.json"} and plots in {out}')
     return 0
@@ -120,12 +181,13 @@ def register(sub: Any) -> None:
     p.add_argument('--out', default='demo-output')
     p.add_argument('--payload', type=float, default=0.06082, help='part 1 payload (kg)')
     p.add_argument('--new-payload', type=float, default=0.15023, help='part 2 payload (kg)')
-    p.add_argument('--controller', default='adaptive',
-                   choices=('adaptive', 'robust', 'pid', 'wave', 'open_loop', 'shaped', 'lqr'),
+    p.add_argument('--first-controller', default='open_loop', choices=tuple(CHOICES),
+                   help="controller of part 1 (the study's design of it)")
+    p.add_argument('--controller', default='wave', choices=tuple(CHOICES),
                    help='controller of part 2')
     p.add_argument('--realtime', action='store_true', help='500 Hz realtime loop')
-    p.add_argument('--platform', help='platform instead of carbon_fibre (the gains of the '
-                   'demo scenarios, and Table 5.6, are for the carbon rig)')
+    p.add_argument('--platform', help="platform instead of carbon_fibre (the study's gains, "
+                   'and Table 5.6, are for the carbon rig)')
     p.add_argument('--domain', type=int, default=None,
                    help='ROS_DOMAIN_ID (default: a free one, flexarm_ros.domains)')
     p.set_defaults(func=run_demo)

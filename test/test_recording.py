@@ -179,35 +179,54 @@ def test_bag_info_lists_counts_and_rates(env, probe, tmp_path, capsys):
     assert js['rate_hz'] > 0
 
 
-def test_flexarm_demo_writes_its_files(env, tmp_path):
+def test_flexarm_demo_writes_its_files_and_shows_vibration_suppressed(env, tmp_path):
+    import re
     out = tmp_path / 'demo'
     res = subprocess.run([sys.executable, '-m', 'flexarm_ros.cli', 'demo', '--out', str(out),
                           '--domain', env['ROS_DOMAIN_ID']], env=env, capture_output=True,
                          text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-2000:]
-    report = json.loads((out / 'metrics.json').read_text())
-    assert set(report) == {'part1_robust', 'part2_adaptive'}
-    assert report['part2_adaptive']['payload_estimate'] == pytest.approx(0.15023, rel=0.25)
+    text = (out / 'metrics.json').read_text()
+    report = json.loads(text)
+    assert set(report) == {'part1_open_loop', 'part2_wave'}
+    assert report['part2_wave']['payload_estimate'] == pytest.approx(0.15023, rel=0.25)
+    for name, part in report.items():
+        # measured on the graph's own run (the plant's record): under 1 % of the 1 rad move
+        # 1 s after the reference ends, and a command whose noise above 20 Hz is under 10 %
+        # of its peak; the study said so beforehand, and the report says which and why
+        assert part['residual_after_1s'] < 0.01, name
+        assert part['command_noise'] < 0.1 * part['peak_voltage'], name
+        assert part['why']['suppresses_vibration'] and part['why']['study_controller'] in \
+            part['why']['text']
+        assert part['why']['text'] in res.stdout
     assert len(list(out.glob('*.png'))) >= 3
-    assert (out / 'part1_robust_bag' / 'metadata.yaml').exists()
+    assert (out / 'part1_open_loop_bag' / 'metadata.yaml').exists()
+    # numbers as a reader wants them: no float reprs like 0.8720000000000001
+    assert not re.search(r'\d\.\d{9,}', res.stdout), res.stdout
+    assert not re.search(r'\d\.\d{9,}', text)
 
 
-def test_the_demo_options_set_the_payloads_and_the_second_controller(env, tmp_path):
+def test_the_demo_options_set_the_payloads_and_the_controllers(env, tmp_path):
     # --payload / --new-payload reach the plant: the payload estimator of each part finds
     # them (within 25 %, its accuracy on these runs as in the test above); --controller pid
     # runs part 2 with the fixed nominal PD of Table 5.6 (designed for 60.82 g, Mp = 0), which
     # overshoots at 200 g (the thesis: "reaching the 14 %", p. 134; the adaptive one does not)
+    # and which the report says does not suppress the vibration there
     out = tmp_path / 'demo'
     res = subprocess.run([sys.executable, '-m', 'flexarm_ros.cli', 'demo', '--out', str(out),
                           '--payload', '0.09982', '--new-payload', '0.19992',
-                          '--controller', 'pid', '--domain', env['ROS_DOMAIN_ID']], env=env,
+                          '--first-controller', 'lqr', '--controller', 'pid',
+                          '--domain', env['ROS_DOMAIN_ID']], env=env,
                          capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-2000:]
-    assert 'pid_controller' in res.stdout
+    assert 'pid_controller' in res.stdout and 'lqr_controller' in res.stdout
     report = json.loads((out / 'metrics.json').read_text())
-    assert report['part1_robust']['payload_estimate'] == pytest.approx(0.09982, rel=0.25)
-    assert report['part2_adaptive']['payload_estimate'] == pytest.approx(0.19992, rel=0.25)
-    assert report['part2_adaptive']['overshoot'] > 0.10
+    assert set(report) == {'part1_lqr', 'part2_pid'}
+    assert report['part1_lqr']['payload_estimate'] == pytest.approx(0.09982, rel=0.25)
+    assert report['part2_pid']['payload_estimate'] == pytest.approx(0.19992, rel=0.25)
+    assert report['part2_pid']['overshoot'] > 0.10
+    assert not report['part2_pid']['why']['suppresses_vibration']
+    assert report['part2_pid']['residual_after_1s'] > 0.01
 
 
 def test_flexarm_bag_record_writes_zstd_mcap_that_analyze_plots(env, probe, tmp_path, capsys):
