@@ -17,6 +17,7 @@ Keys (all SI)::
     batch: 1                        # runs with independent noise
     payloads: [0.02, 0.06]          # optional sweep: len(payloads) x batch runs
     hold: zoh                       # zoh | exact (analog inner loop, open-loop controller)
+    command_delay: 0                # samples before the plant applies a digital command
 
 ``--set KEY=VALUE`` (dotted keys) overrides any field; values are parsed as YAML.
 """
@@ -45,7 +46,7 @@ from flexarm_core.validate import as_float, check_keys, non_negative, positive
 
 TOP_KEYS = {'name', 'description', 'platform', 'km', 'payload', 'model', 'sample_time',
             'duration', 'reference', 'controller', 'noise', 'sensors', 'initial', 'batch',
-            'hold', 'payloads', 'v_max'}
+            'hold', 'payloads', 'v_max', 'command_delay'}
 REQUIRED = {'platform', 'duration', 'reference', 'controller'}
 
 
@@ -150,7 +151,8 @@ class Scenario:
                        act.v_max, batch=self.runs, inner_loop=self.inner_loop,
                        coulomb_torque=act.coulomb * act.nr, x0=x0,
                        log=getattr(ctrl, 'log_values', None),
-                       hold=str(self.data.get('hold', 'zoh')))
+                       hold=str(self.data.get('hold', 'zoh')),
+                       command_delay=self.data.get('command_delay', 0))
         res.info.update({'platform': self.platform.name, 'payload': self.payload,
                          'scenario': self.name})
         metrics = compute_metrics(res.t, res.theta_t, res.reference[:, 0], res.command,
@@ -231,6 +233,10 @@ def scenario_from_dict(data: dict[str, Any], source: str | None = None,
     hold = data.get('hold', 'zoh')
     if hold not in ('zoh', 'exact'):
         raise ConfigError(f"must be 'zoh' or 'exact', got {hold!r}", source, 'hold')
+    delay = data.get('command_delay', 0)
+    if not isinstance(delay, int) or isinstance(delay, bool) or delay < 0:
+        raise ConfigError(f'must be an integer >= 0 (samples), got {delay!r}', source,
+                          'command_delay')
     payload = positive(data.get('payload', platform.payload.nominal), 'payload', source)
     dt = positive(data.get('sample_time', 0.002), 'sample_time', source)
     duration = positive(data.get('duration'), 'duration', source)

@@ -270,7 +270,10 @@ def closed_loop_mode(platform: Any, payload: float, a: float = 0.02,
         raise ConfigError('the closed loop has no vibratory mode', key='payload')
     zeta = [-p.real / abs(p) for p in pair]
     p = pair[int(np.argmin(zeta))]
-    return float(abs(p) / (2 * np.pi)), float(-p.real / abs(p))
+    z = float(-p.real / abs(p))
+    # an undamped mode (the coupling compensation makes the hub rigid: no damping reaches
+    # the beam) comes out as +-1e-17 from the eigenvalue solver: it is 0
+    return float(abs(p) / (2 * np.pi)), 0.0 if abs(z) < 1e-12 else z
 
 
 __all__ = ['KINDS', 'Shaper', 'closed_loop_mode', 'design_shaper', 'ei_fit',

@@ -318,7 +318,8 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
              v_max: float, batch: int = 1, inner_loop: str = 'digital',
              coulomb_torque: float = 0.0, x0: Array | None = None,
              log: Callable[[Controller], dict[str, Array]] | None = None,
-             hold: str = 'zoh', record: Sequence[str] | None = None) -> SimulationResult:
+             hold: str = 'zoh', record: Sequence[str] | None = None,
+             command_delay: int = 0) -> SimulationResult:
     """Run ``batch`` closed loops for ``duration`` seconds at sample time ``dt``.
 
     Parameters
@@ -354,6 +355,11 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
         Keep only these outputs (the command is always kept; the measured signals, the
         requested command and the motor reference are dropped): for Monte-Carlo batches
         whose full histories would not fit in memory.  Default: keep everything.
+    command_delay : int
+        Samples between a digital command and the plant applying it (0: applied over the
+        sample it answers, as in lockstep; 1: the cross-process realtime case, where the
+        command for sample k arrives during sample k and the plant applies it from k + 1).
+        ``command`` holds what the plant applied, ``requested`` what the controller asked.
     """
     plist = [plants] if not isinstance(plants, (list, tuple)) else list(plants)
     if len(plist) > 1:
@@ -374,6 +380,13 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
                   or coulomb_torque or sensors.gauge.noise_std > 0):
         raise ConfigError('the exact hold needs the analog inner loop, a linear controller, '
                           'no Coulomb friction and no gauge noise', key='hold')
+    if not isinstance(command_delay, int) or isinstance(command_delay, bool) or \
+            command_delay < 0:
+        raise ConfigError(f'must be an integer >= 0, got {command_delay!r}',
+                          key='command_delay')
+    if command_delay and inner_loop != 'digital':
+        raise ConfigError('a command delay needs the digital inner loop', key='command_delay')
+    pending = [np.zeros(batch) for _ in range(command_delay)]
     n = int(round(duration / dt)) + 1
     # sample times from integer nanoseconds, exactly as the ROS graph stamps them
     t = (np.arange(n) * int(round(dt * 1e9))) * 1e-9
@@ -438,6 +451,9 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
             v_req = controller.command(meas, ref_k)
             theta_rm = getattr(controller, 'last_theta_rm', None)
             v = safe_command(v_req, v_max)
+            if command_delay:
+                pending.append(v)
+                v = pending.pop(0)
             u[:, 0] = v
             yv = y
         yall[k] = yv[:, keep] if not full else yv

@@ -50,6 +50,26 @@ CONTROLLERS: dict[str, tuple[str, dict[str, Any]]] = {
     'lqr': ('peer', {'type': 'lqr', 'design_payload': NOMINAL}),
 }
 
+GLASS_NOMINAL = 0.04376
+"""kg: the glass-fibre arm's nominal payload (Table 2.6), its controllers' design payload."""
+GLASS_PAYLOADS = (0.04376, 0.06, 0.075, 0.088, 0.101)
+"""kg: the glass-fibre arm's payload range of its platform file, five points."""
+GLASS_CONTROLLERS: dict[str, tuple[str, dict[str, Any]]] = {
+    # the controllers whose design follows from the platform (the PD of Table 5.6, the
+    # adaptive PD's table and the robust gains are the carbon rig's)
+    'open-loop inversion': ('thesis', {'type': 'open_loop', 'a': 0.00888,
+                                       'inversion': 'system', 'payload': GLASS_NOMINAL}),
+    'wave (force)': ('thesis', {'type': 'wave', 'mode': 'force', 'a': 0.02,
+                                'model_payload': GLASS_NOMINAL}),
+    'shaped zv': ('peer', {'type': 'shaped', 'shaper': 'zv', 'a': 0.02,
+                           'design_payload': GLASS_NOMINAL}),
+    'shaped zvd': ('peer', {'type': 'shaped', 'shaper': 'zvd', 'a': 0.02,
+                            'design_payload': GLASS_NOMINAL}),
+    'shaped ei': ('peer', {'type': 'shaped', 'shaper': 'ei', 'a': 0.02,
+                           'design_payload': GLASS_NOMINAL}),
+    'lqr': ('peer', {'type': 'lqr', 'design_payload': GLASS_NOMINAL}),
+}
+
 METRICS = ('settling_time', 'overshoot', 'residual_vibration', 'residual_after_1s',
            'peak_voltage', 'energy', 'command_noise')
 UNITS = {'settling_time': 's', 'overshoot': '%', 'residual_vibration': 'rad',
@@ -77,6 +97,9 @@ class StudyResult:
 
     payloads: tuple[float, ...]
     seeds: int
+    nominal: float = NOMINAL
+    platform: str = 'carbon_fibre'
+    command_delay: int = 0
     metrics: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
     responses: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     reference: np.ndarray | None = None
@@ -86,9 +109,9 @@ class StudyResult:
         """Worst (largest) over the payloads of the mean over the seeds."""
         return float(np.max(np.mean(self.metrics[name][metric], axis=1)))
 
-    def at(self, name: str, metric: str, payload: float = NOMINAL) -> float:
-        """Mean over the seeds at one payload."""
-        i = self.payloads.index(payload)
+    def at(self, name: str, metric: str, payload: float | None = None) -> float:
+        """Mean over the seeds at one payload (default: the design payload)."""
+        i = self.payloads.index(self.nominal if payload is None else payload)
         return float(np.mean(self.metrics[name][metric][i]))
 
 
@@ -102,24 +125,31 @@ def command_noise(t: np.ndarray, command: np.ndarray, cutoff: float = 20.0) -> n
 
 
 def scenario_for(controller: dict[str, Any], payloads: tuple[float, ...] = PAYLOADS,
-                 seeds: int = 3, seed: int = 11) -> dict[str, Any]:
+                 seeds: int = 3, seed: int = 11, platform: str = 'carbon_fibre',
+                 nominal: float = NOMINAL, duration: float = 4.0,
+                 command_delay: int = 0) -> dict[str, Any]:
     """The study's scenario mapping for one controller (a payload x seed batch)."""
     return dict(
-        name='compare', platform='carbon_fibre', km='thesis', payload=NOMINAL,
+        name='compare', platform=platform, km='thesis', payload=nominal,
         payloads=list(payloads), batch=seeds, model={'type': 'single_mass'},
-        sample_time=0.002, duration=4.0,
+        sample_time=0.002, duration=duration,
         reference={'type': 'polynomial', 'target': 1.0, 'tf': 1.0, 'alpha': 9.0,
                    'delta': 1600.0, 't0': 0.1},
         controller={**MOTOR, **controller},
-        noise={'strain_variance': 1e-5, 'seed': seed})
+        noise={'strain_variance': 1e-5, 'seed': seed}, command_delay=command_delay)
 
 
 def run_controller(name: str, cfg: dict[str, Any], payloads: tuple[float, ...] = PAYLOADS,
-                   seeds: int = 3) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray,
-                                            np.ndarray]:
-    """One controller's batched run: (metrics (P, seeds) each, t, nominal tip, reference)."""
+                   seeds: int = 3, **setup: Any) -> tuple[dict[str, np.ndarray], np.ndarray,
+                                                          np.ndarray, np.ndarray]:
+    """One controller's batched run: (metrics (P, seeds) each, t, nominal tip, reference).
+
+    ``setup``: ``platform``, ``nominal``, ``duration``, ``command_delay`` of
+    :func:`scenario_for`.
+    """
     from flexarm_core.scenario import scenario_from_dict
-    sc = scenario_from_dict(scenario_for(cfg, payloads, seeds))
+    sc = scenario_from_dict(scenario_for(cfg, payloads, seeds, **setup))
+    nominal = setup.get('nominal', NOMINAL)
     res, met = sc.run()
     pl = np.asarray(sc.run_payloads())
     t = res.t
@@ -130,26 +160,34 @@ def run_controller(name: str, cfg: dict[str, Any], payloads: tuple[float, ...] =
     for key in METRICS:
         values = np.asarray(extra[key] if key in extra else met[key], dtype=float)
         table[key] = np.array([values[pl == m] for m in payloads])
-    first = int(np.flatnonzero(pl == NOMINAL)[0])
+    first = int(np.flatnonzero(pl == nominal)[0]) if nominal in payloads else 0
     return table, t, res.theta_t[first], res.reference[:, 0]
 
 
 def run_study(controllers: dict[str, tuple[str, dict[str, Any]]] | None = None,
               payloads: tuple[float, ...] = PAYLOADS, seeds: int = 3,
-              scheduler: str | None = None) -> StudyResult:
+              scheduler: str | None = None, platform: str = 'carbon_fibre',
+              nominal: float = NOMINAL, duration: float = 4.0,
+              command_delay: int = 0) -> StudyResult:
     """Run every controller over the payloads and seeds (one batched run each).
 
     ``scheduler``: the address of a dask scheduler; each controller's run is then one task
-    on its workers (the results are the same).
+    on its workers (the results are the same).  ``platform``, ``nominal`` (the design
+    payload), ``duration`` and ``command_delay`` (samples, :func:`simulation.simulate`)
+    set up the runs as :func:`scenario_for`.
     """
     chosen = controllers or CONTROLLERS
-    out = StudyResult(tuple(payloads), seeds)
+    setup = {'platform': platform, 'nominal': nominal, 'duration': duration,
+             'command_delay': command_delay}
+    out = StudyResult(tuple(payloads), seeds, nominal, platform, command_delay)
     if scheduler is None:
-        runs = [run_controller(n, cfg, tuple(payloads), seeds) for n, (_f, cfg) in chosen.items()]
+        runs = [run_controller(n, cfg, tuple(payloads), seeds, **setup)
+                for n, (_f, cfg) in chosen.items()]
     else:
         from distributed import Client
         with Client(scheduler, timeout=30) as client:
-            futures = [client.submit(run_controller, n, cfg, tuple(payloads), seeds, pure=False)
+            futures = [client.submit(run_controller, n, cfg, tuple(payloads), seeds,
+                                     pure=False, **setup)
                        for n, (_f, cfg) in chosen.items()]
             runs = client.gather(futures)
     for (name, (family, _cfg)), (table, t, tip, ref) in zip(chosen.items(), runs):
@@ -160,5 +198,6 @@ def run_study(controllers: dict[str, tuple[str, dict[str, Any]]] | None = None,
     return out
 
 
-__all__ = ['CONTROLLERS', 'METRICS', 'NOMINAL', 'PAYLOADS', 'StudyResult', 'command_noise',
-           'run_controller', 'run_study', 'scenario_for']
+__all__ = ['CONTROLLERS', 'GLASS_CONTROLLERS', 'GLASS_NOMINAL', 'GLASS_PAYLOADS', 'METRICS',
+           'NOMINAL', 'PAYLOADS', 'StudyResult', 'command_noise', 'run_controller',
+           'run_study', 'scenario_for']

@@ -13,7 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from flexarm_core.study import METRICS, NOMINAL, run_study, StudyResult, UNITS
+from flexarm_core.study import (GLASS_CONTROLLERS, GLASS_NOMINAL, GLASS_PAYLOADS, METRICS,
+                                NOMINAL, run_study, StudyResult, UNITS)
+
+GLASS_DURATION = 6.0
+"""s: the glass arm's runs (its mode, 3.3 rad/s, is half the carbon arm's)."""
 
 LABELS = {'settling_time': 'settling (2 %)', 'overshoot': 'overshoot',
           'residual_vibration': 'residual after the reference',
@@ -39,10 +43,15 @@ def _table(r: StudyResult, pick: Any) -> list[str]:
     return lines
 
 
+def _range(r: StudyResult) -> str:
+    return f'{min(r.payloads) * 1e3:.4g}-{max(r.payloads) * 1e3:.4g} g'
+
+
 def _verdicts(r: StudyResult) -> list[str]:
     """Plain statements: the best thesis controller against the best peer, per metric."""
     out = []
-    for label, pick in (('at the nominal payload', r.at), ('worst case over 21-200 g', r.worst)):
+    for label, pick in (('at the nominal payload', r.at),
+                        (f'worst case over {_range(r)}', r.worst)):
         for k in ('settling_time', 'residual_after_1s', 'overshoot', 'peak_voltage',
                   'command_noise'):
             best = {}
@@ -64,8 +73,37 @@ def _verdicts(r: StudyResult) -> list[str]:
     return out
 
 
-def write_report(r: StudyResult, out: Path) -> str:
-    """The Markdown page (and its two figures in ``out``)."""
+DELAY_SLACK = 1.1
+"""A controller tolerates the delay when its residual 1 s after the reference stays under
+1 % of the move or within this factor of its residual without the delay."""
+
+
+def _tolerates(r: StudyResult, d: StudyResult, name: str) -> bool:
+    with_d, without = d.at(name, 'residual_after_1s'), r.at(name, 'residual_after_1s')
+    return bool(with_d < 0.01 or with_d <= DELAY_SLACK * without)
+
+
+def _delay_table(r: StudyResult, d: StudyResult) -> list[str]:
+    keys = ('settling_time', 'overshoot', 'residual_after_1s', 'command_noise')
+    lines = ['| controller | family | ' + ' | '.join(f'{LABELS[k]} ({UNITS[k]})' for k in keys)
+             + ' | residual 1 s after without the delay (rad) | tolerates it |',
+             '|---|---|' + '---|' * (len(keys) + 2)]
+    for name in d.metrics:
+        without = r.at(name, 'residual_after_1s')
+        lines.append(f'| {name} | {d.families[name]} | '
+                     + ' | '.join(_fmt(k, d.at(name, k)) for k in keys)
+                     + f" | {_fmt('residual_after_1s', without)} | "
+                     + ('yes' if _tolerates(r, d, name) else 'no') + ' |')
+    return lines
+
+
+def write_report(r: StudyResult, out: Path, delayed: StudyResult | None = None,
+                 glass: StudyResult | None = None) -> str:
+    """The Markdown page (and its two figures in ``out``).
+
+    ``delayed``: the carbon study at the nominal payload with one extra sample of command
+    delay; ``glass``: the study of the glass-fibre arm.
+    """
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -112,18 +150,47 @@ def write_report(r: StudyResult, out: Path) -> str:
         'over the seeds; "never": not within 2 % by the end of the 4 s run.', '',
         '## At the nominal payload (60.82 g)', '',
         *_table(r, r.at), '',
-        '## Worst case over 21-200 g', '',
+        f'## Worst case over {_range(r)}', '',
         *_table(r, r.worst), '',
         '## Stated plainly', '',
         *_verdicts(r), '',
         'The single-mass model has no structural damping: a controller that does not damp '
         'the beam actively (open-loop inversion, input shaping) leaves the ringing of any '
         'payload it was not designed for, which the residual-versus-payload figure shows '
-        '(the input-shaping sensitivity curve: ZVD and EI wider than ZV).  Not yet in this '
-        'study: the glass-fibre arm, one realtime graph run per controller with an extra '
-        'sample of delay.', '',
+        '(the input-shaping sensitivity curve: ZVD and EI wider than ZV).', '',
         '![responses](compare_responses.png)', '',
         '![residual vibration versus payload](compare_residual.png)', '']
+    if delayed is not None:
+        tol = [n for n in delayed.metrics if _tolerates(r, delayed, n)]
+        lines += [
+            '## One extra sample of command delay (the cross-process realtime case)', '',
+            'Across processes in real time the command for sample k reaches the plant during '
+            'sample k, which applies it from sample k + 1: one sample (2 ms) more than the '
+            'lockstep graph and the tables above.  The same runs at '
+            f'{delayed.nominal * 1e3:.2f} g with `command_delay: 1` (deterministic, so this '
+            "page regenerates; a realtime run adds the machine's own jitter on top).  "
+            '"Tolerates it": residual 1 s after the reference under 1 % of the move, or '
+            f'within {DELAY_SLACK:g}x of the figure without the delay.', '',
+            *_delay_table(r, delayed), '',
+            f'{len(tol)} of {len(delayed.metrics)} controllers tolerate it'
+            + (f': {", ".join(tol)}.' if tol else '.')
+            + '  One sample of delay alone does not explain the realtime instability once '
+            'seen with the robust controller across processes (docs/safety.md): that run had '
+            'stalls of tens of milliseconds on top.', '']
+    if glass is not None:
+        lines += [
+            f'## Glass-fibre arm ({_range(glass)})', '',
+            'The same manoeuvre and noise on the glass-fibre arm (Table 2.6, its platform '
+            f'file), {GLASS_DURATION:g} s runs, every controller designed at '
+            f'{glass.nominal * 1e3:.2f} g: the ones whose design follows from the platform '
+            "(the PD of Table 5.6, the adaptive PD's table and the robust gains are the "
+            "carbon rig's).", '',
+            '### At the nominal payload', '',
+            *_table(glass, glass.at), '',
+            f'### Worst case over {_range(glass)}', '',
+            *_table(glass, glass.worst), '',
+            '### Stated plainly', '',
+            *_verdicts(glass), '']
     return '\n'.join(lines)
 
 
@@ -132,7 +199,12 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     r = run_study(seeds=args.seeds, scheduler=args.scheduler)
-    (out / 'compare.md').write_text(write_report(r, out))
+    delayed = run_study(payloads=(NOMINAL,), seeds=args.seeds, scheduler=args.scheduler,
+                        command_delay=1)
+    glass = run_study(GLASS_CONTROLLERS, payloads=GLASS_PAYLOADS, seeds=args.seeds,
+                      scheduler=args.scheduler, platform='glass_fibre', nominal=GLASS_NOMINAL,
+                      duration=GLASS_DURATION)
+    (out / 'compare.md').write_text(write_report(r, out, delayed, glass))
     print(f'wrote {out / "compare.md"} and its figures', flush=True)
     return 0
 

@@ -5,6 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from flexarm_core.errors import ConfigError
 from flexarm_core.study import command_noise, CONTROLLERS, PAYLOADS, run_study
 
 RESULTS = Path(__file__).resolve().parents[1] / 'docs' / 'results'
@@ -45,3 +46,26 @@ def test_command_noise_is_the_rms_of_the_part_above_20_hz():
     gain = 1 / (1 + (20 / 60) ** 4)
     assert command_noise(t, fast)[0] == pytest.approx(0.3 / np.sqrt(2) * gain, rel=0.01)
     assert command_noise(t, slow)[0] < 1e-3
+
+
+def test_a_command_delay_of_one_sample_applies_each_command_one_sample_later():
+    from flexarm_core.scenario import load_scenario
+    sc = load_scenario('adaptive_carbon', ['command_delay=1'])
+    res, _ = sc.run()
+    # the plant applies at sample k + 1 what the controller asked at sample k (within the
+    # +-2 V range), and 0 V at the first sample
+    np.testing.assert_array_equal(res.command[0, 1:], np.clip(res.requested[0, :-1], -2, 2))
+    assert res.command[0, 0] == 0.0
+    with pytest.raises(ConfigError, match='command_delay: must be an integer >= 0'):
+        load_scenario('adaptive_carbon', ['command_delay=-1'])
+
+
+def test_the_study_of_the_glass_arm_designs_every_controller_at_its_own_nominal_payload():
+    from flexarm_core.platforms import load_platform
+    from flexarm_core.study import GLASS_CONTROLLERS, GLASS_NOMINAL, GLASS_PAYLOADS
+    glass = load_platform('glass_fibre')
+    assert GLASS_NOMINAL == glass.payload.nominal
+    assert min(GLASS_PAYLOADS) == glass.payload.min and max(GLASS_PAYLOADS) == glass.payload.max
+    for name, (_family, cfg) in GLASS_CONTROLLERS.items():
+        design = cfg.get('payload', cfg.get('model_payload', cfg.get('design_payload')))
+        assert design == GLASS_NOMINAL, name
