@@ -251,11 +251,12 @@ IDENTIFY = str(ROOT / 'config' / 'scenarios' / 'identify_carbon.yaml')
 
 def test_the_arm_is_identified_from_a_bag_recorded_through_the_bridge(env, probe, tmp_path,
                                                                       capsys):
-    # the identification experiment in real time: the emulated rig, the bridge, the
-    # trajectory server playing the experiment, the motor PD, and the recorder; then
-    # flexarm identify on the recorded bag, as a user does with the real arm
+    # the identification experiment in real time as README's "Bring up your own arm" runs
+    # it: the emulated rig, the bridge, the motor PD, the recorder, and the trajectory
+    # server's ~/identify from where the arm holds; then flexarm identify on the bag
     import json
     from std_msgs.msg import Float64, String
+    from std_srvs.srv import Trigger
     from flexarm_ros.cli import main as flexarm
     from flexarm_ros.nodes.recorder import LATCHED
     bag = tmp_path / 'experiment'
@@ -271,13 +272,19 @@ def test_the_arm_is_identified_from_a_bag_recorded_through_the_bridge(env, probe
                                                   'motor_command/applied]']))
         assert probe.spin_until(lambda: bool(status), 60, procs)
         for node in ('strain_torque_estimator', 'trajectory_server', 'open_loop_controller'):
-            procs.append(start_node(env, node, [sc, 'play_scenario:=true']))
+            procs.append(start_node(env, node, [sc]))
         bridge = start_node(env, 'hardware_bridge', [sc, f'port:={port}'])
         procs.append(bridge)
-        # the experiment lasts 22.7 s of rig time from the first command
-        assert probe.spin_until(lambda: nonzero_count(applied) >= 1, 90, [emu, bridge])
+        # the loop holds the arm (commands flow), then the experiment is asked for
+        assert probe.spin_until(lambda: len(applied) >= 250, 90, [emu, bridge])
+        cli = probe.node.create_client(Trigger, 'trajectory_server/identify')
+        assert cli.wait_for_service(timeout_sec=30)
+        fut = cli.call_async(Trigger.Request())
+        assert probe.spin_until(fut.done, 30, [emu, bridge])
+        assert fut.result().success, fut.result().message
+        # 22.2 s of moves and rests after a 0.5 s lead, then a second more
         n0 = len(applied)
-        assert probe.spin_until(lambda: len(applied) >= n0 + int(23.5 / 0.002), 120,
+        assert probe.spin_until(lambda: len(applied) >= n0 + int(23.7 / 0.002), 120,
                                 [emu, bridge])
     finally:
         stop_all(procs)                    # SIGINT: the recorder closes the bag
