@@ -54,24 +54,26 @@ GLASS_NOMINAL = 0.04376
 """kg: the glass-fibre arm's nominal payload (Table 2.6), its controllers' design payload."""
 GLASS_PAYLOADS = (0.04376, 0.06, 0.075, 0.088, 0.101)
 """kg: the glass-fibre arm's payload range of its platform file, five points."""
-GLASS_CONTROLLERS: dict[str, tuple[str, dict[str, Any]]] = {
-    # the controllers whose design follows from the platform (the PD of Table 5.6, the
-    # adaptive PD's table and the robust gains are the carbon rig's)
-    'open-loop inversion': ('thesis', {'type': 'open_loop', 'a': 0.00888,
-                                       'inversion': 'system', 'payload': GLASS_NOMINAL}),
-    'wave (force)': ('thesis', {'type': 'wave', 'mode': 'force', 'a': 0.02,
-                                'model_payload': GLASS_NOMINAL}),
-    'shaped zv': ('peer', {'type': 'shaped', 'shaper': 'zv', 'a': 0.02,
-                           'design_payload': GLASS_NOMINAL}),
-    'shaped zvd': ('peer', {'type': 'shaped', 'shaper': 'zvd', 'a': 0.02,
-                            'design_payload': GLASS_NOMINAL}),
-    'shaped ei': ('peer', {'type': 'shaped', 'shaper': 'ei', 'a': 0.02,
-                           'design_payload': GLASS_NOMINAL}),
-    'lqr': ('peer', {'type': 'lqr', 'design_payload': GLASS_NOMINAL}),
-}
-
 METRICS = ('settling_time', 'overshoot', 'residual_vibration', 'residual_after_1s',
            'peak_voltage', 'energy', 'command_noise')
+DESIGN_KEYS = ('payload', 'model_payload', 'design_payload')
+"""The keys of a controller mapping that name the payload it is designed at."""
+
+
+def designed_at(payload: float, names: tuple[str, ...],
+                controllers: dict[str, tuple[str, dict[str, Any]]] | None = None
+                ) -> dict[str, tuple[str, dict[str, Any]]]:
+    """The study's controllers ``names``, designed at ``payload`` (kg) instead."""
+    chosen = CONTROLLERS if controllers is None else controllers
+    return {n: (fam, {k: (payload if k in DESIGN_KEYS else v) for k, v in cfg.items()})
+            for n, (fam, cfg) in chosen.items() if n in names}
+
+
+GLASS_CONTROLLERS = designed_at(GLASS_NOMINAL, (
+    'open-loop inversion', 'wave (force)', 'shaped zv', 'shaped zvd', 'shaped ei', 'lqr'))
+"""The glass arm's controllers: those whose design follows from the platform (the PD of
+Table 5.6, the adaptive PD's table and the robust gains are the carbon rig's)."""
+
 UNITS = {'settling_time': 's', 'overshoot': '%', 'residual_vibration': 'rad',
          'residual_after_1s': 'rad', 'peak_voltage': 'V', 'energy': 'J',
          'command_noise': 'V'}
@@ -198,6 +200,6 @@ def run_study(controllers: dict[str, tuple[str, dict[str, Any]]] | None = None,
     return out
 
 
-__all__ = ['CONTROLLERS', 'GLASS_CONTROLLERS', 'GLASS_NOMINAL', 'GLASS_PAYLOADS', 'METRICS',
-           'NOMINAL', 'PAYLOADS', 'StudyResult', 'command_noise', 'run_controller',
-           'run_study', 'scenario_for']
+__all__ = ['CONTROLLERS', 'DESIGN_KEYS', 'designed_at', 'GLASS_CONTROLLERS', 'GLASS_NOMINAL',
+           'GLASS_PAYLOADS', 'METRICS', 'NOMINAL', 'PAYLOADS', 'StudyResult', 'command_noise',
+           'run_controller', 'run_study', 'scenario_for']
