@@ -605,8 +605,137 @@ def chapter4(out: Path) -> str:
             "PID run twice: as printed with the thesis' gains, and as flexarm's "
             "reconstruction on the tip error with gains re-derived by the thesis' tuning "
             'rule (the printed gains make the reconstruction unstable).\n\n')
-    return (head + table(rows) + extras(more)
-            + '\n![Figs. 4.7-4.9](ch4_payloads.png)\n')
+    sens_rows, sens_more = _ch4_sensitivity(out, p, a, alpha, dlt)
+    return (head + table(rows + sens_rows) + extras(more + sens_more)
+            + '\n![Figs. 4.7-4.9](ch4_payloads.png)\n'
+            + '\n![Figs. 4.10-4.13](ch4_sensitivity.png)\n')
+
+
+def _ch4_sensitivity(out: Path, p: Any, a: float, alpha: float, dlt: float
+                     ) -> tuple[list[Row], list[tuple[str, Any]]]:
+    """Figs. 4.10-4.13: the robust loop under an initial deflection, errors in c and nu, noise.
+
+    The analog loops of section 4.6 on ``duraluminium_ch4``, the pi rad / 1.5 s move at
+    3 kg, beta = 0.03 (the thesis' choice in section 4.6.2, above the (4.38) bound 0.0294)
+    and mu = 0.89 (the printed 0.99 is unstable here; with beta = 0.029 and mu = 0.89,
+    c_e = 0.9 c diverges: that pair sits on the margin's edge).
+    """
+    import tempfile
+
+    import yaml
+
+    from flexarm_core.control.motor import gains_from_a
+    from flexarm_core.metrics import settling_time
+    from flexarm_core.paths import config_dir
+    from flexarm_core.platforms import load_yaml
+    from flexarm_core.scenario import scenario_from_dict
+    rows: list[Row] = []
+    more: list[tuple[str, Any]] = []
+    robust = {'type': 'robust', 'beta': 0.03, 'mu': 0.89, 'compensate_coupling': True,
+              'inner_loop': 'analog'}
+    move = dict(type='polynomial', target=np.pi, tf=1.5, alpha=alpha, delta=dlt, t0=0.1)
+
+    def run(platform: str = 'duraluminium_ch4', payload: float = 3.0, ctrl: Any = None,
+            **extra: Any) -> Any:
+        sc = scenario_from_dict(dict(platform=platform, payload=payload,
+                                     model={'type': 'single_mass'}, sample_time=0.002,
+                                     duration=3.0, reference=extra.pop('reference', move),
+                                     controller=ctrl or dict(robust, a=a),
+                                     sensors={'encoder': False},
+                                     hold=extra.pop('hold', 'exact'), **extra))
+        with np.errstate(all='ignore'):
+            return sc.run()[0]
+    plt = _plt()
+    fig, axes = plt.subplots(4, 1, figsize=(8, 11), sharex=True)
+    # Fig. 4.10: released from a tip deflection of 5 degrees, 1-5 kg, reference at rest
+    settle = []
+    for m in (1.0, 2.0, 3.0, 4.0, 5.0):
+        res = run(payload=m, reference={'type': 'step', 'target': 0.0},
+                  initial={'deflection': 0.0872}, hold='zoh')
+        axes[0].plot(res.t, res.theta_t[0], label=f'{m:g} kg')
+        ts = settling_time(res.t, res.theta_t, 0.0, 0.0872)[0]
+        settle.append(float(ts))
+    slower = all(b >= a_ for a_, b in zip(settle, settle[1:]))
+    rows.append(Row('Fig. 4.10: settling (2 % of 0.0872 rad) from a 5° tip deflection, 1 / 2 / '
+                    '3 / 4 / 5 kg (s)', 'Fig. 4.10, p. 100',
+                    'slower as the tip mass increases', ', '.join(f'{x:.3g}' for x in settle),
+                    status='reproduced' if slower else 'differs',
+                    note='' if slower else f'slower from 2 kg up, but 1 kg ({settle[0]:.3g} '
+                    f's) settles after 2 kg ({settle[1]:.3g} s): the vibration pair is least '
+                    'damped at the lightest payload'))
+    axes[0].set_title('Fig. 4.10: initial deflection 0.0872 rad', fontsize=9)
+    # Fig. 4.11: c_e = 0.9-1.1 c at the nominal payload
+    base = run(ctrl=dict(robust, a=a))
+    spreads = []
+    for err in (-0.1, -0.05, 0.0, 0.05, 0.1):
+        res = base if err == 0.0 else run(ctrl=dict(robust, a=a, c_error=err))
+        axes[1].plot(res.t, res.theta_t[0], label=f'c_e = {1 + err:g} c')
+        spreads.append(float(np.max(np.abs(res.theta_t[0] - base.theta_t[0]))))
+    rows.append(Row('Fig. 4.11: largest tip deviation from c_e = c over c_e = 0.9-1.1 c, 3 kg '
+                    '(rad)', 'Fig. 4.11, p. 101',
+                    'practically imperceptible (its inset spans 0.012 rad)', max(spreads),
+                    below=0.012, note=_unless(max(spreads) < 0.012,
+                                              'the deviations exceed the inset')))
+    axes[1].set_title('Fig. 4.11: stiffness estimation error', fontsize=9)
+    # Fig. 4.12: the plant's nu from 0 to 2 nu0, the controller designed for nu0
+    g = gains_from_a(p.actuator.jm, p.actuator.nu, p.actuator.km, a)
+    fixed = dict(robust, kpm=g.kpm, kvm=g.kvm)
+    data = load_yaml(config_dir() / 'platforms' / 'duraluminium_ch4.yaml')
+    dev = []
+    with tempfile.TemporaryDirectory() as tmp:
+        ref_run = None
+        for scale in (0.0, 0.5, 1.0, 1.5, 2.0):
+            variant = dict(data, name=f'duraluminium_ch4_nu{scale:g}')
+            variant['actuator'] = dict(data['actuator'], nu=data['actuator']['nu'] * scale)
+            path = Path(tmp) / f'nu{scale:g}.yaml'
+            path.write_text(yaml.safe_dump(variant))
+            res = run(platform=str(path), ctrl=fixed)
+            ref_run = res if scale == 1.0 else ref_run
+            axes[2].plot(res.t, res.theta_t[0], label=f'ν = {scale:g} ν0')
+            dev.append(res.theta_t[0])
+    dev_max = float(max(np.max(np.abs(d - ref_run.theta_t[0])) for d in dev))
+    rows.append(Row('Fig. 4.12: largest tip deviation from ν = ν0 over ν = 0-2 ν0, 3 kg (rad)',
+                    'Fig. 4.12, p. 102', 'very small variations (its inset spans 0.002 rad)',
+                    dev_max, below=0.002, note=_unless(
+                        dev_max < 0.002, 'with μ = 0.89 (the printed μ = 0.99 is unstable '
+                        'here, see the head) the friction moves the tip more than the inset '
+                        'shows')))
+    axes[2].set_title('Fig. 4.12: viscous friction 0-2 ν0 (controller for ν0)', fontsize=9)
+    # Fig. 4.13: white noise of 0.4476 N m on the coupling torque
+    quiet = run(hold='zoh')
+    noisy = run(hold='zoh', noise={'strain_std': 0.4476, 'seed': 1})
+    axes[3].plot(quiet.t, quiet.theta_t[0], label='no noise')
+    axes[3].plot(noisy.t, noisy.theta_t[0], label='σ = 0.4476 N m')
+    noise_dev = float(np.max(np.abs(noisy.theta_t[0] - quiet.theta_t[0])))
+    rows.append(Row('Fig. 4.13: largest tip deviation caused by gauge noise σ = 0.4476 N m, '
+                    '3 kg (rad)', 'Fig. 4.13, p. 103', 'a small effect (its inset spans '
+                    '0.012 rad)', noise_dev, below=0.012,
+                    note=_unless(noise_dev < 0.012, 'the noise moves the tip more than the '
+                                 'inset shows')))
+    more.append(('Fig. 4.13: command noise, RMS of V above 20 Hz with σ = 0.4476 N m, the '
+                 'analog loop unsaturated (V; the lead terms 1/β, 1/δ with δ = 1e-4 s amplify '
+                 'the noise far beyond the motor range)',
+                 float(_hf_rms(noisy.t, noisy.command[0]))))
+    axes[3].set_title('Fig. 4.13: strain-gauge noise', fontsize=9)
+    for ax in axes:
+        ax.set_ylabel('θt (rad)')
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+    axes[-1].set_xlabel('t (s)')
+    fig.tight_layout()
+    _save(fig, out / 'ch4_sensitivity.png')
+    plt.close(fig)
+    return rows, more
+
+
+def _unless(ok: bool, cause: str) -> str:
+    """The cause of a row's difference, or nothing when it is reproduced."""
+    return '' if ok else cause
+
+
+def _hf_rms(t: Any, v: Any) -> float:
+    from flexarm_core.study import command_noise
+    return float(command_noise(t, v)[0])
 
 
 def _estimate(res: Any, model: Any, cfg: Any, history: list | None = None
