@@ -201,9 +201,15 @@ def test_flexarm_demo_writes_its_files_and_shows_vibration_suppressed(env, tmp_p
         assert part['why']['text'] in res.stdout
     assert len(list(out.glob('*.png'))) >= 3
     assert (out / 'part1_open_loop_bag' / 'metadata.yaml').exists()
-    # numbers as a reader wants them: no float reprs like 0.8720000000000001
-    assert not re.search(r'\d\.\d{9,}', res.stdout), res.stdout
-    assert not re.search(r'\d\.\d{9,}', text)
+    # numbers as a reader wants them: no float reprs like 0.8720000000000001 (16 significant
+    # digits), at most the 6 the report keeps
+
+    def significant(number):
+        return len(number.replace('.', '').lstrip('-0'))
+    for where in (res.stdout, text):
+        numbers = re.findall(r'-?\d+\.\d+', where)
+        assert numbers and max(significant(x) for x in numbers) <= 6, \
+            max(numbers, key=significant)
 
 
 def test_the_demo_options_set_the_payloads_and_the_controllers(env, tmp_path):
