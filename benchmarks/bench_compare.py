@@ -12,38 +12,13 @@ counted).
 
 import argparse
 import json
-import socket
-import subprocess
 import sys
 import time
 
 import numpy as np
 
 from flexarm_core.study import run_study
-
-
-def _cluster():
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        port = s.getsockname()[1]
-    addr = f'tcp://127.0.0.1:{port}'
-    procs = [subprocess.Popen([sys.executable, '-m', 'distributed.cli.dask_scheduler',
-                               '--host', '127.0.0.1', '--port', str(port), '--no-dashboard'],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
-    procs.append(subprocess.Popen([sys.executable, '-m', 'distributed.cli.dask_worker', addr,
-                                   '--nworkers', '2', '--nthreads', '1', '--no-dashboard'],
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-    from distributed import Client
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline:
-        try:
-            with Client(addr, timeout=10) as c:
-                if len(c.scheduler_info()['workers']) >= 2:
-                    return addr, procs
-        except OSError:
-            pass
-        time.sleep(0.5)
-    raise SystemExit('the dask workers did not come up')
+from flexarm_core.sweep import local_cluster
 
 
 def main() -> int:
@@ -51,8 +26,7 @@ def main() -> int:
     ap.add_argument('--repeat', type=int, default=3)
     ap.add_argument('--json', action='store_true')
     args = ap.parse_args()
-    addr, procs = _cluster()
-    try:
+    with local_cluster(workers=2) as addr:
         local, remote = [], []
         for _ in range(args.repeat):
             t0 = time.perf_counter()
@@ -63,11 +37,6 @@ def main() -> int:
             remote.append(time.perf_counter() - t0)
         same = all(np.array_equal(a.metrics[n][k], b.metrics[n][k], equal_nan=True)
                    for n in a.metrics for k in a.metrics[n])
-    finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            p.wait(30)
     out = {'in_process_s': float(np.median(local)), 'dask_two_workers_s': float(np.median(remote)),
            'ratio_dask_over_in_process': float(np.median(remote) / np.median(local)),
            'identical': bool(same), 'repeat': args.repeat}

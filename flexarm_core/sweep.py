@@ -12,10 +12,11 @@ rows are gathered in the grid's order, so both give the same table.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import itertools
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 import numpy as np
 
@@ -114,3 +115,57 @@ def write_table(rows: list[Row], path: str | Path) -> Path:
 
 
 __all__ = ['grid_points', 'parse_grid', 'run_point', 'sweep', 'write_table']
+
+
+@contextlib.contextmanager
+def local_cluster(workers: int = 2, timeout: float = 120.0) -> Iterator[str]:
+    """A dask.distributed cluster on localhost: dask's own scheduler and worker processes.
+
+    Starts ``dask scheduler`` on a free port and ``dask worker`` with ``workers`` worker
+    processes of one thread each, waits until they have registered, yields the scheduler's
+    address (``tcp://127.0.0.1:PORT``, for ``--scheduler``) and ends both processes on exit.
+
+    Raises
+    ------
+    RuntimeError
+        When the workers have not registered within ``timeout`` seconds.
+    """
+    import socket
+    import subprocess
+    import sys
+    import time
+    from distributed import Client
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        port = s.getsockname()[1]
+    addr = f'tcp://127.0.0.1:{port}'
+    quiet = {'stdout': subprocess.DEVNULL, 'stderr': subprocess.DEVNULL}
+    procs = [subprocess.Popen([sys.executable, '-m', 'distributed.cli.dask_scheduler',
+                               '--host', '127.0.0.1', '--port', str(port), '--no-dashboard'],
+                              **quiet)]
+    try:
+        procs.append(subprocess.Popen([sys.executable, '-m', 'distributed.cli.dask_worker',
+                                       addr, '--nworkers', str(workers), '--nthreads', '1',
+                                       '--no-dashboard'], **quiet))
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                with Client(addr, timeout=10) as c:
+                    if len(c.scheduler_info()['workers']) >= workers:
+                        break
+            except OSError:
+                pass
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'the {workers} dask workers did not register within '
+                                   f'{timeout:g} s')
+            time.sleep(0.5)
+        yield addr
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(30)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait(10)

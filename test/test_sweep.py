@@ -1,10 +1,5 @@
 """``flexarm sweep``: grids, rows, linearity, and the same table on a dask cluster."""
 
-import socket
-import subprocess
-import sys
-import time
-
 import numpy as np
 import pytest
 import yaml
@@ -57,51 +52,15 @@ def test_a_linear_loop_scales_its_metrics_with_the_move(tmp_path):
         assert f['overshoot'] == pytest.approx(h['overshoot'], rel=1e-9, abs=1e-12)
 
 
-def _free_port():
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
-
-
 def test_the_sweep_on_a_dask_cluster_writes_the_same_table_as_in_process(tmp_path):
     pytest.importorskip('distributed')
     sc = _linear_scenario(tmp_path)
     args = ['sweep', sc, '--grid', 'controller.z_factor=0.7,1.0,1.4', '--grid',
             'reference.target=0.5,1.0', '--payloads', '0.02134,0.06082', '--seeds', '1']
     assert main(args + ['--out', str(tmp_path / 'local.csv')]) == 0
-    port = _free_port()
-    addr = f'tcp://127.0.0.1:{port}'
-    procs = []
-    try:
-        procs.append(subprocess.Popen(
-            [sys.executable, '-m', 'distributed.cli.dask_scheduler', '--host', '127.0.0.1',
-             '--port', str(port), '--no-dashboard'],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-        procs.append(subprocess.Popen(
-            [sys.executable, '-m', 'distributed.cli.dask_worker', addr, '--nworkers', '2',
-             '--nthreads', '1', '--no-dashboard'],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-        from distributed import Client
-        deadline = time.monotonic() + 120
-        while True:                          # two workers registered
-            try:
-                with Client(addr, timeout=10) as c:
-                    if len(c.scheduler_info()['workers']) >= 2:
-                        break
-            except OSError:
-                pass
-            assert time.monotonic() < deadline, 'the dask workers did not come up'
-            time.sleep(0.5)
+    from flexarm_core.sweep import local_cluster
+    with local_cluster(workers=2) as addr:      # dask's scheduler and two worker processes
         assert main(args + ['--scheduler', addr, '--out', str(tmp_path / 'dask.csv')]) == 0
-    finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(30)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait(10)
     assert (tmp_path / 'dask.csv').read_text() == (tmp_path / 'local.csv').read_text()
     rows = (tmp_path / 'local.csv').read_text().splitlines()
     assert len(rows) == 1 + 3 * 2 * 2
