@@ -922,8 +922,93 @@ def chapter5(out: Path, seeds: int = 200) -> str:
     fig.tight_layout()
     _save(fig, out / 'ch5_estimates.png')
     plt.close(fig)
+    rows += _ch5_pd_against_adaptive(out, payloads)
     return ('# Chapter 5\n\n' + setup + table(rows)
-            + '\n![Figs. 5.4-5.5](ch5_estimates.png)\n')
+            + '\n![Figs. 5.4-5.5](ch5_estimates.png)\n'
+            + '\n![Figs. 5.10-5.13](ch5_pd_adaptive.png)\n')
+
+
+def _ch5_pd_against_adaptive(out: Path, payloads: list[float]) -> list[Row]:
+    """Figs. 5.10-5.13: the nominal PD (Table 5.6 at 60.82 g) and the adaptive PD, 21-200 g.
+
+    The closed loop of Table 5.7 (a step of 1 rad, strain noise of variance 1e-5, one seed,
+    the estimator's filter on and the relative acceptance rule for the adaptive PD).
+    """
+    from flexarm_core.scenario import scenario_from_dict
+    runs = {}
+    for name, ctrl in (('nominal PD', {'type': 'pid', 'kp': -0.7963, 'kv': 0.07447,
+                                       'tau': 0.05}),
+                       ('adaptive PD', {'type': 'adaptive', 'tau': 0.05,
+                                        'estimator': {'model': 'single_mass', 'wf': 10.0}})):
+        sc = scenario_from_dict(dict(
+            platform='carbon_fibre', km='thesis', payload=0.06082, payloads=payloads,
+            batch=1, model={'type': 'single_mass'}, sample_time=0.002, duration=4.0,
+            v_max=20.0, reference=dict(type='step', target=1.0),
+            controller=dict(ctrl, a=0.02, compensate_coupling=True),
+            noise={'strain_variance': 1e-5, 'seed': 11}))
+        runs[name] = sc.run()
+    rows: list[Row] = []
+    (_, met_pd), (_, met_ad) = runs['nominal PD'], runs['adaptive PD']
+    over_pd = np.asarray(met_pd['overshoot']) * 100
+    over_ad = np.asarray(met_ad['overshoot']) * 100
+    ts_pd = np.asarray(met_pd['settling_time'])
+    ts_ad = np.asarray(met_ad['settling_time'])
+    rows.append(Row(f'Fig. 5.10: nominal PD, overshoot at {payloads[-1] * 1e3:.2f} g (%)',
+                    'p. 134, Fig. 5.10', 14.0, round(float(over_pd[-1]), 2), 0.2,
+                    note=_unless(abs(over_pd[-1] / 14.0 - 1) <= 0.2, 'the reconstructed '
+                                 f"loop overshoots {'more' if over_pd[-1] > 14 else 'less'} "
+                                 'than the thesis says')))
+    slower = bool(ts_pd[0] > ts_pd[1])
+    rows.append(Row(f'Fig. 5.10: nominal PD, settling at {payloads[0] * 1e3:.2f} g / '
+                    f'{payloads[1] * 1e3:.2f} g (s)', 'p. 134, Fig. 5.10',
+                    'the lightest mass slightly slower than the nominal',
+                    f'{ts_pd[0]:.3g} / {ts_pd[1]:.3g}',
+                    status='reproduced' if slower else 'differs',
+                    note='' if slower else 'the lightest mass settles first'))
+    rows.append(Row(f'Fig. 5.12: adaptive PD, largest overshoot over {payloads[0] * 1e3:.4g}-'
+                    f'{payloads[-1] * 1e3:.4g} g (%)', 'p. 135, Fig. 5.12',
+                    'completely removed', round(float(np.max(over_ad)), 3), below=0.5,
+                    note=_unless(float(np.max(over_ad)) < 0.5, 'the adaptive PD overshoots '
+                                 'while the estimate is not yet accepted')))
+    finite = ts_ad[np.isfinite(ts_ad)]
+    spread = (float(np.ptp(finite) / np.mean(finite)) if len(finite) == len(ts_ad)
+              else float('inf'))
+    shorter = bool(np.all(ts_ad <= ts_pd + 1e-9))
+    same = spread < 0.1
+    why = []
+    if not same:
+        why.append(f'the settling time grows with the payload ({spread * 100:.0f} % spread, '
+                   'over 10 %)')
+    if not shorter:
+        why.append("longer than the nominal PD's at "
+                   + ', '.join(f'{m * 1e3:.2f} g' for m, a, b in zip(payloads, ts_ad, ts_pd)
+                               if a > b + 1e-9))
+    rows.append(Row('Fig. 5.12: adaptive PD, settling over the payloads (s) [spread / mean]',
+                    'p. 135, Fig. 5.12', 'reduced and nearly the same for every mass',
+                    ', '.join(f'{x:.3g}' for x in ts_ad) + f' [{spread * 100:.1f} %]',
+                    status='reproduced' if same and shorter else 'differs',
+                    note='; '.join(why)))
+    plt = _plt()
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
+    for col, (name, (res, _met)) in enumerate(runs.items()):
+        for b, m in enumerate(payloads):
+            axes[0, col].plot(res.t, res.theta_t[b], lw=1, label=f'{m * 1e3:.2f} g')
+            axes[1, col].plot(res.t, res.command[b], lw=0.6)
+        axes[0, col].plot(res.t, res.reference[:, 0], 'k--', lw=0.8)
+        axes[0, col].set_title(f'{name}: tip angle (Figs. {"5.10" if col == 0 else "5.12"})',
+                               fontsize=9)
+        axes[1, col].set_title(f'{name}: command (Figs. {"5.11" if col == 0 else "5.13"})',
+                               fontsize=9)
+        axes[1, col].set_xlabel('t (s)')
+    axes[0, 0].set_ylabel('θt (rad)')
+    axes[1, 0].set_ylabel('V (V)')
+    axes[0, 0].legend(fontsize=7)
+    for ax in axes.flat:
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    _save(fig, out / 'ch5_pd_adaptive.png')
+    plt.close(fig)
+    return rows
 
 
 def chapter6(out: Path) -> str:
