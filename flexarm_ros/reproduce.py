@@ -1093,7 +1093,83 @@ def chapter6(out: Path) -> str:
             'computed beside it), and X1 = the tip position (the thesis measures the tip with '
             'cameras to verify manoeuvres; the ROS graph has only the strain-gauge '
             'estimate, computed beside it).\n\n')
-    return head + table(rows) + '\n![Figs. 6.10, 6.15](ch6_nonlinear.png)\n'
+    rows += _ch6_linear(out)
+    return (head + table(rows) + '\n![Figs. 6.10, 6.15](ch6_nonlinear.png)\n'
+            + '\n![Figs. 6.6, 6.8](ch6_linear.png)\n')
+
+
+def _ch6_linear(out: Path) -> list[Row]:
+    """Figs. 6.6 and 6.8: wave absorb on the linear carbon arm (section 6.3.1).
+
+    The single-mass carbon arm, the 1 rad in 1 s ramp, 60.82 g, the damper c of G1(s) at
+    0.5, 1, 1.41 and 2 sqrt(k m) (Fig. 6.6), and c = sqrt(k m) at 20-200 g (Fig. 6.8).
+    """
+    from flexarm_core.scenario import scenario_from_dict
+
+    def run(ctrl: dict[str, Any], m: float = 0.06082) -> Any:
+        sc = scenario_from_dict(dict(
+            platform='carbon_fibre', km='thesis', payload=m, model={'type': 'single_mass'},
+            sample_time=0.002, duration=8.0, sensors={'encoder': False},
+            reference=dict(type='ramp', target=1.0, slope=1.0, t0=0.1),
+            controller=dict(ctrl, type='wave', mode='absorb', a=0.02, compensate_coupling=True)))
+        return sc.run()
+    plt = _plt()
+    fig, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    factors = (0.5, 1.0, 1.41, 2.0)
+    settle, over = [], []
+    for cf in factors:
+        res, met = run({'c_factor': cf})
+        settle.append(float(met['settling_time'][0]))
+        over.append(float(met['overshoot'][0]) * 100)
+        axes[0].plot(res.t, res.theta_t[0], label=f'c = {cf:g} √(k m)')
+    i1 = factors.index(1.0)
+    best = min(settle)
+    faster = [j for j in range(len(factors)) if settle[j] < settle[i1]]
+    ok = settle[i1] <= 1.02 * best and all(over[i1] < over[j] for j in faster)
+    rows = [Row('Fig. 6.6: wave absorb, settling (s) / overshoot (%) at c = 0.5 / 1 / 1.41 / 2 '
+                '√(k m), 60.82 g', 'p. 149, Fig. 6.6',
+                'best (small overshoot, low settling) at c = √(k m)',
+                ', '.join(f'{a:.3g} / {b:.2f}' for a, b in zip(settle, over)),
+                status='reproduced' if ok else 'differs',
+                note=_unless(ok, 'c = √(k m) is not within 2 % of the best settling time with '
+                             'less overshoot than the faster choices'))]
+    payloads = (0.02, 0.06, 0.1, 0.2)
+    finals, rise, settle_m = [], [], []
+    for m in payloads:
+        res, met = run({}, m)
+        th = res.theta_t[0]
+        finals.append(abs(float(met['steady_state_error'][0])))
+        rise.append(float(res.t[int(np.argmax(th >= 0.98))]))
+        settle_m.append(float(met['settling_time'][0]))
+        axes[1].plot(res.t, th, label=f'mt = {m:g} kg')
+    rows.append(Row('Fig. 6.8: wave absorb, largest steady-state error over 20-200 g (rad)',
+                    'p. 149, Fig. 6.8', 'always a steady, vibrationless position',
+                    max(finals), below=1e-3,
+                    note=_unless(max(finals) < 1e-3, 'a payload does not reach the target')))
+    later = all(b > a for a, b in zip(rise[1:], rise[2:]))
+    rows.append(Row('Fig. 6.8: time to 98 % of the target at 20 / 60 / 100 / 200 g (s)',
+                    'p. 149, Fig. 6.8', 'payloads above the nominal reach the target later',
+                    ' / '.join(f'{x:.3g}' for x in rise),
+                    status='reproduced' if later else 'differs',
+                    note=_unless(later, 'not later for the heavier payloads')))
+    slow_light = settle_m[0] > settle_m[1]
+    rows.append(Row('Fig. 6.8: settling (2 %) at 20 g / 60 g (s)', 'p. 149, Fig. 6.8',
+                    'the smaller payload takes more time to diminish the oscillation',
+                    f'{settle_m[0]:.3g} / {settle_m[1]:.3g}',
+                    status='reproduced' if slow_light else 'differs',
+                    note=_unless(slow_light, 'the 20 g arm settles first on the single-mass '
+                                 'model')))
+    axes[0].set_title('Fig. 6.6: wave absorb, damper c of G1(s), 60.82 g', fontsize=9)
+    axes[1].set_title('Fig. 6.8: wave absorb, c = √(k m), payloads', fontsize=9)
+    for ax in axes:
+        ax.set_ylabel('θt (rad)')
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[-1].set_xlabel('t (s)')
+    fig.tight_layout()
+    _save(fig, out / 'ch6_linear.png')
+    plt.close(fig)
+    return rows
 
 
 def run(args: argparse.Namespace) -> int:
