@@ -234,14 +234,19 @@ def test_an_unstable_loop_trips_the_bridge_to_0_v_on_the_rig_latched_until_reset
     assert np.count_nonzero(cmd) > 10
     first = next(st for arr in diags for st in arr.status
                  if st.name == 'hardware_bridge: rig link' and st.message.startswith('divergence'))
-    samples = int(dict((kv.key, kv.value) for kv in first.values)['samples'])
-    # The report's sample count is the bridge's; the rig runs ahead of it by the frames in
-    # flight (a few under load), holding the last command it received until the 0 V frame
-    # arrives.  The firmware watchdog (50 ms = 25 samples) bounds that hold whatever the
-    # host does: 0 V within 25 samples of the report, no new drive before, 0 V held after.
-    zero = samples + int(np.argmax(cmd[samples:] == 0.0))
-    assert cmd[zero] == 0.0 and zero - samples <= 25, (samples, cmd[samples:samples + 30])
-    assert np.unique(cmd[samples:zero]).size <= 1            # only the held last command
+    trip = int(dict((kv.key, kv.value) for kv in first.values)['trip_sample'])
+    # The report names the rig's sample (its counter) at which the bridge tripped.  The rig
+    # runs ahead of the bridge by the frames in flight (more under load), and the commands
+    # the bridge sent before the trip, for the samples before it, still arrive and apply
+    # until the 0 V frame does: no command sent after the trip drives the rig (a command
+    # frame carries the bridge's latest sample counter, and the rig records each sample's
+    # lag behind it: at most the trip's own sample, a command racing the trip in the other
+    # thread), and 0 V comes within 50 samples (the frames in flight, then at most the
+    # firmware watchdog's 25), held after.
+    zero = trip + int(np.argmax(cmd[trip:] == 0.0))
+    assert cmd[zero] == 0.0 and zero - trip <= 50, (trip, cmd[trip:trip + 60])
+    sent_at = np.arange(len(cmd)) - rec['lag']
+    assert np.all(sent_at[trip:zero] <= trip), (trip, sent_at[trip:zero])
     held = cmd[zero:zero + 700]                            # 1.4 s of the latched trip
     assert len(held) == 700 and np.all(held == 0.0)
 

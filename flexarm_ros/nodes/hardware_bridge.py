@@ -96,6 +96,7 @@ class HardwareBridge(FlexarmNode):
         self.lock = threading.Lock()
         self.seq = 0
         self.samples = 0
+        self.trip_sample = -1        # the rig's sample counter at the last divergence trip
         self.link_fault = ''
         self.last_cmd_wall = time.monotonic()
         self.stream = open_stream(self.port, self.baud)
@@ -143,6 +144,7 @@ class HardwareBridge(FlexarmNode):
         deflection = (s.gauge_uv * MICROVOLT - self._offset) / self._gain / self._stiffness
         if self.estop.monitor.update(s.encoder * self.resolution, deflection,
                                      self._saturated) and not was:
+            self.trip_sample = s.seq
             self.get_logger().error(self.estop.monitor.tripped)
             self._send(0.0)
         self.samples += 1
@@ -214,7 +216,8 @@ class HardwareBridge(FlexarmNode):
             return {**g.counters(), **self.decoder.counters(), 'samples': self.samples,
                     'samples_lost': self.seqs.lost,
                     'samples_out_of_order': self.seqs.out_of_order,
-                    'divergence_trips': self.estop.monitor.trips}
+                    'divergence_trips': self.estop.monitor.trips,
+                    'trip_sample': self.trip_sample}
         if self.diag.update(level, message, values):
             self._lost_reported = self.seqs.lost
 
