@@ -717,15 +717,20 @@ def _ch4_sensitivity(out: Path, p: Any, a: float, alpha: float, dlt: float
                  'the noise far beyond the motor range)',
                  float(_hf_rms(noisy.t, noisy.command[0]))))
     axes[3].set_title('Fig. 4.13: strain-gauge noise', fontsize=9)
+    _finish_tip_axes(fig, axes, out / 'ch4_sensitivity.png', 7)
+    return rows, more
+
+
+def _finish_tip_axes(fig: Any, axes: Any, path: Path, legend_size: int) -> None:
+    """Label, grid and legend a column of tip-angle axes, then save and close the figure."""
     for ax in axes:
         ax.set_ylabel('θt (rad)')
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=legend_size)
     axes[-1].set_xlabel('t (s)')
     fig.tight_layout()
-    _save(fig, out / 'ch4_sensitivity.png')
-    plt.close(fig)
-    return rows, more
+    _save(fig, path)
+    _plt().close(fig)
 
 
 def _unless(ok: bool, cause: str) -> str:
@@ -1161,14 +1166,7 @@ def _ch6_linear(out: Path) -> list[Row]:
                                  'model')))
     axes[0].set_title('Fig. 6.6: wave absorb, damper c of G1(s), 60.82 g', fontsize=9)
     axes[1].set_title('Fig. 6.8: wave absorb, c = √(k m), payloads', fontsize=9)
-    for ax in axes:
-        ax.set_ylabel('θt (rad)')
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-    axes[-1].set_xlabel('t (s)')
-    fig.tight_layout()
-    _save(fig, out / 'ch6_linear.png')
-    plt.close(fig)
+    _finish_tip_axes(fig, axes, out / 'ch6_linear.png', 8)
     return rows
 
 
