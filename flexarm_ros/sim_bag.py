@@ -45,17 +45,10 @@ def write_bag(result: Any, scenario: Any, path: str | Path, namespace: str = '/f
     WrenchStamped, Wrench = T['geometry_msgs/msg/WrenchStamped'], T['geometry_msgs/msg/Wrench']
     Vector3, Clock = T['geometry_msgs/msg/Vector3'], T['rosgraph_msgs/msg/Clock']
     ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
-    topics = {
-        '/clock': 'rosgraph_msgs/msg/Clock',
-        f'{ns}/joint_states': 'sensor_msgs/msg/JointState',
-        f'{ns}/strain_gauge/raw': 'geometry_msgs/msg/WrenchStamped',
-        f'{ns}/ground_truth/joint_states': 'sensor_msgs/msg/JointState',
-        f'{ns}/reference': 'sensor_msgs/msg/JointState',
-        f'{ns}/coupling_torque': 'geometry_msgs/msg/WrenchStamped',
-        f'{ns}/tip/joint_states': 'sensor_msgs/msg/JointState',
-        f'{ns}/motor_command': 'std_msgs/msg/Float64',
-        f'{ns}/motor_command/applied': 'std_msgs/msg/Float64',
-    }
+    from flexarm_ros.bag_topics import TOPICS
+    offline = set(TOPICS) - {'payload', 'payload/std'}       # no payload estimator offline
+    topics = {(n if n.startswith('/') else f'{ns}/{n}'): t for n, t in TOPICS.items()
+              if n in offline}
     gauge = scenario.sensors().gauge
     o = result.outputs
     theta_m, theta_t = o['theta_m'][0], o['theta_t'][0]

@@ -22,22 +22,9 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 from std_msgs.msg import String
 
+from flexarm_ros.bag_topics import TOPICS
 from flexarm_ros.common import declare_value, FlexarmNode, LATCHED, spin_node, steady_timer
 
-TOPICS = {
-    'joint_states': 'sensor_msgs/msg/JointState',
-    'strain_gauge/raw': 'geometry_msgs/msg/WrenchStamped',
-    'ground_truth/joint_states': 'sensor_msgs/msg/JointState',
-    'coupling_torque': 'geometry_msgs/msg/WrenchStamped',
-    'tip/joint_states': 'sensor_msgs/msg/JointState',
-    'reference': 'sensor_msgs/msg/JointState',
-    'motor_command': 'std_msgs/msg/Float64',
-    'motor_command/applied': 'std_msgs/msg/Float64',
-    'payload': 'std_msgs/msg/Float64',
-    'payload/std': 'std_msgs/msg/Float64',
-    '/clock': 'rosgraph_msgs/msg/Clock',
-}
-"""Default topics (relative to the namespace) and their types."""
 OTHER_TOPICS = {
     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
 }
