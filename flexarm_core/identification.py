@@ -576,11 +576,9 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
     w0 = math.sqrt(w2)
     s_w0 = s_w2 / (2.0 * w0)
     offset = float(bl[i_one]) / w2
-    s_off = abs(offset) * math.hypot(math.sqrt(cl[i_one, i_one]) / max(abs(bl[i_one]), 1e-300),
-                                     s_w2 / w2)
+    s_off = math.hypot(math.sqrt(cl[i_one, i_one]) / w2, offset * s_w2 / w2)
     zeta = xi / (2.0 * w0)
-    s_zeta = abs(zeta) * math.hypot(s_xi / xi if xi else 0.0, s_w0 / w0) if xi else s_xi / (
-        2.0 * w0)
+    s_zeta = math.hypot(s_xi / (2.0 * w0), zeta * s_w0 / w0)       # first order
 
     # motor regression: Km nr V = J theta_m'' + nu theta_m' + tau_c sgn(theta_m') + c delta
     if not isinstance(max_delay, int) or max_delay < 0:
