@@ -6,10 +6,14 @@ Frames, little-endian, on any byte stream (serial line, pty, TCP)::
 
 The CRC covers type, length and payload.  Types:
 
-``SAMPLE`` (0x01, rig -> host, 13 bytes)
+``SAMPLE`` (0x01, rig -> host, 17 bytes)
     seq u32 (sample index k, time k T), encoder i32 (counts of ``encoder_resolution`` rad,
     link side), gauge i32 (strain amplifier output, microvolts), flags u8
-    (bit 0: the rig's own watchdog has zeroed the motor, bit 1: command saturated).
+    (bit 0: the rig's own watchdog has zeroed the motor, bit 1: command saturated),
+    applied f32 (the volts the motor driver held over the interval [(k-1) T, k T) that
+    ends at this sample, after the firmware's saturation and watchdog; 0 at k = 0).  The
+    rig's own record of what drove it: a host cannot know it from what it sent, since a
+    command that reaches the rig late is applied a sample later.
 ``COMMAND`` (0x02, host -> rig, 8 bytes)
     seq u32 (the sample this command answers), volts f32.
 
@@ -40,7 +44,7 @@ from flexarm_core.validate import positive
 SYNC = b'\xf1\xa5'
 SAMPLE = 0x01
 COMMAND = 0x02
-_SAMPLE = struct.Struct('<IiiB')
+_SAMPLE = struct.Struct('<IiiBf')
 _COMMAND = struct.Struct('<If')
 _LENGTHS = {SAMPLE: _SAMPLE.size, COMMAND: _COMMAND.size}
 FLAG_WATCHDOG = 0x01
@@ -60,12 +64,13 @@ def _frame(kind: int, payload: bytes) -> bytes:
 
 @dataclass(frozen=True)
 class Sample:
-    """A decoded SAMPLE frame (raw units: counts, microvolts)."""
+    """A decoded SAMPLE frame (raw units: counts, microvolts, volts)."""
 
     seq: int
     encoder: int
     gauge_uv: int
     flags: int = 0
+    applied: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -78,7 +83,8 @@ class Command:
 
 def encode_sample(s: Sample) -> bytes:
     """The bytes of a SAMPLE frame."""
-    return _frame(SAMPLE, _SAMPLE.pack(s.seq & 0xFFFFFFFF, s.encoder, s.gauge_uv, s.flags))
+    return _frame(SAMPLE, _SAMPLE.pack(s.seq & 0xFFFFFFFF, s.encoder, s.gauge_uv, s.flags,
+                                       s.applied))
 
 
 def encode_command(seq: int, volts: float) -> bytes:
@@ -207,6 +213,7 @@ class RigEmulator:
         self.k = 0
         self.command: float | None = None
         self.command_seq = -1            # the sample the command in force answered
+        self.applied = 0.0               # the volts held over the last sample interval
         self.last_command_wall = -math.inf
         self.log: dict[str, list[float]] = {'t': [], 'theta_m': [], 'theta_t': [],
                                             'g_coup': [], 'command': [], 'lag': []}
@@ -219,7 +226,7 @@ class RigEmulator:
         counts = int(round(float(theta_m[0]) / self.resolution))
         flags = FLAG_WATCHDOG if self._stale(now) else 0
         return encode_sample(Sample(self.k, counts, int(round(float(raw[0]) / MICROVOLT)),
-                                    flags))
+                                    flags, self.applied))
 
     def receive(self, frames: list[Any], now: float) -> None:
         """Take the newest COMMAND among ``frames`` (others ignored)."""
@@ -242,6 +249,7 @@ class RigEmulator:
         else:
             v = self.guard.apply(self.command)
         self.x = self.stepper.step(self.x, np.array([[v, 0.0]]))
+        self.applied = float(v)          # reported in the next SAMPLE frame
         y = self._y
         # lag: samples between this one and the one the command in force answered (0 when
         # the host answers each sample within its period; -1 before any command)

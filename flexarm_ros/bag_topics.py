@@ -13,6 +13,7 @@ TOPICS = {
     'reference': 'sensor_msgs/msg/JointState',
     'motor_command': 'std_msgs/msg/Float64',
     'motor_command/applied': 'std_msgs/msg/Float64',
+    'motor_command/applied_stamped': 'sensor_msgs/msg/JointState',
     'payload': 'std_msgs/msg/Float64',
     'payload/std': 'std_msgs/msg/Float64',
     '/clock': 'rosgraph_msgs/msg/Clock',

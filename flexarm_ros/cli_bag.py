@@ -61,6 +61,8 @@ def read_bag(path: str | Path) -> tuple[dict[str, dict[str, Any]], dict[str, str
                     d.setdefault(name, []).append(pos)
                 for name, vel in zip(msg.name, msg.velocity):
                     d.setdefault(name + '_velocity', []).append(vel)
+                for name, eff in zip(msg.name, msg.effort):
+                    d.setdefault(name + '_effort', []).append(eff)
             elif conn.msgtype == 'geometry_msgs/msg/WrenchStamped':
                 d.setdefault('t', []).append(msg.header.stamp.sec
                                              + msg.header.stamp.nanosec * 1e-9)

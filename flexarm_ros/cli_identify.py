@@ -1,8 +1,9 @@
 """``flexarm identify BAG``: the platform file of the arm a bag recorded.
 
-Reads ``joint_states`` (joint ``motor``), ``strain_gauge/raw`` and ``motor_command/applied``
-of a rosbag2 bag (recorded from the rig through the bridge, from the simulated graph, or
-written by ``flexarm simulate --bag``), fits the single-mass arm
+Reads ``joint_states`` (joint ``motor``), ``strain_gauge/raw`` and the applied command
+(``motor_command/applied_stamped``, else ``motor_command/applied``) of a rosbag2 bag
+(recorded from the rig through the bridge, from the simulated graph, or written by
+``flexarm simulate --bag``), fits the single-mass arm
 (:func:`flexarm_core.identification.identify`) and prints every value with its standard
 error, the fit quality and the warnings; ``--out`` writes a platform YAML that every
 command and node accepts.  Exit 2 on a bag that cannot be read or lacks a topic (named),
@@ -23,24 +24,36 @@ import yaml
 from flexarm_core.errors import ConfigError
 from flexarm_core.identification import ExperimentData
 
-TOPICS = ('joint_states', 'strain_gauge/raw', 'motor_command/applied')
+TOPICS = ('joint_states', 'strain_gauge/raw', 'motor_command/applied_stamped')
 """The topics identification reads (relative to the bag's namespace)."""
+UNSTAMPED = 'motor_command/applied'
+"""The applied command without a stamp: read (by bag time) when a bag lacks the stamped one."""
+MAX_UNKNOWN = 0.01
+"""Above this fraction of samples without their stamped command, a note says so."""
 
 
-def experiment_from_bag(path: str | Path) -> tuple[ExperimentData, dict[str, str]]:
-    """The experiment of a bag, and the bag's custom metadata.
+def experiment_from_bag(path: str | Path) -> tuple[ExperimentData, dict[str, str], list[str]]:
+    """The experiment of a bag, the bag's custom metadata and notes on the command's timing.
 
-    Encoder and gauge samples are joined on their header stamps; the applied commands
-    (std_msgs/Float64, no stamp) are matched by bag time: sample k gets the last command
-    the bag received before sample k + 1.
+    Encoder and gauge samples are joined on their header stamps.  The command of sample k
+    is what drove the arm over [t_k, t_k + T): ``motor_command/applied_stamped`` (the rig's
+    own report through the bridge, the simulator's record) joined on the same stamps; a
+    sample whose stamped command was not recorded keeps the one before it (counted in a
+    note above 1 %).  A bag without that topic falls back to ``motor_command/applied``
+    (std_msgs/Float64, no stamp) matched by bag time: sample k gets the last command the
+    bag received before sample k + 1, which is right only when every command reached the
+    arm within its sample (a note says so).
     """
     from flexarm_ros.cli_bag import read_bag
     data, custom = read_bag(path)
-    for topic in TOPICS:
+    notes: list[str] = []
+    stamped = TOPICS[2] in data and 'motor_effort' in data[TOPICS[2]]
+    for topic in TOPICS[:2] + ((TOPICS[2],) if stamped or UNSTAMPED not in data else ()):
         if topic not in data:
             raise ConfigError(f'topic {topic} missing (identification reads '
-                              f'{", ".join(TOPICS)})', str(path), topic)
-    js, raw, cmd = (data[t] for t in TOPICS)
+                              f'{", ".join(TOPICS)}, or {UNSTAMPED} instead of the '
+                              'last)', str(path), topic)
+    js, raw = data[TOPICS[0]], data[TOPICS[1]]
     if 'motor' not in js:
         raise ConfigError('no joint named motor', str(path), 'joint_states')
     t_js = np.round(js['t'] * 1e9).astype(np.int64)
@@ -49,19 +62,37 @@ def experiment_from_bag(path: str | Path) -> tuple[ExperimentData, dict[str, str
     if len(common) < 200:
         raise ConfigError(f'only {len(common)} samples carry both an encoder angle and a '
                           'gauge voltage', str(path), 'strain_gauge/raw')
-    n_cmd = len(cmd['data'])
-    if n_cmd == 0:
-        raise ConfigError('no command in the bag', str(path), 'motor_command/applied')
-    # by bag time: sample k gets the last command the bag received before sample k + 1
-    # (offline bags stamp both at t_k; a recorder stamps its receive time, and the command
-    # answering sample k arrives after it and before sample k + 1 when the loop keeps up)
-    bag_js = js['bag_t'][i_js]
-    nxt = np.concatenate([bag_js[1:], [np.inf]])
-    idx = np.searchsorted(cmd['bag_t'], nxt, side='left') - 1
-    v = np.where(idx >= 0, cmd['data'][np.clip(idx, 0, n_cmd - 1)], 0.0)
+    if stamped:
+        cmd = data[TOPICS[2]]
+        t_cmd = np.round(cmd['t'] * 1e9).astype(np.int64)
+        order = np.argsort(t_cmd, kind='stable')
+        t_cmd, volts = t_cmd[order], np.asarray(cmd['motor_effort'], dtype=float)[order]
+        # the stamped command in force at each sample: the newest stamped at or before it
+        idx = np.searchsorted(t_cmd, common, side='right') - 1
+        exact = (idx >= 0) & (t_cmd[np.clip(idx, 0, None)] == common)
+        v = np.where(idx >= 0, volts[np.clip(idx, 0, None)], 0.0)
+        unknown = 1.0 - float(np.mean(exact))
+        if unknown > MAX_UNKNOWN:
+            notes.append(f'{unknown:.1%} of the samples have no stamped applied command in '
+                         'the bag (each keeps the one before it)')
+    else:
+        cmd = data[UNSTAMPED]
+        n_cmd = len(cmd['data'])
+        if n_cmd == 0:
+            raise ConfigError('no command in the bag', str(path), UNSTAMPED)
+        notes.append(f'no {TOPICS[2]} in the bag: commands placed by the time the bag '
+                     'received them (wrong by a sample wherever one reached the arm late)')
+        # by bag time: sample k gets the last command the bag received before sample k + 1
+        # (offline bags stamp both at t_k; a recorder stamps its receive time, and the
+        # command answering sample k arrives after it and before sample k + 1 when the loop
+        # keeps up)
+        bag_js = js['bag_t'][i_js]
+        nxt = np.concatenate([bag_js[1:], [np.inf]])
+        idx = np.searchsorted(cmd['bag_t'], nxt, side='left') - 1
+        v = np.where(idx >= 0, cmd['data'][np.clip(idx, 0, n_cmd - 1)], 0.0)
     exp = ExperimentData(t=common * 1e-9, theta_m=js['motor'][i_js],
                          gauge=raw['torque'][i_raw], command=np.asarray(v, dtype=float))
-    return exp, custom
+    return exp, custom, notes
 
 
 def _base_platform(args: argparse.Namespace, custom: dict[str, str]) -> Any:
@@ -80,12 +111,13 @@ def _identify(args: argparse.Namespace) -> int:
     from flexarm_core.identification import identified_platform, identify
     from flexarm_ros.cli_bag import BagError
     try:
-        exp, custom = experiment_from_bag(args.bag)
+        exp, custom, notes = experiment_from_bag(args.bag)
     except BagError as exc:
         raise ConfigError(str(exc)) from None
     base = _base_platform(args, custom)
     res = identify(exp, base, payload=args.payload, damping_mode=args.damping_mode,
                    max_delay=args.max_delay)
+    res.warnings.extend(notes)
     report = res.as_dict()
     if args.out:
         bad = [k for k in ('jm', 'stiffness', 'payload', 'km') if not res.values[k].value > 0]

@@ -52,6 +52,16 @@ def set_stamp(header: Any, t: float) -> None:
     header.stamp.sec, header.stamp.nanosec = to_stamp(t)
 
 
+def applied_stamped(t: float, volts: float) -> Any:
+    """``motor_command/applied_stamped``: joint ``motor``, effort = the volts held from t (s)."""
+    from sensor_msgs.msg import JointState
+    msg = JointState()
+    set_stamp(msg.header, t)
+    msg.name = ['motor']
+    msg.effort = [float(volts)]
+    return msg
+
+
 def descriptor(description: str, lo: float | None = None, hi: float | None = None,
                read_only: bool = False, integer: bool = False) -> ParameterDescriptor:
     """ParameterDescriptor with a range when bounds are given."""

@@ -8,7 +8,8 @@ alike): ``/clock``; ``joint_states`` (joint ``motor``: the encoder angle);
 ``reference`` (``tip``, ``tip_d34`` as the trajectory server publishes it);
 ``coupling_torque`` (the calibrated torque the controller used, frame ``beam_root``);
 ``tip/joint_states`` (the tip estimate (2.68)); ``motor_command`` (the controller's
-request) and ``motor_command/applied`` (after saturation), both std_msgs/Float64 at t_k.
+request) and ``motor_command/applied`` (after saturation), both std_msgs/Float64 at t_k, and
+``motor_command/applied_stamped`` (joint ``motor``, effort = the applied volts, stamped t_k).
 Topics live under ``namespace`` (default ``/flexarm``, the graph's).  Only the first run of
 a batch is written.
 """
@@ -105,6 +106,8 @@ def write_bag(result: Any, scenario: Any, path: str | Path, namespace: str = '/f
             put(f'{ns}/tip/joint_states', joints(hdr(), ['tip'], [tip_est[k]]), ns_t)
             put(f'{ns}/motor_command', Float64(data=float(result.requested[0, k])), ns_t)
             put(f'{ns}/motor_command/applied', Float64(data=float(result.command[0, k])), ns_t)
+            put(f'{ns}/motor_command/applied_stamped',
+                joints(hdr(), ['motor'], [], None, [result.command[0, k]]), ns_t)
     finally:
         writer.close()
     return counts

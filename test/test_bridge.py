@@ -275,7 +275,8 @@ def test_the_arm_is_identified_from_a_bag_recorded_through_the_bridge(env, probe
         sc = f'scenario:={IDENTIFY}'
         procs.append(start_node(env, 'recorder', [f'bag_path:={bag}', sc, 'topics:=['
                                                   'joint_states,strain_gauge/raw,'
-                                                  'motor_command/applied]']))
+                                                  'motor_command/applied,'
+                                                  'motor_command/applied_stamped]']))
         assert probe.spin_until(lambda: bool(status), 60, procs)
         for node in ('strain_torque_estimator', 'trajectory_server', 'open_loop_controller'):
             procs.append(start_node(env, node, [sc]))
@@ -297,6 +298,13 @@ def test_the_arm_is_identified_from_a_bag_recorded_through_the_bridge(env, probe
     rec = np.load(tmp_path / 'rig.npz')
     lag = rec['lag'][rec['lag'] >= 0]
     late = float(np.mean(lag > LATE))
+    # the bag's stamped command is what drove the rig, sample by sample (its own record; f32)
+    from flexarm_ros.cli_bag import read_bag
+    data, _ = read_bag(bag)
+    st = data['motor_command/applied_stamped']
+    k = np.round(st['t'] / 0.002).astype(int)
+    assert len(k) > 0.8 * int(23.7 / 0.002) and np.all(k < len(rec['command']))
+    np.testing.assert_allclose(st['motor_effort'], rec['command'][k], rtol=1e-6, atol=1e-9)
     capsys.readouterr()
     assert flexarm(['identify', str(bag), '--json']) == 0
     found = json.loads(capsys.readouterr().out)
@@ -307,19 +315,27 @@ def test_the_arm_is_identified_from_a_bag_recorded_through_the_bridge(env, probe
     p = s.platform
     w0 = (p.link.stiffness / (s.payload * p.link.length ** 2)) ** 0.5       # (2.41)
     # over real time a command reaches the rig 0-5 samples after the sample it answers (more
-    # on a loaded machine), and the bag's receive times place it within a sample or two
-    # (measured quiet: 10-20 % of the samples under another command than the bag says): an
-    # error in the motor regression that its standard errors see only in part.  What the
+    # on a loaded machine); the fit reads the rig's own report of what it applied (above),
+    # not the commands as sent (10-20 % of the samples were under another command than the
+    # bag's receive times said, quiet; more loaded: confident wrong payloads).  What the
     # fit promises is honesty: every value within 4 of its standard errors of the truth and
-    # within 10 % of it, or named in a warning (measured quiet: payload 0.064 +- 0.0026 the
-    # worst unflagged; with a busy loop per core the motor fit fell to 66 % and every
-    # motor-side value was flagged)
+    # within 10 % of it, or named in a warning
     assert 0 <= found['fit']['motor']['delay'] <= 10
+    # the method's own error: the same experiment simulated without gauge noise (the encoder
+    # still quantised) leaves the discretisation and model error of the fit (measured: jm
+    # -0.035 %, about 6 of the standard errors of a realtime record, which see only noise)
+    quiet = tmp_path / 'noise_free'
+    assert flexarm(['simulate', IDENTIFY, '--set', 'noise.strain_variance=0', '--bag',
+                    str(quiet)]) == 0
+    capsys.readouterr()
+    assert flexarm(['identify', str(quiet), '--json']) == 0
+    method = json.loads(capsys.readouterr().out)
     text = ' '.join(found['warnings'])
     for key, true in (('payload', s.payload), ('stiffness', p.link.stiffness),
                       ('jm', p.actuator.jm), ('nu', p.actuator.nu)):
         est = found[key]
-        close = abs(est['value'] - true) <= min(4 * est['std'], 0.1 * abs(true))
+        bias = abs(method[key]['value'] - true)
+        close = abs(est['value'] - true) <= min(4 * est['std'] + bias, 0.1 * abs(true))
         flagged = re.search(rf'\b{key}\b', text) is not None
         assert close or flagged, (key, late, est, true, found['warnings'])
     # the link's values come from the gauge and the encoder alone (no timing): as offline

@@ -175,6 +175,10 @@ def test_no_platform_file_is_written_from_a_fit_with_non_physical_values(tmp_pat
                 msg = ts.deserialize_cdr(raw, c.msgtype)
                 msg.data = -msg.data
                 raw = ts.serialize_cdr(msg, c.msgtype)
+            elif c.topic.endswith('motor_command/applied_stamped'):
+                msg = ts.deserialize_cdr(raw, c.msgtype)
+                msg.effort = -msg.effort
+                raw = ts.serialize_cdr(msg, c.msgtype)
             w.write(conns[c.id], stamp, raw)
     out = tmp_path / 'never.yaml'
     capsys.readouterr()
@@ -182,6 +186,50 @@ def test_no_platform_file_is_written_from_a_fit_with_non_physical_values(tmp_pat
                     str(out)]) == 2
     err = capsys.readouterr().err
     assert 'non-positive' in err and 'no platform file written' in err and not out.exists()
+
+
+def _rewrite(src, dst, late=None, drop=()):
+    # copy a bag; the unstamped applied commands ``late`` (a boolean per message) received
+    # 1.5 samples later, the topics ending as in ``drop`` left out
+    from rosbags.rosbag2 import Reader, Writer
+    from rosbags.typesys import get_typestore, Stores
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(src) as r, Writer(dst, version=9) as w:
+        meta = yaml.safe_load((src / 'metadata.yaml').read_text())
+        for k, v in (meta['rosbag2_bagfile_information'].get('custom_data') or {}).items():
+            w.set_custom_data(k, v)
+        conns = {c.id: w.add_connection(c.topic, c.msgtype, typestore=ts)
+                 for c in r.connections if not c.topic.endswith(drop)}
+        i = 0
+        for c, stamp, raw in r.messages():
+            if c.id not in conns:
+                continue
+            if c.topic.endswith('motor_command/applied') and late is not None:
+                stamp += int(3e6) if late[i] else 0        # 1.5 T = 3 ms after
+                i += 1
+            w.write(conns[c.id], stamp, raw)
+
+
+def test_a_command_that_reached_the_arm_late_is_placed_by_its_stamp_not_by_the_bag_time(
+        tmp_path, capsys):
+    # what a loaded realtime loop records: the commands as sent reach the recorder late
+    # (here 40 % of them, 1.5 samples); the rig's stamped report of what drove it does not
+    # move, so the fit is the one of the undisturbed record, value for value
+    src = _bag(tmp_path, [], name='src')
+    base = _identify(capsys, src)
+    n = int(round(load_scenario(SCENARIO).duration / 0.002)) + 1
+    late = np.random.default_rng(3).random(n) < 0.4
+    _rewrite(src, tmp_path / 'late', late)
+    found = _identify(capsys, tmp_path / 'late')
+    for key in ('natural_frequency', 'payload', 'stiffness', 'jm', 'nu', 'km', 'coulomb'):
+        assert found[key]['value'] == pytest.approx(base[key]['value'], rel=1e-12), key
+    assert found['warnings'] == base['warnings']
+    # the same record without the stamped topic (a bag of an older recorder): the commands
+    # are placed by bag time, a note says how, and the misplaced ones move the fit
+    _rewrite(src, tmp_path / 'unstamped', late, drop=('applied_stamped',))
+    old = _identify(capsys, tmp_path / 'unstamped')
+    assert any('no motor_command/applied_stamped' in w for w in old['warnings'])
+    assert old['jm']['value'] != pytest.approx(base['jm']['value'], rel=1e-3)
 
 
 def test_a_record_without_motor_moves_is_refused_naming_what_is_missing(tmp_path, capsys):

@@ -16,7 +16,7 @@ LOOP = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')
 
 def test_the_crc_is_ccitt_false_and_frames_round_trip():
     assert crc16(b'123456789') == 0x29B1              # the CRC-16/CCITT-FALSE check value
-    s = Sample(7, -12345, 678901, FLAG_WATCHDOG)
+    s = Sample(7, -12345, 678901, FLAG_WATCHDOG, -2.5)
     dec = FrameDecoder()
     assert dec.feed(encode_sample(s) + encode_command(7, -1.25)) == [s, Command(7, -1.25)]
     assert dec.counters() == {'crc_errors': 0, 'dropped_bytes': 0, 'unknown_types': 0}
@@ -76,6 +76,32 @@ def test_the_emulator_is_the_scenario_plant_and_its_firmware_watchdog_zeroes_the
     assert emu.step(t + 1.001) == 0.0 and emu.guard.non_finite == 1
 
 
+def test_each_sample_frame_reports_the_volts_the_rig_held_over_the_interval_it_ends():
+    # what drove the rig, by its own clock: a command that arrives after the sample step it
+    # answers is applied one interval late, and the frames say so (the host cannot know it)
+    sc = load_scenario(SCENARIO)
+    emu = RigEmulator(sc, watchdog=0.05)
+    dec = FrameDecoder()
+    t = 100.0
+    assert dec.feed(emu.sample_frame(t))[0].applied == 0.0     # nothing applied yet
+    emu.receive([Command(0, 1.0)], t)                          # in time for interval 0
+    emu.step(t)
+    assert dec.feed(emu.sample_frame(t + 0.002))[0].applied == 1.0
+    emu.step(t + 0.002)                                        # the answer to 1 is late
+    emu.receive([Command(1, 2.0)], t + 0.003)
+    assert dec.feed(emu.sample_frame(t + 0.004))[0].applied == 1.0
+    emu.step(t + 0.004)
+    assert dec.feed(emu.sample_frame(t + 0.006))[0].applied == 2.0
+    v_max = sc.platform.actuator.v_max
+    emu.receive([Command(3, 10 * v_max)], t + 0.006)           # beyond the range: clipped
+    emu.step(t + 0.006)
+    assert dec.feed(emu.sample_frame(t + 0.008))[0].applied == pytest.approx(v_max, rel=1e-7)
+    emu.step(t + 1.0)                                          # watchdog: 0 V held
+    assert dec.feed(emu.sample_frame(t + 1.002))[0].applied == 0.0
+    # the frames agree with the emulator's ground truth, sample by sample (f32 rounding)
+    assert emu.log['command'] == pytest.approx([1.0, 1.0, 2.0, v_max, 0.0], rel=1e-7)
+
+
 def test_the_emulator_runs_on_a_serial_line_nobody_reads_and_loses_the_frames_it_cannot_send():
     # a UART without flow control: the firmware never waits for the host (the old emulator
     # blocked in write() once the pty's buffer was full, then stepped the backlog at once)
@@ -93,7 +119,7 @@ def test_the_emulator_runs_on_a_serial_line_nobody_reads_and_loses_the_frames_it
     try:
         assert not th.is_alive(), 'the emulator blocked on a line nobody reads'
         assert emu.k == 1500                           # every sample of the 3 s was stepped
-        assert out['tx_dropped'] > 0            # 1500 x 19 B > a Linux pty's ~20 KB buffer
+        assert out['tx_dropped'] > 0            # 1500 x 23 B > a Linux pty's ~20 KB buffer
         # what a host opening the line late finds: at most the buffer, frames decode
         os.set_blocking(slave, False)
         backlog = bytearray()
@@ -106,7 +132,7 @@ def test_the_emulator_runs_on_a_serial_line_nobody_reads_and_loses_the_frames_it
                 break
             backlog += chunk
         frames = FrameDecoder().feed(bytes(backlog))
-        assert 0 < len(frames) == 1500 - out['tx_dropped'] and len(backlog) < 1500 * 19
+        assert 0 < len(frames) == 1500 - out['tx_dropped'] and len(backlog) < 1500 * 23
         assert [f.seq for f in frames] == list(range(len(frames)))   # the oldest ones
     finally:
         os.close(slave)

@@ -3,8 +3,11 @@
 Reads SAMPLE frames of :mod:`flexarm_core.rig` from a byte stream (``port``: a serial device
 path such as ``/dev/ttyUSB0``, a pty, or ``tcp://host:port``) and publishes, stamped with the
 rig's sample time k T, ``joint_states`` (joint ``motor``, counts x ``encoder_resolution``),
-``strain_gauge/raw`` (torque.z = amplifier volts) and ``/clock``; ``motor_command`` (V) is
-answered with a COMMAND frame for the newest sample.  Safety as in ``plant_sim``
+``strain_gauge/raw`` (torque.z = amplifier volts), ``/clock`` and, from the volts each
+SAMPLE frame reports the rig held over the interval before it, ``motor_command/applied_stamped``
+(joint ``motor``, effort = volts over [t_k, t_k + T), stamped t_k: what drove the arm, by the
+rig's clock); ``motor_command`` (V) is answered with a COMMAND frame for the newest sample
+(published as sent on ``motor_command/applied``).  Safety as in ``plant_sim``
 (:class:`flexarm_core.safety.CommandGuard`): saturation, non-finite commands never sent
 (0 V, counted), 0 V while two nodes publish ``motor_command``, and a watchdog that sends 0 V
 when no command came within ``watchdog_timeout``; faults and link errors on
@@ -27,9 +30,9 @@ from flexarm_core.errors import ConfigError
 from flexarm_core.rig import encode_command, FrameDecoder, MICROVOLT, Sample, SeqTracker
 from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
-from flexarm_ros.common import (CommandPublisherCheck, declare_value, Diagnostics, EStop,
-                                FlexarmNode, SAMPLES_IN, SAMPLES_OUT, set_stamp, spin_node,
-                                steady_timer, to_stamp)
+from flexarm_ros.common import (applied_stamped, CommandPublisherCheck, declare_value,
+                                Diagnostics, EStop, FlexarmNode, SAMPLES_IN, SAMPLES_OUT,
+                                set_stamp, spin_node, steady_timer, to_stamp)
 
 
 def open_stream(port: str, baud: int) -> Any:
@@ -89,6 +92,8 @@ class HardwareBridge(FlexarmNode):
         self.pub_raw = self.create_publisher(WrenchStamped, 'strain_gauge/raw', SAMPLES_OUT)
         self.pub_clock = self.create_publisher(Clock, '/clock', SAMPLES_OUT)
         self.pub_applied = self.create_publisher(Float64, 'motor_command/applied', SAMPLES_OUT)
+        self.pub_applied_st = self.create_publisher(JointState, 'motor_command/applied_stamped',
+                                                    SAMPLES_OUT)
         self.diag = Diagnostics(self, 'rig link', self.port)
         self._lost_reported = 0
         self.sub_cmd = self.create_subscription(Float64, 'motor_command', self._on_cmd, rel)
@@ -164,6 +169,8 @@ class HardwareBridge(FlexarmNode):
         js.name = ['motor']
         js.position = [s.encoder * self.resolution]
         self.pub_js.publish(js)
+        if s.seq > 0:                  # the rig's volts over the interval before this sample
+            self.pub_applied_st.publish(applied_stamped((s.seq - 1) * self.dt, s.applied))
 
     # --- topics -> rig ----------------------------------------------------------------
     def _send(self, volts: float) -> None:

@@ -3,7 +3,10 @@
 Publishes ``joint_states`` (joint ``motor``: encoder angle, rad), ``strain_gauge/raw``
 (geometry_msgs/WrenchStamped, torque.z = amplifier output in volts), ``ground_truth/
 joint_states`` (``motor``, ``tip`` and, for the nonlinear model, ``tip_radius`` in m as the
-third position) and ``/clock``; subscribes ``motor_command`` (std_msgs/Float64, V).
+third position), ``motor_command/applied`` (std_msgs/Float64, V) and
+``motor_command/applied_stamped`` (JointState, joint ``motor``, effort = the volts applied over
+[t_k, t_k + T), stamped t_k), and ``/clock``; subscribes ``motor_command`` (std_msgs/Float64,
+V).
 
 Modes: ``lockstep`` publishes sample k and advances only when the command answering it has
 arrived (deterministic, as fast as the graph allows); ``realtime`` ticks at the sample time
@@ -30,9 +33,9 @@ from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
 from flexarm_core.simulation import BatchPlant
 from flexarm_ros import intra
-from flexarm_ros.common import (CommandPublisherCheck, declare_value, Diagnostics, EStop,
-                                FlexarmNode, SAMPLES_IN, SAMPLES_OUT, set_stamp, spin_node,
-                                to_stamp)
+from flexarm_ros.common import (applied_stamped, CommandPublisherCheck, declare_value,
+                                Diagnostics, EStop, FlexarmNode, SAMPLES_IN, SAMPLES_OUT,
+                                set_stamp, spin_node, to_stamp)
 
 
 class PlantSim(FlexarmNode):
@@ -82,6 +85,8 @@ class PlantSim(FlexarmNode):
         self.pub_clock = intra.publisher(self, Clock, '/clock', SAMPLES_OUT)
         self.diag = Diagnostics(self, 'motor command', self.scenario.platform.name)
         self.pub_applied = intra.publisher(self, Float64, 'motor_command/applied', SAMPLES_OUT)
+        self.pub_applied_st = intra.publisher(self, JointState, 'motor_command/applied_stamped',
+                                              SAMPLES_OUT)
         self.sub_cmd = intra.subscription(self, Float64, 'motor_command', self._on_cmd, rel)
         self._pub_check = CommandPublisherCheck(self, self.sub_cmd, self.guard)
         self._cmd: float | None = None
@@ -208,6 +213,8 @@ class PlantSim(FlexarmNode):
             applied = Float64()
             applied.data = v
             self.pub_applied.publish(applied)
+        if self.pub_applied_st.get_subscription_count():
+            self.pub_applied_st.publish(applied_stamped(t, v))
         self.k += 1
         return v
 
@@ -232,7 +239,7 @@ class PlantSim(FlexarmNode):
         if self.count_subscribers(cmd_topic) < self.wait_cmd_subs:
             out.append(f'{self.wait_cmd_subs} subscribers of {cmd_topic}')
         for pub in (self.pub_js, self.pub_raw, self.pub_gt, self.pub_clock, self.pub_applied,
-                    self.diag.pub):
+                    self.pub_applied_st, self.diag.pub):
             known, matched = self.count_subscribers(pub.topic_name), pub.get_subscription_count()
             if matched < known:
                 out.append(f'{pub.topic_name}: {matched} of {known} subscribers matched')
