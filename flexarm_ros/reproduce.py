@@ -19,7 +19,7 @@ import argparse
 from dataclasses import dataclass
 from pathlib import Path
 import re
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -1021,11 +1021,12 @@ def chapter6(out: Path) -> str:
     from flexarm_core.platforms import load_platform
     from flexarm_core.scenario import scenario_from_dict
 
-    def scenario(ctrl: dict[str, Any], ref: dict[str, Any], damping: str) -> Any:
+    def scenario(ctrl: dict[str, Any], ref: dict[str, Any], damping: str,
+                 duration: float = 25.0, payload: float = 0.04376) -> Any:
         return scenario_from_dict(dict(
-            platform='glass_fibre', km='thesis', payload=0.04376,
+            platform='glass_fibre', km='thesis', payload=payload,
             model={'type': 'nonlinear', 'damping_mode': damping, 'substeps': 2},
-            sample_time=0.002, duration=25.0, reference=ref, sensors={'encoder': False},
+            sample_time=0.002, duration=duration, reference=ref, sensors={'encoder': False},
             controller=dict(ctrl, type='wave', a=0.02, compensate_coupling=True)))
 
     wc = scenario({'mode': 'absorb'}, dict(type='step', target=1.0),
@@ -1099,8 +1100,78 @@ def chapter6(out: Path) -> str:
             'cameras to verify manoeuvres; the ROS graph has only the strain-gauge '
             'estimate, computed beside it).\n\n')
     rows += _ch6_linear(out)
+    rows += _ch6_force(out, scenario)
     return (head + table(rows) + '\n![Figs. 6.10, 6.15](ch6_nonlinear.png)\n'
-            + '\n![Figs. 6.6, 6.8](ch6_linear.png)\n')
+            + '\n![Figs. 6.6, 6.8](ch6_linear.png)\n'
+            + '\n![Figs. 6.14, 6.17](ch6_force.png)\n')
+
+
+def _ch6_force(out: Path, scenario: Callable[..., Any]) -> list[Row]:
+    """Figs. 6.14 and 6.17: force waves (6.8) on the nonlinear glass arm, relative damping.
+
+    Fig. 6.14: the wave impedance Z at 2, √2, 1, 1/√2 and 1/2 times √(k m), 43.76 g.
+    Fig. 6.17: Z = √(k m) designed for 43.8 g, plant payloads 20-200 g.  The figures do not
+    print their reference; both use the step to 1 rad (Fig. 6.15's s = ∞), run 25 s (the
+    steady-state error is read at the end, as in Fig. 6.15's rows) and plotted over the
+    figures' 10 s.
+    """
+    plt = _plt()
+    fig, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    step = dict(type='step', target=1.0)
+    factors = (2.0, 2 ** 0.5, 1.0, 2 ** -0.5, 0.5)
+    labels = ('2√(k m)', '√(2 k m)', '√(k m)', '√(k m / 2)', '√(k m) / 2')
+    settle, over, errs = [], [], []
+    for zf, lab in zip(factors, labels):
+        res, met = scenario({'mode': 'force', 'z_factor': zf}, step, 'relative').run()
+        settle.append(float(met['settling_time'][0]))
+        over.append(float(met['overshoot'][0]) * 100)
+        errs.append(abs(float(met['steady_state_error'][0])))
+        shown = res.t <= 10.0
+        axes[0].plot(res.t[shown], res.theta_t[0][shown], label=f'Z = {lab}')
+    i = factors.index(2 ** -0.5)
+    faster = [j for j in range(len(factors)) if settle[j] < settle[i]]
+    ok = settle[i] <= 1.02 * min(settle) and all(over[i] < over[j] for j in faster)
+    rows = [Row('Fig. 6.14: force waves, settling (s) / overshoot (%) at Z = 2, √2, 1, 1/√2, '
+                '1/2 × √(k m), 43.76 g, step (interpretation: the reference is not printed)',
+                'p. 158, Fig. 6.14',
+                'best (minimum overshoot, lowest settling) at Z = √(k m / 2)',
+                ', '.join(f'{a:.3g} / {b:.2f}' for a, b in zip(settle, over)),
+                status='reproduced' if ok else 'differs',
+                note=_unless(ok, 'Z = √(k m / 2) is not within 2 % of the best settling time '
+                             'with less overshoot than the faster choices')),
+            Row('Fig. 6.14: force waves, largest steady-state error over the five Z (rad)',
+                'p. 158, (6.8)', 'the tip ends on the target', max(errs), below=1e-6,
+                note=_unless(max(errs) < 1e-6, 'an impedance leaves an error'))]
+    payloads = (0.02, 0.0438, 0.06, 0.1, 0.2)
+    settle_m, over_m, errs_m = [], [], []
+    for m in payloads:
+        res, met = scenario({'mode': 'force', 'model_payload': 0.0438}, step, 'relative',
+                            payload=m).run()
+        settle_m.append(float(met['settling_time'][0]))
+        over_m.append(float(met['overshoot'][0]) * 100)
+        errs_m.append(abs(float(met['steady_state_error'][0])))
+        shown = res.t <= 10.0
+        axes[1].plot(res.t[shown], res.theta_t[0][shown], label=f'mt = {m * 1e3:g} g')
+    nominal = payloads.index(0.0438)
+    lighter = over_m[0] > over_m[nominal]
+    heavier = all(settle_m[j] > settle_m[nominal] for j in (3, 4))
+    rows += [Row('Fig. 6.17: force waves designed for 43.8 g, overshoot at 20 g / 43.8 g (%)',
+                 'p. 158, Fig. 6.17', 'smaller masses exhibit higher overshoot than nominal',
+                 f'{over_m[0]:.2f} / {over_m[nominal]:.2f}',
+                 status='reproduced' if lighter else 'differs',
+                 note=_unless(lighter, 'the 20 g arm overshoots less than the nominal one')),
+             Row('Fig. 6.17: settling (2 %) at 43.8 / 100 / 200 g (s)', 'p. 158, Fig. 6.17',
+                 'bigger masses need more time to settle the payload',
+                 ' / '.join(f'{settle_m[j]:.3g}' for j in (nominal, 3, 4)),
+                 status='reproduced' if heavier else 'differs',
+                 note=_unless(heavier, 'a heavier payload settles first')),
+             Row('Fig. 6.17: largest steady-state error over 20-200 g (rad)', 'p. 158, Fig. 6.17',
+                 'every payload ends on the target', max(errs_m), below=1e-6,
+                 note=_unless(max(errs_m) < 1e-6, 'a payload does not reach the target'))]
+    axes[0].set_title('Fig. 6.14: force waves, wave impedance Z, 43.76 g, step', fontsize=9)
+    axes[1].set_title('Fig. 6.17: force waves for 43.8 g, plant payloads, step', fontsize=9)
+    _finish_tip_axes(fig, axes, out / 'ch6_force.png', 8)
+    return rows
 
 
 def _ch6_linear(out: Path) -> list[Row]:

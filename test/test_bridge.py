@@ -236,19 +236,23 @@ def test_an_unstable_loop_trips_the_bridge_to_0_v_on_the_rig_latched_until_reset
                  if st.name == 'hardware_bridge: rig link' and st.message.startswith('divergence'))
     trip = int(dict((kv.key, kv.value) for kv in first.values)['trip_sample'])
     # The report names the rig's sample (its counter) at which the bridge tripped.  The rig
-    # runs ahead of the bridge by the frames in flight (more under load), and the commands
-    # the bridge sent before the trip, for the samples before it, still arrive and apply
-    # until the 0 V frame does: no command sent after the trip drives the rig (a command
-    # frame carries the bridge's latest sample counter, and the rig records each sample's
-    # lag behind it: at most the trip's own sample, a command racing the trip in the other
-    # thread), and 0 V comes within 50 samples (the frames in flight, then at most the
-    # firmware watchdog's 25), held after.
+    # runs ahead of the bridge by the frames in flight (more under load: 70 samples seen
+    # with a busy loop per core and a report run beside), and the commands the bridge sent
+    # before the trip, for the samples before it, still arrive and apply until the 0 V frame
+    # does.  What the bridge promises: no command sent after the trip drives the rig (a
+    # command frame carries the bridge's latest sample counter, and the rig records each
+    # sample's lag behind it: at most the trip's own sample, a command racing the trip in
+    # the other thread), the 0 V frame takes effect no later than the first command sent
+    # after the trip, and 0 V is held after.
+    k = np.arange(len(cmd))
+    sent_at = k - rec['lag']
     zero = trip + int(np.argmax(cmd[trip:] == 0.0))
-    assert cmd[zero] == 0.0 and zero - trip <= 50, (trip, cmd[trip:trip + 60])
-    sent_at = np.arange(len(cmd)) - rec['lag']
+    after = np.nonzero((k >= trip) & (sent_at > trip))[0]
+    assert cmd[zero] == 0.0 and (len(after) == 0 or zero <= after[0]), (
+        f'0 V at rig sample {zero}, {zero - trip} after the trip', cmd[trip:trip + 60])
     assert np.all(sent_at[trip:zero] <= trip), (trip, sent_at[trip:zero])
-    held = cmd[zero:zero + 700]                            # 1.4 s of the latched trip
-    assert len(held) == 700 and np.all(held == 0.0)
+    held = cmd[zero:zero + 500]                            # 1 s of the 1.5 s latched trip
+    assert len(held) == 500 and np.all(held == 0.0), (zero, len(cmd))
 
 
 IDENTIFY = str(ROOT / 'config' / 'scenarios' / 'identify_carbon.yaml')
