@@ -852,6 +852,8 @@ def chapter5(out: Path, seeds: int = 200) -> str:
         res, _ = sc.run()
         pl = np.array(sc.run_payloads())
         batches[setup] = res.logs['payload'][:, -1]
+        if setup == 'flexarm setup':
+            closed = (res.t, res.logs['payload'], res.logs['estimate_mean'])
     for m, thesis_g in zip(payloads, [19.60, 56.90, 93.62, 148.60, 192.87]):
         for setup, acc in batches.items():
             a = acc[pl == m]
@@ -868,6 +870,7 @@ def chapter5(out: Path, seeds: int = 200) -> str:
                             round(float(np.nanmean(a)) * 1e3, 2), tol,
                             note="the thesis' means lie 0.7-8 % under the payloads, "
                                  "flexarm's over them; cause not found"))
+    rows.append(_ch5_closed_loop_times(out, closed, pl, payloads))
     # Table 5.8: the same estimator on the rig (experiments); flexarm has the simulated loop
     flex = batches['flexarm setup']
     for m, thesis_g in zip(payloads, [19.60, 55.10, 92.22, 149.02, 196.29]):
@@ -930,7 +933,51 @@ def chapter5(out: Path, seeds: int = 200) -> str:
     rows += _ch5_pd_against_adaptive(out, payloads)
     return ('# Chapter 5\n\n' + setup + table(rows)
             + '\n![Figs. 5.4-5.5](ch5_estimates.png)\n'
-            + '\n![Figs. 5.10-5.13](ch5_pd_adaptive.png)\n')
+            + '\n![Figs. 5.10-5.13](ch5_pd_adaptive.png)\n'
+            + '\n![Fig. 5.14](ch5_closed_loop.png)\n')
+
+
+def _ch5_closed_loop_times(out: Path, closed: tuple[Any, Any, Any], pl: Any,
+                           payloads: list[float]) -> Row:
+    """Fig. 5.14 and p. 135: the estimation in closed loop (Table 5.7's runs, flexarm setup).
+
+    The time each run accepts its estimate (the first sample its accepted payload is set),
+    the median over the seeds per payload; the figure, as Fig. 5.14, the window's mean
+    estimate of the first seed of each payload over the first 2 s, the accepted value dashed.
+    """
+    t, accepted, mean = closed
+    done = np.isfinite(accepted)
+    when = np.where(done.any(axis=1), t[np.argmax(done, axis=1)], np.nan)
+    medians = [float(np.nanmedian(when[pl == m])) for m in payloads]
+    # "around 0.5 s" read as within a factor 1.5, as chapter 6's "around 0.012"
+    ok = all(1 / 3 <= x <= 0.75 for x in medians)
+    plt = _plt()
+    fig, axes = plt.subplots(len(payloads), 1, figsize=(8, 9), sharex=True)
+    shown = t <= 2.0
+    for ax, m in zip(axes, payloads):
+        i = int(np.nonzero(pl == m)[0][0])
+        est = np.where(mean[i] >= 0, mean[i], np.nan)      # -2 kg until the window is full
+        ax.plot(t[shown], est[shown], label='mean of the last estimates')
+        ax.plot(t[shown], accepted[i][shown], 'k--', label='accepted payload')
+        ax.axhline(m, color='0.6', lw=0.8)
+        ax.set_ylim(0.0, 1.6 * m)
+        ax.set_ylabel(f'{m * 1e3:.2f} g\n(kg)', fontsize=8)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=7)
+    axes[0].set_title("Fig. 5.14: the estimation in closed loop (Table 5.7's runs, flexarm "
+                      'setup, first seed)', fontsize=9)
+    axes[-1].set_xlabel('t (s)')
+    fig.tight_layout()
+    _save(fig, out / 'ch5_closed_loop.png')
+    plt.close(fig)
+    return Row('Fig. 5.14: estimation time in closed loop, median over the seeds at 21.34 / '
+               '60.82 / 99.82 / 150.23 / 199.92 g (s) [flexarm setup]', 'p. 135, Fig. 5.14',
+               'around 0.5 s, as in open loop (0.33-0.75)',
+               ' / '.join(f'{x:.3g}' for x in medians), status='reproduced' if ok else 'differs',
+               note=_unless(ok, "accepted earlier: flexarm's rule (window 100, std < 15 % of "
+                            "the mean) is not the thesis'; the thesis' own rule never accepts "
+                            'under this noise (the Table 5.7 rows); which rule gives 0.5 s is '
+                            'not measured'))
 
 
 def _ch5_pd_against_adaptive(out: Path, payloads: list[float]) -> list[Row]:
