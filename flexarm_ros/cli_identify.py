@@ -47,12 +47,14 @@ def experiment_from_bag(path: str | Path) -> tuple[ExperimentData, dict[str, str
     from flexarm_ros.cli_bag import read_bag
     data, custom = read_bag(path)
     notes: list[str] = []
-    stamped = TOPICS[2] in data and 'motor_effort' in data[TOPICS[2]]
-    for topic in TOPICS[:2] + ((TOPICS[2],) if stamped or UNSTAMPED not in data else ()):
+    for topic in TOPICS[:2]:
         if topic not in data:
             raise ConfigError(f'topic {topic} missing (identification reads '
-                              f'{", ".join(TOPICS)}, or {UNSTAMPED} instead of the '
-                              'last)', str(path), topic)
+                              f'{", ".join(TOPICS)})', str(path), topic)
+    stamped = 'motor_effort' in data.get(TOPICS[2], {})
+    if not stamped and UNSTAMPED not in data:
+        raise ConfigError(f'no applied command: neither {TOPICS[2]} (joint motor, effort in '
+                          f'V) nor {UNSTAMPED}', str(path), TOPICS[2])
     js, raw = data[TOPICS[0]], data[TOPICS[1]]
     if 'motor' not in js:
         raise ConfigError('no joint named motor', str(path), 'joint_states')

@@ -250,6 +250,12 @@ def test_a_bag_missing_a_topic_is_refused_naming_it(tmp_path, capsys):
     capsys.readouterr()
     assert flexarm(['identify', str(bag), '--platform', 'carbon_fibre']) == 2
     assert 'strain_gauge/raw' in capsys.readouterr().err
+    # a record without any applied command (neither topic) names the stamped one
+    _rewrite(_bag(tmp_path, [], name='src'), tmp_path / 'no_command',
+             drop=('motor_command/applied', 'motor_command/applied_stamped'))
+    capsys.readouterr()
+    assert flexarm(['identify', str(tmp_path / 'no_command')]) == 2
+    assert 'no applied command' in capsys.readouterr().err
 
 
 def test_simulate_bag_is_read_back_by_analyze_to_the_same_metrics(tmp_path, capsys):
