@@ -1,9 +1,10 @@
 """Benchmark: recorder write throughput vs the lockstep graph's message rate.
 
-Writes the graph's 11 topics' messages (pre-serialized CDR, what the recorder receives with
-raw subscriptions) through the recorder's rosbags Writer path, for both storages, and
-compares with the message rate of a lockstep graph run (11 messages per sample at the
-steps/s measured by bench_graph.py; pass it with --steps-per-s).
+Writes the messages of the graph's default topics (``bag_topics.TOPICS``, pre-serialized
+CDR, what the recorder receives with raw subscriptions) through the recorder's rosbags
+Writer path, for both storages, and compares with the message rate of a lockstep graph
+run (one message per topic per sample at the steps/s measured by bench_graph.py; pass
+it with --steps-per-s).
 
     python benchmarks/bench_recorder.py [--messages 200000] [--steps-per-s 7900] [--json]
 """
@@ -49,7 +50,7 @@ def main() -> None:
             w.close()
             rate = args.messages / (time.perf_counter() - t0)
         out[f'{plugin.name.lower()}_messages_per_s'] = rate
-    graph_rate = 11 * args.steps_per_s
+    graph_rate = len(TOPICS) * args.steps_per_s      # one message per topic per sample
     out['graph_lockstep_messages_per_s'] = graph_rate
     for k in ('mcap', 'sqlite3'):
         out[f'{k}_headroom'] = out[f'{k}_messages_per_s'] / graph_rate
