@@ -14,6 +14,7 @@ from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
 
 from flexarm_core.errors import FlexarmError
 
@@ -54,7 +55,6 @@ def set_stamp(header: Any, t: float) -> None:
 
 def applied_stamped(t: float, volts: float) -> Any:
     """``motor_command/applied_stamped``: joint ``motor``, effort = the volts held from t (s)."""
-    from sensor_msgs.msg import JointState
     msg = JointState()
     set_stamp(msg.header, t)
     msg.name = ['motor']

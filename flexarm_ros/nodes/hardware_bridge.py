@@ -169,7 +169,8 @@ class HardwareBridge(FlexarmNode):
         js.name = ['motor']
         js.position = [s.encoder * self.resolution]
         self.pub_js.publish(js)
-        if s.seq > 0:                  # the rig's volts over the interval before this sample
+        if s.seq > 0 and self.pub_applied_st.get_subscription_count():
+            # the rig's volts over the interval before this sample (built only when observed)
             self.pub_applied_st.publish(applied_stamped((s.seq - 1) * self.dt, s.applied))
 
     # --- topics -> rig ----------------------------------------------------------------
