@@ -16,7 +16,7 @@ is computed here from the core (no ROS); the output is deterministic (fixed seed
 from __future__ import annotations
 
 import argparse
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 import re
 from typing import Any, Callable
@@ -606,9 +606,176 @@ def chapter4(out: Path) -> str:
             "reconstruction on the tip error with gains re-derived by the thesis' tuning "
             'rule (the printed gains make the reconstruction unstable).\n\n')
     sens_rows, sens_more = _ch4_sensitivity(out, p, a, alpha, dlt)
-    return (head + table(rows + sens_rows) + extras(more + sens_more)
+    two_rows, two_more = _ch4_two_mass(out, a, alpha, dlt)
+    return (head + table(rows + sens_rows + two_rows) + extras(more + sens_more + two_more)
             + '\n![Figs. 4.7-4.9](ch4_payloads.png)\n'
-            + '\n![Figs. 4.10-4.13](ch4_sensitivity.png)\n')
+            + '\n![Figs. 4.10-4.13](ch4_sensitivity.png)\n'
+            + '\n![Figs. 4.14-4.15](ch4_two_mass.png)\n')
+
+
+def _ch4_two_mass(out: Path, a: float, alpha: float, dlt: float
+                  ) -> tuple[list[Row], list[tuple[str, Any]]]:
+    """Section 4.6.4, Figs. 4.14-4.15: the robust loop on the two lumped masses plant.
+
+    The plant of Table 4.2 (``duraluminium_ch4`` with m1 = 0.3 kg at mid-span, i.e. a
+    0.6 kg bar), the analog loops, the pi rad / 1.5 s move of Figs. 4.7-4.9.  The
+    single-mass design (4.32) is judged by the closed loop's eigenvalues; the (4.41)-(4.42)
+    variant with the printed beta' = 0.06, delta' = 0.0048 (mu = 0.89 as in Figs. 4.7-4.13;
+    the section prints no mu) is simulated over 2-5 kg, the payloads of Fig. 4.15.
+    """
+    import tempfile
+
+    import yaml
+
+    from flexarm_core.control.linear import passthrough
+    from flexarm_core.metrics import max_tracking_error
+    from flexarm_core.paths import config_dir
+    from flexarm_core.platforms import load_platform, load_yaml
+    from flexarm_core.scenario import scenario_from_dict
+    from flexarm_core.simulation import analog_servo
+    rows: list[Row] = []
+    more: list[tuple[str, Any]] = []
+    single = {'type': 'robust', 'beta': 0.029, 'mu': 0.89}
+    variant = dict(single, two_mass=True, beta2=0.06, delta2=0.0048)
+    move = dict(type='polynomial', target=np.pi, tf=1.5, alpha=alpha, delta=dlt, t0=0.1)
+    payloads = (2.0, 3.0, 4.0, 5.0)
+    data = load_yaml(config_dir() / 'platforms' / 'duraluminium_ch4.yaml')
+    bar = dict(data, name='duraluminium_ch4_bar_0.6kg')
+    bar['link'] = dict(data['link'], mass=0.6)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / 'bar.yaml'
+        path.write_text(yaml.safe_dump(bar))
+
+        def scen(ctrl: dict[str, Any], m: float, model: str = 'two_mass',
+                 platform: str = str(path)) -> Any:
+            return scenario_from_dict(dict(
+                platform=platform, payload=m, model={'type': model}, sample_time=0.002,
+                duration=3.0, hold='exact', reference=move, sensors={'encoder': False},
+                controller=dict(ctrl, a=a, compensate_coupling=True, inner_loop='analog')))
+
+        def loop(ctrl: dict[str, Any], m: float) -> tuple[Any, Any, Any]:
+            sc = scen(ctrl, m)
+            plant = sc.build_plant()
+            c = sc.build_controller(plant)
+            return plant, c, analog_servo(plant, c.inner.config, c.outer)
+
+        def max_real(ctrl: dict[str, Any], m: float) -> float:
+            return float(np.max(np.linalg.eigvals(loop(ctrl, m)[2].a).real))
+
+        def mu_limit(delta: float, m: float) -> float:
+            lo, hi = 0.0, 0.999
+            for _ in range(30):
+                mid = (lo + hi) / 2
+                lo, hi = (mid, hi) if max_real(dict(single, mu=mid, delta=delta), m) < 0 \
+                    else (lo, mid)
+            return lo
+        # the bound mu < 7/16 (p. 104): the high-frequency gain of G_coup/theta_m with both
+        # masses held, against the c the single-mass design assumes
+        plant = loop(single, 3.0)[0]
+        k_hf = float(plant.c[2][0])
+        c = load_platform(str(path)).link.stiffness
+        limits = {m: mu_limit(1e-7, m) for m in payloads}
+        worst = min(limits.values())
+        rows.append(Row('single-mass design (4.32) on the two-mass plant: largest stable μ, '
+                        'δ = 1e-7 s, 2-5 kg', 'p. 104', 7 / 16, worst, 0.01,
+                        note=_unless(abs(worst / (7 / 16) - 1) <= 0.01,
+                                     'the bound moves with δ')))
+        more += [('single-mass design on the two-mass plant: c over the high-frequency '
+                  'G_coup/θm with both masses held (the δ → 0 limit of the row above)',
+                  c / k_hf),
+                 ('single-mass design on the two-mass plant with δ = 1e-4 s (the (4.32) '
+                  'of Figs. 4.7-4.13): largest stable μ at 3 kg', mu_limit(1e-4, 3.0))]
+        # Fig. 4.14: the Nyquist plot of Re' M G_t H C on the two-mass plant
+        stable = {m: max_real(variant, m) for m in payloads}
+        ok = all(v < 0 for v in stable.values())
+        rows.append(Row("(4.41)-(4.42), β' = 0.06, δ' = 0.0048: closed loop on the two-mass "
+                        'plant, 2-5 kg [largest real part '
+                        f'{max(stable.values()):.3g} 1/s]', 'Fig. 4.14, p. 104-105', 'stable',
+                        'stable' if ok else 'unstable', status='reproduced' if ok else
+                        'differs', note=_unless(ok, 'a closed-loop eigenvalue in the right '
+                                                'half plane')))
+        plant, ctrl, _ = loop(variant, 3.0)
+        servo = analog_servo(plant, ctrl.inner.config, passthrough())
+        w = np.logspace(-1, 4, 4000)
+        b0 = servo.b[:, 0]
+        t_g = np.array([servo.c[2] @ np.linalg.solve(1j * x * np.eye(servo.a.shape[0])
+                                                     - servo.a, b0) for x in w])
+        cfg = ctrl.config
+        re2 = (np.polyval([cfg.beta2 ** 2, 2 * cfg.beta2, 1.0], 1j * w)
+               / np.polyval([cfg.delta2, 1.0], 1j * w) ** 3)
+        nyq = -cfg.k * re2 * t_g
+        plt = _plt()
+        fig, (ax_n, ax_t) = plt.subplots(2, 1, figsize=(8, 9))
+        ax_n.plot(nyq.real, nyq.imag, lw=1, label='ω > 0')
+        ax_n.plot(nyq.real, -nyq.imag, 'C0--', lw=0.6, label='ω < 0')
+        ax_n.plot([-1], [0], 'r+', ms=10)
+        ax_n.set_xlim(-4, 2)
+        ax_n.set_ylim(-3, 3)
+        ax_n.set_xlabel('Re')
+        ax_n.set_ylabel('Im')
+        ax_n.set_title("Fig. 4.14: Nyquist of Re' M G H C, two masses, 3 kg (near -1; "
+                       f'the resonances reach |L| = {np.max(np.abs(nyq)):.0f})', fontsize=9)
+        ax_n.grid(True, alpha=0.3)
+        ax_n.legend(fontsize=7)
+        # Fig. 4.15: the variant over 2-5 kg, against the single-mass scheme's own plant
+        errs, tips = {}, []
+        for m in payloads:
+            with np.errstate(all='ignore'):
+                res = scen(variant, m).run()[0]
+            ax_t.plot(res.t, res.theta_t[0], label=f'm = {m:g} kg')
+            errs[m] = float(max_tracking_error(res.reference[:, 0], res.theta_t)[0])
+            tips.append(res.theta_t[0])
+        ax_t.plot(res.t, res.reference[:, 0], 'k--', lw=1, label='reference')
+        window = (res.t >= 1.8) & (res.t <= 2.8)
+        zoom = ax_t.inset_axes([0.55, 0.12, 0.4, 0.45])
+        for th in tips:
+            zoom.plot(res.t[window], th[window], lw=1)
+        zoom.set_ylim(3.1, 3.2)
+        zoom.grid(True, alpha=0.3)
+        zoom.tick_params(labelsize=7)
+        lo_w = float(min(th[window].min() for th in tips))
+        hi_w = float(max(th[window].max() for th in tips))
+        inside = lo_w >= 3.1 and hi_w <= 3.2
+        rows.append(Row('Fig. 4.15: tip over 1.8-2.8 s with (4.41)-(4.42), 2-5 kg (rad)',
+                        'Fig. 4.15, p. 106', 'inside its inset, 3.1-3.2',
+                        f'{lo_w:.4f} to {hi_w:.4f}',
+                        status='reproduced' if inside else 'differs',
+                        note=_unless(inside, 'the tip leaves the inset')))
+
+        def settled(res: Any) -> float:
+            win = (res.t >= 1.8) & (res.t <= 2.8)
+            return float(np.max(np.abs(res.theta_t[0][win] - np.pi)))
+        dev_two = max(float(np.max(np.abs(th[window] - np.pi))) for th in tips)
+        singles = [scen(single, m, 'single_mass', 'duraluminium_ch4').run()[0] for m in payloads]
+        dev_one = max(settled(r_) for r_ in singles)
+        base = max(float(max_tracking_error(r_.reference[:, 0], r_.theta_t)[0])
+                   for r_ in singles)
+        worse = dev_two / dev_one
+        slight = 1.0 < worse < 3.0
+        rows.append(Row('Fig. 4.15: largest deviation from π over 1.8-2.8 s (the insets), '
+                        'two-mass scheme on the two-mass plant over the single-mass scheme on '
+                        'its plant (Fig. 4.7), 2-5 kg', 'p. 106',
+                        'slightly worse (read: 1-3 times)', worse,
+                        status='reproduced' if slight else 'differs',
+                        note=_unless(slight, f'{dev_two:.3g} rad against {dev_one:.3g} rad: '
+                                     + ('better' if worse <= 1 else 'the overshoot of the '
+                                        "lead β' = 0.06 s ≈ 2.2 a the thesis describes; "
+                                        'both stay inside insets 0.1 rad tall, which is '
+                                        'what the printed figures let one compare'))))
+        more.append(('Fig. 4.15: largest tracking error over the move, two-mass scheme over '
+                     'the single-mass scheme on its plant, 2-5 kg',
+                     max(errs.values()) / base))
+        more.append(('Fig. 4.15: largest tracking error per payload, 2 / 3 / 4 / 5 kg (rad)',
+                     ', '.join(f'{errs[m]:.4g}' for m in payloads)))
+    ax_t.set_xlabel('t (s)')
+    ax_t.set_ylabel('θt (rad)')
+    ax_t.set_title('Fig. 4.15: (4.41)-(4.42), two masses, 2-5 kg', fontsize=9)
+    ax_t.grid(True, alpha=0.3)
+    ax_t.legend(fontsize=7)
+    fig.tight_layout()
+    _save(fig, out / 'ch4_two_mass.png')
+    plt.close(fig)
+    return rows, more
 
 
 def _ch4_sensitivity(out: Path, p: Any, a: float, alpha: float, dlt: float
@@ -793,12 +960,14 @@ def chapter5(out: Path, seeds: int = 200) -> str:
         '5.3': "the thesis' two-mass estimates lie 3-24 % over the payloads; the estimator's "
                "m1 = m_b/2 is the platform's assumed beam mass",
         '5.4': "the thesis' 2-mode estimates lie 9-11 % over the payloads at 61-200 g, "
-               "flexarm's 1-8 % (falling with the payload); cause not found",
-        '5.5': "the thesis' estimates lie 8-11 % over the payloads; cause not found (as for "
-               'Table 5.4)'}
+               "flexarm's 1-8 % (falling with the payload)",
+        '5.5': "the thesis' estimates lie 8-11 % over the payloads"}
     tol = 0.03   # under the estimator's own error the thesis reports (Table 5.1: < 4 %)
     runs: dict[tuple[str, float], Any] = {}
     traces: list[Any] = []
+    traces_2mode: list[Any] = []
+    accepted_at: dict[tuple[str, str, float], float] = {}
+    converged: dict[tuple[str, float], float] = {}
     for table_no, page, plant, kind, label, values in tables:
         source = f'Table {table_no}, p. {page}'
         model = single if kind == 'single' else two
@@ -822,8 +991,15 @@ def chapter5(out: Path, seeds: int = 200) -> str:
             thesis_cfg = EstimatorConfig(0.002, wf=None, beam_mass=bm, rule='printed',
                                          window=40, sigma_m=1e-3)
             for setup, cfg in (('flexarm setup', ours_cfg), ('thesis setup', thesis_cfg)):
-                keep = traces if (table_no, setup) == ('5.1', 'thesis setup') else None
-                est, t_acc, least = _estimate(res, model, cfg, keep)
+                keep = {('5.1', 'thesis setup'): traces,
+                        ('5.4', 'flexarm setup'): traces_2mode}.get((table_no, setup))
+                hist: list[Any] = []
+                est, t_acc, least = _estimate(res, model, cfg, hist)
+                if keep is not None:
+                    keep += hist
+                accepted_at[table_no, setup, m] = t_acc
+                if setup == 'flexarm setup':         # the window mean at the end of the run
+                    converged[table_no, m] = float(hist[0][1][-1]) - bm / 4
                 name = f'Table {table_no} ({label}), {setup}: {m * 1e3:.2f} g, estimate (g)'
                 if np.isfinite(est):
                     rows.append(Row(f'{name} [accepted at {t_acc:.3f} s; '
@@ -837,6 +1013,8 @@ def chapter5(out: Path, seeds: int = 200) -> str:
                                          "the window's std never falls below "
                                          f'{least * 1e3:.1f} g in the run (the same setup '
                                          'accepts on the single-mass plant)'))
+    rows = [replace(r, note=_ch5_open_loop_cause(r.note, causes, converged, runs, payloads, p))
+            for r in rows]
     pl = None
     batches = {}
     for setup, est_cfg in (('flexarm setup', {}),
@@ -854,6 +1032,30 @@ def chapter5(out: Path, seeds: int = 200) -> str:
         batches[setup] = res.logs['payload'][:, -1]
         if setup == 'flexarm setup':
             closed = (res.t, res.logs['payload'], res.logs['estimate_mean'])
+    # the same closed loop without gauge noise (one run per payload): the noise's share
+    quiet = scenario_from_dict(dict(
+        platform='carbon_fibre', km='thesis', payload=0.06082, payloads=payloads, batch=1,
+        model={'type': 'single_mass'}, sample_time=0.002, duration=4.0, v_max=20.0,
+        reference=dict(type='step', target=1.0),
+        controller=dict(type='adaptive', a=0.02, compensate_coupling=True,
+                        estimator=dict(model='single_mass', wf=10.0))))
+    quiet_acc = quiet.run()[0].logs['payload'][:, -1]
+    quiet_pl = np.array(quiet.run_payloads())
+    rel_quiet = [(float(quiet_acc[quiet_pl == m][0]) / m - 1) * 100 for m in payloads]
+    rel_noisy = [(float(np.nanmean(batches['flexarm setup'][pl == m])) / m - 1) * 100
+                 for m in payloads]
+    shift = [a - b for a, b in zip(rel_noisy, rel_quiet)]
+    cause_5_7 = ("the thesis' means lie 0.7-8 % under the payloads, flexarm's over them.  "
+                 'Measured: the same loop without gauge noise accepts '
+                 f'{min(rel_quiet):+.1f} to {max(rel_quiet):+.1f} % of the payload, with it '
+                 f'{min(rel_noisy):+.1f} to {max(rel_noisy):+.1f} %: the noise moves the mean '
+                 f'by {np.mean(shift):+.1f} points on average ({min(shift):+.1f} to '
+                 f'{max(shift):+.1f})'
+                 + (', upwards as for a ratio estimator with noise in its denominator '
+                    '(E[1/(D + n)] > 1/D)' if np.mean(shift) > 0 else '') + '.  The '
+                 "thesis' estimator reads low without noise too (Table 5.1: 1.2-3.2 % under, "
+                 "flexarm's 0.2-1.1 % under): that offset is not flexarm's estimator's; its "
+                 'cause is not identified')
     for m, thesis_g in zip(payloads, [19.60, 56.90, 93.62, 148.60, 192.87]):
         for setup, acc in batches.items():
             a = acc[pl == m]
@@ -867,9 +1069,7 @@ def chapter5(out: Path, seeds: int = 200) -> str:
                                      'accept under the gauge noise of variance 1e-5'))
                 continue
             rows.append(Row(name, 'Table 5.7, p. 138', thesis_g,
-                            round(float(np.nanmean(a)) * 1e3, 2), tol,
-                            note="the thesis' means lie 0.7-8 % under the payloads, "
-                                 "flexarm's over them; cause not found"))
+                            round(float(np.nanmean(a)) * 1e3, 2), tol, note=cause_5_7))
     rows.append(_ch5_closed_loop_times(out, closed, pl, payloads))
     # Table 5.8: the same estimator on the rig (experiments); flexarm has the simulated loop
     flex = batches['flexarm setup']
@@ -910,7 +1110,9 @@ def chapter5(out: Path, seeds: int = 200) -> str:
              'Table 5.7: closed loop, a step of 1 rad, strain noise of variance 1e-5, the '
              'filter on; *flexarm setup* the relative rule, *thesis setup* the printed rule.  '
              "Tolerance 3 %: under the estimator's own error the thesis reports (Table 5.1: "
-             'below 4 %, p. 127).\n\n')
+             'below 4 %, p. 127).  Figs. 5.1-5.3 and 5.9 are block diagrams (the estimator '
+             'and the adaptive loop that flexarm_core/estimation.py and control/adaptive.py '
+             'implement); Figs. 5.15-5.17 are measurements on the rig.\n\n')
     plt = _plt()
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for (t, mean, std), m in zip(traces, payloads):
@@ -930,11 +1132,166 @@ def chapter5(out: Path, seeds: int = 200) -> str:
     fig.tight_layout()
     _save(fig, out / 'ch5_estimates.png')
     plt.close(fig)
+    rows += _ch5_acceptance_times(accepted_at, payloads)
+    rows += _ch5_open_loop(out, runs, traces_2mode, payloads)
     rows += _ch5_pd_against_adaptive(out, payloads)
     return ('# Chapter 5\n\n' + setup + table(rows)
             + '\n![Figs. 5.4-5.5](ch5_estimates.png)\n'
+            + '\n![Figs. 5.6-5.8](ch5_open_loop.png)\n'
             + '\n![Figs. 5.10-5.13](ch5_pd_adaptive.png)\n'
             + '\n![Fig. 5.14](ch5_closed_loop.png)\n')
+
+
+def _ch5_open_loop_cause(note: str, causes: dict[str, str],
+                         converged: dict[tuple[str, float], float],
+                         runs: dict[tuple[str, float], Any], payloads: list[float],
+                         p: Any) -> str:
+    """Tables 5.4-5.5: the measured part of the cause, appended to the rows' note.
+
+    Measured on the runs of the table: flexarm's window mean at the end of the run (1 s), and
+    the same estimator with a stiffness 10 % above the plant's (the converged estimate scales
+    with c_e: m_e = G / (l^2 (theta_m - G/c_e)''), and G'' ~ -w0^2 G at the vibration).
+    """
+    if note not in (causes['5.4'], causes['5.5']):
+        return note
+    from flexarm_core.estimation import EstimatorConfig, EstimatorModel
+    table_no = '5.4' if note == causes['5.4'] else '5.5'
+
+    def span(vals: list[float]) -> str:
+        return f'{min(vals):+.1f} to {max(vals):+.1f} %'
+    ours = [(converged[table_no, m] / m - 1) * 100 for m in payloads]
+    stiff = EstimatorModel.single_mass(p.link.length, 1.1 * p.link.stiffness)
+    cfg = EstimatorConfig(0.002, wf=10.0, beam_mass=p.link.mass)
+    shifted = []
+    for m in payloads:
+        hist: list[Any] = []
+        _estimate(runs['distributed', m], stiff, cfg, hist)
+        shifted.append(((float(hist[0][1][-1]) - p.link.mass / 4) / m - 1) * 100)
+    return (f"{note}.  Measured: flexarm's window mean converges to {span(ours)} of the "
+            'payload by 1 s (the accepted values above are read earlier, during the '
+            "filter's transient); the single-mass estimator with c_e = 1.1 c converges to "
+            f"{span(shifted)}: the thesis' bias, common to both estimators, is what an "
+            "estimator stiffness about 10 % above the plant's gives.  Ruled out by the "
+            'experiments of ../chapter5.md: the filter cut-off, the small-denominator skip, '
+            'the modal truncation, the beam correction.  Its cause in the thesis is not '
+            'identified')
+
+
+FIG_5_4_TIMES = (0.200, 0.250, 0.284, 0.316, 0.334)     # t_test printed in Fig. 5.4 (s)
+FIG_5_7_TIMES = (0.330, 0.452, 0.524, 0.592, 0.638)     # t_test printed in Fig. 5.7 (s)
+
+
+def _ch5_acceptance_times(accepted_at: dict[tuple[str, str, float], float],
+                          payloads: list[float]) -> list[Row]:
+    """The acceptance times Figs. 5.4 and 5.7 print, beside the runs of Tables 5.1 and 5.4.
+
+    Tolerance: one window of estimates (40 samples, 0.08 s) on the time, the resolution of a
+    windowed acceptance rule (the rule can only see a change once it fills the window).
+    """
+    rows = []
+    figs = (('5.4', '5.1', 'single-mass plant', FIG_5_4_TIMES, 'p. 128'),
+            ('5.7', '5.4', '2-mode plant', FIG_5_7_TIMES, 'p. 132'))
+    for fig, table_no, label, times, page in figs:
+        for setup in ('flexarm setup', 'thesis setup'):
+            for m, printed in zip(payloads, times):
+                t_acc = accepted_at[table_no, setup, m]
+                name = (f'Fig. {fig} ({label}, single-mass estimator), {setup}: '
+                        f'{m * 1e3:.2f} g, time the estimate is accepted (s)')
+                if not np.isfinite(t_acc):
+                    rows.append(Row(name, f'Fig. {fig}, {page}', printed,
+                                    'never accepted in 1 s', status='differs',
+                                    note=f'as in Table {table_no}: no filter, printed rule'))
+                    continue
+                early = (f'flexarm accepts at the first full window ({t_acc:.3f} s): its '
+                         'noise-free estimate is exact on the model the estimator is built '
+                         "from, so the window's std is under 1 g at once; the printed times, "
+                         'growing with the payload, and the 1.2-3.2 % bias of Table 5.1 need '
+                         "an error of the thesis' discrete estimator that decays; not "
+                         'identified') if table_no == '5.1' else (
+                         'earlier than printed and growing with the payload as printed; the '
+                         "filter's transient (wf = 10 rad/s) and the relative rule set the "
+                         "time here, the thesis' setup never accepts (row below)")
+                rows.append(Row(name, f'Fig. {fig}, {page}', printed, t_acc, 0.08 / printed,
+                                note=early))
+    return rows
+
+
+def _ch5_open_loop(out: Path, runs: dict[tuple[str, float], Any], traces_2mode: list[Any],
+                   payloads: list[float]) -> list[Row]:
+    """Figs. 5.6-5.8: the open-loop run and where the estimation fails; the 2-mode traces.
+
+    Fig. 5.6 (p. 130): the arm under the motor PD and its tip acceleration; the thesis
+    places the instants where the estimate "seems not to work" (Fig. 5.4) at the zero
+    crossings of the tip acceleration.  flexarm: the window std of the thesis' setup
+    (no filter, 40 estimates) on Table 5.1's 60.82 g run, its peaks against the crossings.
+    Figs. 5.7-5.8: the window std and mean of Table 5.4's runs, flexarm's setup.
+    """
+    from flexarm_core.estimation import EstimatorConfig, EstimatorModel
+    from flexarm_core.platforms import load_platform
+    from scipy.signal import find_peaks
+    p = load_platform('carbon_fibre')
+    m = 0.06082
+    res = runs['single_mass', m]
+    t, tip = res.t, res.theta_t[0]
+    acc = np.gradient(np.gradient(tip, t), t)
+    late = t > 0.1                                   # past the start of the ramp
+    cross = np.nonzero(late[1:] & (np.sign(acc[1:]) != np.sign(acc[:-1])))[0] + 1
+    hist: list[Any] = []
+    _estimate(res, EstimatorModel.single_mass(p.link.length, p.link.stiffness),
+              EstimatorConfig(0.002, wf=None, rule='printed', window=40), hist)
+    _, _, std = hist[0]
+    peaks = find_peaks(np.where(std > 0, std, 0.0))[0]
+    peaks = peaks[t[peaks] > 0.2]                    # past the first full windows
+    top = peaks[np.argsort(std[peaks])[-len(cross):]] if len(cross) else peaks[:0]
+    lag = sorted(float(t[k] - t[cross[np.argmin(np.abs(t[cross] - t[k]))]]) for k in top)
+    window = 40 * 0.002
+    placed = len(lag) == len(cross) > 0 and all(0.0 <= x <= window for x in lag)
+    size = float(np.max(std[top])) if len(top) else float('nan')
+    rows = [Row('Figs. 5.4, 5.6: where the estimation fails, open loop, 60.82 g [largest '
+                f'window std at those instants {size:.2g} kg]', 'p. 127-128, Fig. 5.6',
+                'at the zero crossings of the tip acceleration (periodic)',
+                'the largest peaks of the window std sit ' + ', '.join(f'{x:.3f}' for x in lag)
+                + ' s after the crossings at ' + ', '.join(f'{t[k]:.3f}' for k in cross)
+                + ' s (within one window of estimates, 0.080 s)',
+                status='differs',
+                note=('the instants reproduce, the failure does not: the peaks are round-off '
+                      f'({size:.1g} kg against σm = 1e-3): numerator and denominator share '
+                      'one difference stencil at one sample, so on the exact model the ratio '
+                      'stays exact as the denominator crosses zero; a visible failure needs '
+                      'an error the two do not share (model error: Figs. 5.7-5.8)')
+                if placed else 'the window std does not peak at the crossings')]
+    plt = _plt()
+    fig, axes = plt.subplots(4, 1, figsize=(8, 11))
+    axes[0].plot(t, res.reference[:, 0], 'k--', lw=1, label='reference')
+    axes[0].plot(t, res.theta_m[0], label='motor angle')
+    axes[0].plot(t, tip, label='tip angle')
+    axes[0].set_ylabel('angle (rad)')
+    axes[0].set_title("Fig. 5.6 (a): open loop, 60.82 g, Tables 5.1-5.5's ramp", fontsize=9)
+    axes[1].plot(t[1:-1], acc[1:-1])           # (np.gradient's one-sided ends left out)
+    for k in cross:
+        axes[1].axvline(t[k], color='0.6', lw=0.8, ls=':')
+    axes[1].set_ylabel('tip acceleration (rad/s²)')
+    axes[1].set_title('Fig. 5.6 (b): tip acceleration (dotted: its zero crossings)', fontsize=9)
+    for (tt, mean, sd), mm in zip(traces_2mode, payloads):
+        shown = sd >= 0
+        axes[2].plot(tt[shown], sd[shown], label=f'{mm * 1e3:.2f} g')
+        axes[3].plot(tt[shown], mean[shown], label=f'{mm * 1e3:.2f} g')
+        axes[3].axhline(mm, color='0.6', lw=0.6)
+    axes[2].set_yscale('log')
+    axes[2].set_ylabel('std of the window (kg)')
+    axes[2].set_title("Fig. 5.7: 2-mode plant, single-mass estimator, flexarm's setup "
+                      '(accepted when std < 15 % of the mean)', fontsize=9)
+    axes[3].set_ylabel('mean estimate (kg)')
+    axes[3].set_title('Fig. 5.8: the window mean (grey: the payloads)', fontsize=9)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.set_xlabel('t (s)')
+    axes[0].legend(fontsize=7)
+    axes[3].legend(fontsize=7)
+    fig.tight_layout()
+    _save(fig, out / 'ch5_open_loop.png')
+    plt.close(fig)
+    return rows
 
 
 def _ch5_closed_loop_times(out: Path, closed: tuple[Any, Any, Any], pl: Any,
@@ -1101,6 +1458,7 @@ def chapter6(out: Path) -> str:
     }
     plt = _plt()
     fig, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    store: dict[tuple[str, str, str], Any] = {}
     cases = (('wave-absorb, X1 = tip position (interpretation: the camera)',
               {'mode': 'absorb', 'x1': 'tip_sensor'}, axes[0]),
              ('wave-absorb, X1 = strain-gauge tip estimate',
@@ -1115,6 +1473,8 @@ def chapter6(out: Path) -> str:
                     dict(type='ramp', target=1.0, slope=slope)
                 res, m = scenario(ctrl, ref, damping).run()
                 lab = 'step' if slope is None else f'p = {slope}'
+                if damping == 'relative' and ctrl.get('x1') != 'estimate':
+                    store[ctrl.get('x1', 'force'), damping, lab] = res
                 if ax is not None and damping == 'relative':
                     ax.plot(res.t, res.theta_t[0], label=lab)
                 err = float(m['steady_state_error'][0])
@@ -1145,12 +1505,155 @@ def chapter6(out: Path) -> str:
             'relative to the rotating beam (the printed term is on the absolute tip velocity, '
             'computed beside it), and X1 = the tip position (the thesis measures the tip with '
             'cameras to verify manoeuvres; the ROS graph has only the strain-gauge '
-            'estimate, computed beside it).\n\n')
+            'estimate, computed beside it).  Figs. 6.1-6.5 and 6.13 are schemes and block '
+            'diagrams (the controllers of flexarm_core/control/wave.py implement them).\n\n')
     rows += _ch6_linear(out)
     rows += _ch6_force(out, scenario)
+    rows += _ch6_waves(out, scenario, store)
     return (head + table(rows) + '\n![Figs. 6.10, 6.15](ch6_nonlinear.png)\n'
-            + '\n![Figs. 6.6, 6.8](ch6_linear.png)\n'
-            + '\n![Figs. 6.14, 6.17](ch6_force.png)\n')
+            + '\n![Figs. 6.6-6.8](ch6_linear.png)\n'
+            + '\n![Figs. 6.14, 6.17](ch6_force.png)\n'
+            + '\n![Figs. 6.9, 6.11, 6.12, 6.16](ch6_waves.png)\n')
+
+
+def _ch6_waves(out: Path, scenario: Callable[..., Any],
+               store: dict[tuple[str, str, str], Any]) -> list[Row]:
+    """Figs. 6.9, 6.11, 6.12 and 6.16: the waves of the nonlinear glass arm, relative damping.
+
+    The runs of Figs. 6.10 and 6.15 (1 rad; ramps of slope p and the step; 25 s).  The
+    launch wave asked for is A_d = X_trgt/2 (the reference halved); the controller's returning
+    wave is B0 = theta_rm - A_d (the motor reference is launch plus returning wave), the
+    launch wave it computes A0 = X0 - B0 with X0 = theta_m (6.5); for the force waves (6.8)
+    B = theta_rm - A_d likewise.  At rest both must equal X_trgt/2 (6.6).  Fig. 6.12: the
+    second manoeuvre at 14 s after the step (X1 = tip position, as the thesis needs it: "a
+    sensor that reads the actual position of the tip").
+    """
+    rows: list[Row] = []
+    labels = ('p = 0.1', 'p = 0.5', 'p = 2.5', 'step')
+    plt = _plt()
+    fig, axes = plt.subplots(4, 1, figsize=(8, 13))
+    lags, peaks, finals = {}, {}, {}
+    for i, lab in enumerate(labels):
+        res = store['tip_sensor', 'relative', lab]
+        t = res.t
+        launch = res.reference[:, 0] / 2
+        back = res.motor_reference[0] - launch
+        calc = res.theta_m[0] - back
+        # the computed launch wave's delay behind the asked one, where it crosses X_trgt/4
+        lags[lab] = float(t[np.argmax(calc >= 0.25)] - t[np.argmax(launch >= 0.25)])
+        peaks[lab] = float(np.max(res.theta_t[0]) - 1.0)
+        finals[lab] = float(back[-1] - 0.5)
+        shown = t <= 10.0
+        col = f'C{i}'
+        axes[0].plot(t[shown], launch[shown], col, lw=1.6, alpha=0.5)
+        axes[0].plot(t[shown], calc[shown], col + '--', lw=0.8)
+        axes[0].plot(t[shown], back[shown], col + ':', lw=1.0, label=lab)
+    ramps = labels[:3]
+    late = max(lags[lab] for lab in ramps)
+    rows.append(Row("Fig. 6.9: wave absorb, the computed launch wave (6.5)'s delay behind the "
+                    'one asked for, ramps p = 0.1 / 0.5 / 2.5 (s)', 'p. 151-152, Fig. 6.9',
+                    "almost imperceptible (read: under 1 % of the figure's 10 s, a line width)",
+                    ' / '.join(f'{lags[lab]:.3g}' for lab in ramps),
+                    status='reproduced' if late < 0.1 else 'differs',
+                    note=_unless(late < 0.1, 'the computed launch wave lags visibly')))
+    calm = all(peaks['p = 0.1'] < peaks[lab] for lab in labels[1:])
+    rows.append(Row('Fig. 6.9: tip overshoot on arrival, p = 0.1 / 0.5 / 2.5 / step (rad)',
+                    'p. 152, Fig. 6.9', 'residual oscillation on arrival except for p = 0.1, '
+                    'the least demanding ramp (the smallest)',
+                    ' / '.join(f'{peaks[lab]:.3g}' for lab in labels),
+                    status='reproduced' if calm else 'differs',
+                    note=_unless(calm, 'a steeper reference arrives calmer than p = 0.1')))
+    grows = abs(finals['p = 0.1']) < abs(finals['p = 2.5']) < abs(finals['step'])
+    rows.append(Row('Fig. 6.9: final returning wave minus X_trgt/2 (6.6), p = 0.1 / 0.5 / '
+                    '2.5 / step (rad)', 'p. 152, Fig. 6.9',
+                    'a small error when the input is demanding',
+                    ' / '.join(f'{finals[lab]:.3g}' for lab in labels),
+                    status='reproduced' if grows else 'differs',
+                    note=_unless(grows, 'the error does not grow with the steepness')))
+    axes[0].set_title('Fig. 6.9: wave absorb, X1 = tip position; launch asked (thick), '
+                      'computed (dashed), returning (dotted)', fontsize=9)
+    axes[0].set_ylabel('wave (rad)')
+    # Fig. 6.16: the force waves of the same references
+    worst = 0.0
+    for i, lab in enumerate(labels):
+        res = store['force', 'relative', lab]
+        launch = res.reference[:, 0] / 2
+        back = res.motor_reference[0] - launch
+        worst = max(worst, abs(float(back[-1]) - 0.5))
+        shown = res.t <= 10.0
+        axes[1].plot(res.t[shown], (res.theta_m[0] - back)[shown], f'C{i}--', lw=0.8)
+        axes[1].plot(res.t[shown], back[shown], f'C{i}:', lw=1.0, label=lab)
+    rows.append(Row('Fig. 6.16: force waves, largest final abs(B - X_trgt/2) over p = 0.1 / '
+                    '0.5 / 2.5 / step (rad)', 'p. 158, Fig. 6.16, (6.6)',
+                    'the waves meet X_trgt/2 at rest', worst, below=1e-6,
+                    note=_unless(worst < 1e-6, 'a returning wave ends off X_trgt/2')))
+    axes[1].set_title('Fig. 6.16: force waves (6.8): A (dashed), B (dotted)', fontsize=9)
+    axes[1].set_ylabel('wave (rad)')
+    # Fig. 6.12: the second manoeuvre at 14 s
+    step = dict(type='step', target=1.0)
+    res, met = scenario({'mode': 'absorb', 'x1': 'tip_sensor', 'second_move_at': 14.0}, step,
+                        'relative').run()
+    first = store['tip_sensor', 'relative', 'step']
+    before = float(first.theta_t[0][int(np.searchsorted(first.t, 14.0))] - 1.0)
+    after = float(met['steady_state_error'][0])
+    rows.append(Row('Fig. 6.12: wave absorb, step, second manoeuvre at 14 s: steady-state '
+                    f'error (rad) [before it: {before:.4g}]', 'p. 155, Fig. 6.12',
+                    '< 1e-3 (the second move behaves as linear; p. 153: mild moves err < 0.001)',
+                    after, below=1e-3,
+                    note=_unless(abs(after) < 1e-3, 'the second move leaves the error')))
+    axes[2].plot(first.t, first.theta_t[0], lw=0.8, label='one manoeuvre')
+    axes[2].plot(res.t, res.theta_t[0], label='second manoeuvre at 14 s')
+    axes[2].set_ylim(0.98, 1.02)
+    axes[2].set_title('Fig. 6.12 (zoom): wave absorb, step, X1 = tip position', fontsize=9)
+    axes[2].set_ylabel('θt (rad)')
+    # Fig. 6.11: a linear element (J_a = m l^2, k_a = J_a alpha, the arm's own nominal
+    # values: "parameters approximately match those of the real system") between the motor
+    # and the nonlinear beam, X1 at its far end (c_e = k_a)
+    from flexarm_core.metrics import residual_vibration, settling_time
+    from flexarm_core.platforms import load_platform
+    from flexarm_core.scenario import scenario_from_dict
+    glass = load_platform('glass_fibre')
+    m_t = glass.nonlinear.payload                  # Table 2.6: 43.76 g, alpha at that mass
+    j_a = m_t * glass.link.length ** 2
+    k_a = j_a * glass.nonlinear.alpha
+    chain, met_c = scenario_from_dict(dict(
+        platform='glass_fibre', km='thesis', payload=m_t,
+        model={'type': 'nonlinear_chain', 'damping_mode': 'relative', 'substeps': 2},
+        sample_time=0.002, duration=25.0, reference=step, sensors={'encoder': False},
+        controller=dict(type='wave', mode='absorb', m=j_a, k=k_a, c_e=k_a, a=0.02,
+                        compensate_coupling=True))).run()
+    err_c = float(met_c['steady_state_error'][0])
+    err_p = float(first.theta_t[0][-1] - 1.0)
+    rows.append(Row('Fig. 6.11: wave absorb, step, a linear element between the motor and '
+                    f'the nonlinear beam: steady-state error (rad) [without it: {err_p:.3g}]',
+                    'p. 154, Fig. 6.11', 'eliminated (read: under 5 % of the error without '
+                    'the element)', err_c, below=0.05 * abs(err_p),
+                    note=_unless(abs(err_c) < 0.05 * abs(err_p), 'the element leaves most of '
+                                 'the error')))
+    ts_p = float(settling_time(first.t, first.theta_t, 1.0, 0.0)[0])
+    ts_c = float(settling_time(chain.t, chain.theta_t, 1.0, 0.0)[0])
+    amp = {lo: float(residual_vibration(chain.t[chain.t < lo + 5], chain.theta_t[0][
+        chain.t < lo + 5], lo)) for lo in (10.0, 20.0)}
+    rows.append(Row('Fig. 6.11: settling (2 %) without / with the linear element (s)',
+                    'p. 154, Fig. 6.11', 'slightly more oscillatory before settling',
+                    f'{ts_p:.3g} / {ts_c:.3g}', status='reproduced' if ts_c > ts_p else
+                    'differs', note=(f'more oscillatory and decaying slowly: half peak-to-peak '
+                                     f'{amp[10.0]:.2g} rad over 10-15 s, {amp[20.0]:.2g} rad '
+                                     'over 20-25 s') if ts_c > ts_p else 'the chain settles '
+                    'first'))
+    axes[3].plot(first.t, first.theta_t[0], lw=0.8, label='nonlinear beam alone')
+    axes[3].plot(chain.t, chain.theta_t[0], label='behind a linear element')
+    axes[3].set_ylim(0.98, 1.02)
+    axes[3].set_title('Fig. 6.11 (zoom): wave absorb, step, added linear element', fontsize=9)
+    axes[3].set_ylabel('θt (rad)')
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+        ax.set_xlabel('t (s)')
+    fig.tight_layout()
+    _save(fig, out / 'ch6_waves.png')
+    plt.close(fig)
+    return rows
 
 
 def _ch6_force(out: Path, scenario: Callable[..., Any]) -> list[Row]:
@@ -1222,22 +1725,24 @@ def _ch6_force(out: Path, scenario: Callable[..., Any]) -> list[Row]:
 
 
 def _ch6_linear(out: Path) -> list[Row]:
-    """Figs. 6.6 and 6.8: wave absorb on the linear carbon arm (section 6.3.1).
+    """Figs. 6.6-6.8: wave absorb on the linear carbon arm (section 6.3.1).
 
     The single-mass carbon arm, the 1 rad in 1 s ramp, 60.82 g, the damper c of G1(s) at
-    0.5, 1, 1.41 and 2 sqrt(k m) (Fig. 6.6), and c = sqrt(k m) at 20-200 g (Fig. 6.8).
+    0.5, 1, 1.41 and 2 sqrt(k m) (Fig. 6.6), c = sqrt(k m) at 20-200 g (Fig. 6.8), and the
+    ideal actuator M(s) = 1 against the motor loop (Fig. 6.7).
     """
     from flexarm_core.scenario import scenario_from_dict
 
-    def run(ctrl: dict[str, Any], m: float = 0.06082) -> Any:
+    def run(ctrl: dict[str, Any], m: float = 0.06082, **extra: Any) -> Any:
         sc = scenario_from_dict(dict(
             platform='carbon_fibre', km='thesis', payload=m, model={'type': 'single_mass'},
             sample_time=0.002, duration=8.0, sensors={'encoder': False},
             reference=dict(type='ramp', target=1.0, slope=1.0, t0=0.1),
-            controller=dict(ctrl, type='wave', mode='absorb', a=0.02, compensate_coupling=True)))
+            controller=dict(ctrl, type='wave', mode='absorb', compensate_coupling=True,
+                            a=ctrl.get('a', 0.02)), **extra))
         return sc.run()
     plt = _plt()
-    fig, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    fig, axes = plt.subplots(3, 1, figsize=(8, 10), sharex=True)
     factors = (0.5, 1.0, 1.41, 2.0)
     settle, over = [], []
     for cf in factors:
@@ -1282,8 +1787,29 @@ def _ch6_linear(out: Path) -> list[Row]:
                     status='reproduced' if slow_light else 'differs',
                     note=_unless(slow_light, 'the 20 g arm settles first on the single-mass '
                                  'model')))
+    # Fig. 6.7: the ideal actuator M(s) = 1 against the motor loop M(s) = 1/(1 + a s)^2,
+    # a = 0.02 s; both loops continuous (analog, exact hold), the ideal one as a = 1e-4 s
+    # (|M(j w0) - 1| ~ 2 a w0 = 1.5e-3 at the nominal w0)
+    peaks, settles = {}, {}
+    for name, a_m in (('ideal actuator, M(s) = 1', 1e-4), ('real actuator, a = 0.02 s', 0.02)):
+        res, met = run({'a': a_m, 'inner_loop': 'analog'}, hold='exact')
+        peaks[name] = float(met['overshoot'][0]) * 100
+        settles[name] = float(met['settling_time'][0])
+        axes[2].plot(res.t, res.theta_t[0], '--' if a_m < 0.01 else '-', label=name)
+    (p_i, p_r), (s_i, s_r) = tuple(peaks.values()), tuple(settles.values())
+    rows += [Row('Fig. 6.7: wave absorb, 60.82 g: overshoot with the ideal / the real actuator '
+                 '(%)', 'p. 149, Fig. 6.7', 'the actuator reduces the rising peak',
+                 f'{p_i:.3f} / {p_r:.3f}', status='reproduced' if p_r < p_i else 'differs',
+                 note=_unless(p_r < p_i, 'the real actuator overshoots more')),
+             Row('Fig. 6.7: wave absorb, 60.82 g: settling (2 %) with the ideal / the real '
+                 'actuator (s)', 'p. 149, Fig. 6.7',
+                 'the actuator slightly hampers the draining: more time to attenuate',
+                 f'{s_i:.3g} / {s_r:.3g}', status='reproduced' if s_r > s_i else 'differs',
+                 note=_unless(s_r > s_i, 'the real actuator settles first'))]
     axes[0].set_title('Fig. 6.6: wave absorb, damper c of G1(s), 60.82 g', fontsize=9)
     axes[1].set_title('Fig. 6.8: wave absorb, c = √(k m), payloads', fontsize=9)
+    axes[2].set_title('Fig. 6.7: wave absorb, ideal (dashed) and real actuator, 60.82 g',
+                      fontsize=9)
     _finish_tip_axes(fig, axes, out / 'ch6_linear.png', 8)
     return rows
 

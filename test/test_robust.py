@@ -198,6 +198,33 @@ def test_two_mass_plant_needs_the_variant_4_41_4_42():
         assert np.max(np.abs(res.theta_t[0] - res.reference[:, 0])) < 0.08
 
 
+def _two_mass_max_real(mu, delta, m=3.0):
+    sc = scenario_from_dict(dict(
+        platform='duraluminium_ch4', payload=m, model={'type': 'two_mass'},
+        sample_time=0.002, duration=1.0, reference={'type': 'step', 'target': 0.0},
+        controller=dict(type='robust', beta=0.029, mu=mu, delta=delta, a=A,
+                        compensate_coupling=True, inner_loop='analog')))
+    plant = sc.build_plant()
+    ctrl = sc.build_controller(plant)
+    servo = analog_servo(plant, ctrl.inner.config, ctrl.outer)
+    return float(np.max(np.linalg.eigvals(servo.a).real)), plant
+
+
+def test_the_single_mass_design_on_the_two_mass_plant_is_stable_only_below_mu_7_16(dural):
+    # p. 104: "unstable unless we select mu < 7/16".  Beam theory: with both masses held,
+    # rotating the root of a cantilever loaded at l/2 and l (static condensation of the two
+    # lumped masses) takes a root torque 16/7 of the single-mass c = 3EI/l, and the
+    # high-frequency loop gain of (4.32) tends to mu times that ratio as delta -> 0
+    _, plant = _two_mass_max_real(0.3, 1e-7)
+    np.testing.assert_allclose(plant.c[2][0] / dural.link.stiffness, 16 / 7, rtol=1e-9)
+    # the closed loop: a finite delta lowers the bound (the loop's high-frequency gain rolls
+    # off only above 1/delta, past the second mode), so the bound grows towards 7/16 as delta
+    # shrinks; at delta = 1e-7 s it is within 5 % below it (measured 2.5 %), never above
+    assert _two_mass_max_real(0.95 * 7 / 16, 1e-7)[0] < 0
+    assert _two_mass_max_real(1.01 * 7 / 16, 1e-7)[0] > 0
+    assert _two_mass_max_real(0.95 * 7 / 16, 1e-6)[0] > 0
+
+
 def _digital(platform, m, duration=0.1, deflection=0.0, **ctrl):
     sc = scenario_from_dict(dict(platform=platform, km='thesis', payload=m,
                                  model={'type': 'single_mass'}, sample_time=0.002,
