@@ -338,11 +338,89 @@ def chapter3(out: Path) -> str:
              f'({centre.alpha:.3f}, {centre.delta:.1f})'),
             ('no inversion: max tracking error (rad)', errors['none']),
             ('beam inversion only: max tracking error (rad)', errors['beam'])]
+    rows += _ch3_payload_changes(out)
     return ('# Chapter 3\n\nCarbon-fibre arm, 60.82 g, θf = 1 rad in tf = 1 s, Vt = 1.2 V, '
             'Km = 0.226 N m/V (the value the chapter uses; see ../chapter3.md).\n\n'
             + table(rows) + extras(more)
             + '\n![Fig. 3.7](ch3_feasibility_region.png)\n'
-            '![Figs. 3.13-3.14](ch3_inversion.png)\n')
+            '![Figs. 3.13-3.14](ch3_inversion.png)\n'
+            '![Figs. 3.20-3.21](ch3_payload.png)\n')
+
+
+def _ch3_payload_changes(out: Path) -> list[Row]:
+    """Figs. 3.20-3.21 (section 3.5.2, experiments): the inversion for 60 g on other payloads.
+
+    The thesis measures these on the rig; flexarm runs its model (the scenario of Figs.
+    3.13-3.14, run 3 s as the figure): the system inversion designed for 60.82 g played on
+    plants of 20, 54, 66 and 100 g (the legend's masses: 21.34 and 99.82 g, and 60 g +- 10 %),
+    and the trajectories the
+    thesis redesigns for 21.34 g (alphaM = 13, deltaM = 7000) and 99.82 g (8, 1000) with the
+    inversion for their own payload.  The oscillation is read as the half peak-to-peak of the
+    tip after the move (t > 1.1 s).
+    """
+    from flexarm_core.metrics import residual_vibration
+    from flexarm_core.scenario import load_scenario
+    rows = []
+    plt = _plt()
+    fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    amp = {}
+    for m in (0.02134, 0.054, 0.066, 0.09982):
+        res, _ = load_scenario('ch3_inversion', [f'payload={m}', 'duration=3.0',
+                                                 'controller.payload=0.06082']).run()
+        amp[m] = float(residual_vibration(res.t, res.theta_t[0], 1.1))
+        ax[0].plot(res.t, res.theta_t[0], label=f'mt = {m * 1e3:g} g')
+    ax[0].plot(res.t, res.reference[:, 0], 'k--', lw=1, label='reference')
+    measured = ("measured on the thesis' rig; flexarm's value is its model's (the inversion's "
+                'mismatch alone: no friction, no noise)')
+    for m in (0.02134, 0.09982):
+        rows.append(Row(f'Fig. 3.20 (experiments): oscillation after the move with the 60 g '
+                        f'inversion, plant {m * 1e3:g} g (rad)', 'p. 77, Fig. 3.20',
+                        'about 0.2 (read: 0.13-0.3)', amp[m],
+                        status='reproduced' if 0.2 / 1.5 <= amp[m] <= 0.3 else 'differs',
+                        note=measured))
+    for m in (0.054, 0.066):
+        rows.append(Row(f'Fig. 3.20 (experiments): oscillation after the move with the 60 g '
+                        f'inversion, plant {m * 1e3:g} g (60 g ± 10 %) (rad)',
+                        'p. 77, Fig. 3.20', '0.02-0.03', amp[m],
+                        status='reproduced' if 0.02 <= amp[m] <= 0.03 else 'differs',
+                        note=measured))
+    from flexarm_core.errors import InfeasibleError
+    from flexarm_core.platforms import load_platform
+    from flexarm_core.trajectory import (ArmLimits, feasibility, peak_voltage,
+                                         PolynomialTrajectory)
+    carbon = load_platform('carbon_fibre')
+    for m, (al, de) in ((0.02134, (13.0, 7000.0)), (0.09982, (8.0, 1000.0))):
+        res, _ = load_scenario('ch3_inversion', [
+            f'payload={m}', f'controller.payload={m}', f'reference.alpha={al}',
+            f'reference.delta={de}']).run()
+        ax[1].plot(res.t, res.theta_t[0], label=f'mt = {m * 1e3:g} g, ({al:g}, {de:g})')
+        # the chapter's own rule: a trajectory inside the feasibility region of its payload,
+        # with flexarm's (3.26) limit and with the printed one (21.65 rad/s^2 at 60.82 g,
+        # scaled as 1/m like the formula; ../chapter3.md)
+        ours_lim = ArmLimits.for_platform(carbon, m, vt=1.2, km=0.226)
+        printed_lim = replace(ours_lim, alpha_material=21.65 * 0.06082 / m)
+        for reading, lim in (("flexarm's (3.26) limit", ours_lim),
+                             ('the printed (3.26) limit, 21.65 rad/s² at 60.82 g', printed_lim)):
+            try:
+                reg = feasibility(al, 1.0, 1.0, lim)
+                inside = reg.delta_min <= de <= reg.delta_max
+                ours = f'δM in ({reg.delta_min:.0f}, {reg.delta_max:.0f}) at αM = {al:g}'
+                vpk = peak_voltage(PolynomialTrajectory(al, de, 1.0, 1.0), lim)
+                why = f'δM = {de:g} lies outside: ' + (
+                    reg.delta_min_bound if de < reg.delta_min else reg.delta_max_bound
+                    + f' (its peak command is {vpk:.3g} V)')
+            except InfeasibleError as exc:
+                inside, ours, why = False, f'αM = {al:g} infeasible', str(exc)
+            rows.append(Row(f'Fig. 3.21 (experiments): the trajectory ({al:g}, {de:g}) chosen '
+                            f'for {m * 1e3:g} g, in the feasibility region of that payload '
+                            f'(Vt = 1.2 V, {reading})', 'p. 77, Fig. 3.21',
+                            'a valid reference (inside the region, section 3.3.5)', ours,
+                            status='reproduced' if inside else 'differs',
+                            note=_unless(inside, why)))
+    ax[0].set_title('Fig. 3.20: the inversion for 60.82 g on other payloads', fontsize=9)
+    ax[1].set_title('Fig. 3.21: trajectories redesigned for the actual payloads', fontsize=9)
+    _finish_tip_axes(fig, ax, out / 'ch3_payload.png', 7)
+    return rows
 
 
 TABLE_4_1 = {'zeros_m': 21.9398, 'pair': complex(-5.1568e-3, 21.9681), 'motor': -3.9951,
