@@ -274,11 +274,16 @@ def chapter3(out: Path) -> str:
     snap = design(1.0, 1.0, lim, 'min-snap')
     seven = feasibility(7.0, 1.0, 1.0, lim)
     inside = seven.delta_min < 1400.0 < seven.delta_max
-    for rule in ('min-accel', 'max-accel', 'centre'):
+    shown = {'min-accel': 'Fig. 3.8', 'max-accel': 'Fig. 3.9', 'min-snap': 'Fig. 3.10',
+             'centre': 'Fig. 3.11'}
+    for rule, fig_no in shown.items():
         d = design(1.0, 1.0, lim, rule)
         plot_trajectory(PolynomialTrajectory(d.alpha, d.delta, 1.0, 1.0), lim,
                         str(out / f'ch3_trajectory_{rule}.png'),
-                        f'{rule}: ({d.alpha:.3f}, {d.delta:.1f})')
+                        f'{fig_no}: {rule} ({d.alpha:.3f}, {d.delta:.1f})')
+    plot_trajectory(PolynomialTrajectory(9.0, 1600.0, 1.0, 1.0), lim,
+                    str(out / 'ch3_trajectory_selected.png'),
+                    'Fig. 3.12: the selected (9, 1600)')
     ml = material_limit(p, 0.06082)
     exact = 5e-3       # closed forms: the printed 3-4 digits are the only error
     rows = [Row('Kpm (Vp = 0.8 V, dθ = 0.2 rad)', '(3.14), p. 65', 3.86, g.kpm, exact),
@@ -343,6 +348,9 @@ def chapter3(out: Path) -> str:
             'Km = 0.226 N m/V (the value the chapter uses; see ../chapter3.md).\n\n'
             + table(rows) + extras(more)
             + '\n![Fig. 3.7](ch3_feasibility_region.png)\n'
+            + ''.join(f'![{fig_no}](ch3_trajectory_{rule}.png)\n'
+                      for rule, fig_no in shown.items())
+            + '![Fig. 3.12](ch3_trajectory_selected.png)\n'
             '![Figs. 3.13-3.14](ch3_inversion.png)\n'
             '![Figs. 3.20-3.21](ch3_payload.png)\n')
 
