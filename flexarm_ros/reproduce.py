@@ -1517,7 +1517,7 @@ def chapter6(out: Path) -> str:
             platform='glass_fibre', km='thesis', payload=payload,
             model={'type': 'nonlinear', 'damping_mode': damping, 'substeps': 2},
             sample_time=0.002, duration=duration, reference=ref, sensors={'encoder': False},
-            controller=dict(ctrl, type='wave', a=0.02, compensate_coupling=True)))
+            controller={'a': 0.02, 'compensate_coupling': True, **ctrl, 'type': 'wave'}))
 
     wc = scenario({'mode': 'absorb'}, dict(type='step', target=1.0),
                   'relative').build_controller().status()
@@ -1533,9 +1533,24 @@ def chapter6(out: Path) -> str:
     momentum = (f'with the damper on the absolute tip velocity the ground takes the momentum '
                 f'm l² ξ Δθt, so the integral of G_coup no longer vanishes and the tip stops '
                 f'short by ξ/ω0 Δθ = {offset:.4f} rad whatever the input')
+    # the step's error against the actuator's a and G1's damping (what was varied to find
+    # why it is half the printed ~0.012)
+    step_ref = dict(type='step', target=1.0)
+    tip_x1 = {'mode': 'absorb', 'x1': 'tip_sensor'}
+    by_a = {a_m: abs(float(scenario(dict(tip_x1, a=a_m), step_ref, 'relative').run()[1][
+        'steady_state_error'][0])) for a_m in (0.01, 0.04)}
+    by_c = {lab: abs(float(scenario(dict(tip_x1, **cfg), step_ref, 'relative').run()[1][
+        'steady_state_error'][0])) for lab, cfg in (('0.5 √(k m)', {'c_factor': 0.5}),
+                                                    ('2 √(k m)', {'c_factor': 2.0}),
+                                                    ('the printed 0.0169', {'c': 0.0169}))}
+    step_cause = ("the error grows with the slope as the thesis says; the step's is half the "
+                  'printed value.  Varied: the motor loop, a = 0.01 / 0.04 s: '
+                  f'{by_a[0.01]:.2g} / {by_a[0.04]:.2g} rad (a = 0.02 s here); the damping of '
+                  'G1: ' + ', '.join(f'{v:.2g} rad at c = {k}' for k, v in by_c.items())
+                  + ': none reaches 0.012 (the absolute-damping reading gives 0.015 by '
+                  'another mechanism, rows below); cause not identified')
     notes = {
-        ('tip_sensor', 'relative'): 'the error grows with the slope as the thesis says; the '
-                                    "step's is half the printed value (cause not found)",
+        ('tip_sensor', 'relative'): step_cause,
         ('tip_sensor', 'absolute'): momentum,
         ('estimate', 'relative'): 'with the gauge estimate the returning wave is exact and no '
                                   'error is left whatever the slope (../chapter6.md)',
