@@ -74,7 +74,7 @@ def probe(ros_env):
 
 
 def _lockstep_run(graph, out, controller='robust_controller', scenario=SCENARIO,
-                  extra=(), timeout=120):
+                  extra=(), timeout=120, probe=None, subscribers=2):
     graph.start('strain_torque_estimator', f'scenario:={scenario}')
     graph.start('payload_estimator', f'scenario:={scenario}')
     graph.start('trajectory_server', f'scenario:={scenario}', 'play_scenario:=true')
@@ -82,8 +82,13 @@ def _lockstep_run(graph, out, controller='robust_controller', scenario=SCENARIO,
     # joint_states: payload estimator and controller (the strain estimator subscribes it
     # only for a listener of its tip estimate)
     plant = graph.start('plant_sim', f'scenario:={scenario}', f'record_path:={out}',
-                        'wait_for_subscribers:=2', *extra)
-    plant.wait(timeout)
+                        f'wait_for_subscribers:={subscribers}', *extra)
+    if probe is None:
+        plant.wait(timeout)
+    else:
+        # the probe takes its messages while the nodes live: one that spun only after
+        # graph.stop() was seen to miss the nodes' last seconds of /diagnostics (Fast DDS)
+        assert probe.spin_until(lambda: plant.poll() is not None, timeout)
     graph.stop()
     return np.load(out)
 
@@ -412,8 +417,11 @@ def test_two_controllers_at_once_are_refused_naming_both(graph, probe, tmp_path)
     diags = probe.collect(DiagnosticArray, '/diagnostics', field=None)
     out = tmp_path / 'two.npz'
     graph.start('robust_controller', f'scenario:={SCENARIO}')
-    graph.start('pid_controller', f'scenario:={SCENARIO}')
-    rec = _lockstep_run(graph, out, extra=('duration:=0.2', 'watchdog_timeout:=0.2'))
+    # the plant starts once the joint_states readers of both controllers and of the payload
+    # estimator are matched; a controller offers its command publisher once its inputs
+    # are, within the plant's settle time: from sample 0 the plant knows both publishers
+    rec = _lockstep_run(graph, out, controller='pid_controller', probe=probe, subscribers=3,
+                        extra=('duration:=0.2', 'watchdog_timeout:=0.2'))
     assert np.all(rec['command'] == 0.0)
     assert int(rec['guard_refused_multiple_publishers']) == len(rec['t'])
     probe.spin_until(lambda: any('more than one' in m for _, m in _plant_levels(diags)), 10)
