@@ -361,13 +361,16 @@ def _ch3_payload_changes(out: Path) -> list[Row]:
     The thesis measures these on the rig; flexarm runs its model (the scenario of Figs.
     3.13-3.14, run 3 s as the figure): the system inversion designed for 60.82 g played on
     plants of 20, 54, 66 and 100 g (the legend's masses: 21.34 and 99.82 g, and 60 g +- 10 %),
-    and the trajectories the
-    thesis redesigns for 21.34 g (alphaM = 13, deltaM = 7000) and 99.82 g (8, 1000) with the
-    inversion for their own payload.  The oscillation is read as the half peak-to-peak of the
-    tip after the move (t > 1.1 s).
+    and the trajectories the thesis redesigns for 21.34 g (alphaM = 13, deltaM = 7000) and
+    99.82 g (8, 1000) with the inversion for their own payload.  The oscillation is read as
+    the half peak-to-peak of the tip after the move (t > 1.1 s).
     """
+    from flexarm_core.errors import InfeasibleError
     from flexarm_core.metrics import residual_vibration
+    from flexarm_core.platforms import load_platform
     from flexarm_core.scenario import load_scenario
+    from flexarm_core.trajectory import (ArmLimits, feasibility, peak_voltage,
+                                         PolynomialTrajectory)
     rows = []
     plt = _plt()
     fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
@@ -392,10 +395,6 @@ def _ch3_payload_changes(out: Path) -> list[Row]:
                         'p. 77, Fig. 3.20', '0.02-0.03', amp[m],
                         status='reproduced' if 0.02 <= amp[m] <= 0.03 else 'differs',
                         note=measured))
-    from flexarm_core.errors import InfeasibleError
-    from flexarm_core.platforms import load_platform
-    from flexarm_core.trajectory import (ArmLimits, feasibility, peak_voltage,
-                                         PolynomialTrajectory)
     carbon = load_platform('carbon_fibre')
     for m, (al, de) in ((0.02134, (13.0, 7000.0)), (0.09982, (8.0, 1000.0))):
         res, _ = load_scenario('ch3_inversion', [
@@ -711,12 +710,9 @@ def _ch4_two_mass(out: Path, a: float, alpha: float, dlt: float
     """
     import tempfile
 
-    import yaml
-
     from flexarm_core.control.linear import passthrough
     from flexarm_core.metrics import max_tracking_error
-    from flexarm_core.paths import config_dir
-    from flexarm_core.platforms import load_platform, load_yaml
+    from flexarm_core.platforms import load_platform
     from flexarm_core.scenario import scenario_from_dict
     from flexarm_core.simulation import analog_servo
     rows: list[Row] = []
@@ -725,12 +721,8 @@ def _ch4_two_mass(out: Path, a: float, alpha: float, dlt: float
     variant = dict(single, two_mass=True, beta2=0.06, delta2=0.0048)
     move = dict(type='polynomial', target=np.pi, tf=1.5, alpha=alpha, delta=dlt, t0=0.1)
     payloads = (2.0, 3.0, 4.0, 5.0)
-    data = load_yaml(config_dir() / 'platforms' / 'duraluminium_ch4.yaml')
-    bar = dict(data, name='duraluminium_ch4_bar_0.6kg')
-    bar['link'] = dict(data['link'], mass=0.6)
     with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / 'bar.yaml'
-        path.write_text(yaml.safe_dump(bar))
+        path = _platform_variant(Path(tmp), 'duraluminium_ch4', 'bar_0.6kg', 'link', mass=0.6)
 
         def scen(ctrl: dict[str, Any], m: float, model: str = 'two_mass',
                  platform: str = str(path)) -> Any:
@@ -746,7 +738,7 @@ def _ch4_two_mass(out: Path, a: float, alpha: float, dlt: float
             return plant, c, analog_servo(plant, c.inner.config, c.outer)
 
         def max_real(ctrl: dict[str, Any], m: float) -> float:
-            return float(np.max(np.linalg.eigvals(loop(ctrl, m)[2].a).real))
+            return float(np.max(loop(ctrl, m)[2].eigenvalues().real))
 
         def mu_limit(delta: float, m: float) -> float:
             lo, hi = 0.0, 0.999
@@ -758,7 +750,8 @@ def _ch4_two_mass(out: Path, a: float, alpha: float, dlt: float
         # the bound mu < 7/16 (p. 104): the high-frequency gain of G_coup/theta_m with both
         # masses held, against the c the single-mass design assumes
         plant = loop(single, 3.0)[0]
-        k_hf = float(plant.c[2][0])
+        k_hf = float(plant.c[plant.output_names.index('g_coup'),
+                             plant.state_names.index('theta_m')])
         c = load_platform(str(path)).link.stiffness
         limits = {m: mu_limit(1e-7, m) for m in payloads}
         worst = min(limits.values())
@@ -780,16 +773,13 @@ def _ch4_two_mass(out: Path, a: float, alpha: float, dlt: float
                         'stable' if ok else 'unstable', status='reproduced' if ok else
                         'differs', note=_unless(ok, 'a closed-loop eigenvalue in the right '
                                                 'half plane')))
+        # theta_rm -> G_coup through the closed motor loop and the plant, then G_coup ->
+        # theta_rm through the controller (k Re'), with the sign of negative feedback
         plant, ctrl, _ = loop(variant, 3.0)
         servo = analog_servo(plant, ctrl.inner.config, passthrough())
-        w = np.logspace(-1, 4, 4000)
-        b0 = servo.b[:, 0]
-        t_g = np.array([servo.c[2] @ np.linalg.solve(1j * x * np.eye(servo.a.shape[0])
-                                                     - servo.a, b0) for x in w])
-        cfg = ctrl.config
-        re2 = (np.polyval([cfg.beta2 ** 2, 2 * cfg.beta2, 1.0], 1j * w)
-               / np.polyval([cfg.delta2, 1.0], 1j * w) ** 3)
-        nyq = -cfg.k * re2 * t_g
+        s_jw = 1j * np.logspace(-1, 4, 4000)
+        nyq = -(servo.frequency_response(s_jw, 'g_coup', 0)
+                * ctrl.outer.frequency_response(s_jw, 1))
         plt = _plt()
         fig, (ax_n, ax_t) = plt.subplots(2, 1, figsize=(8, 9))
         ax_n.plot(nyq.real, nyq.imag, lw=1, label='ω > 0')
@@ -827,13 +817,9 @@ def _ch4_two_mass(out: Path, a: float, alpha: float, dlt: float
                         f'{lo_w:.4f} to {hi_w:.4f}',
                         status='reproduced' if inside else 'differs',
                         note=_unless(inside, 'the tip leaves the inset')))
-
-        def settled(res: Any) -> float:
-            win = (res.t >= 1.8) & (res.t <= 2.8)
-            return float(np.max(np.abs(res.theta_t[0][win] - np.pi)))
-        dev_two = max(float(np.max(np.abs(th[window] - np.pi))) for th in tips)
         singles = [scen(single, m, 'single_mass', 'duraluminium_ch4').run()[0] for m in payloads]
-        dev_one = max(settled(r_) for r_ in singles)
+        dev_two = max(float(np.max(np.abs(th[window] - np.pi))) for th in tips)
+        dev_one = max(float(np.max(np.abs(r_.theta_t[0][window] - np.pi))) for r_ in singles)
         base = max(float(max_tracking_error(r_.reference[:, 0], r_.theta_t)[0])
                    for r_ in singles)
         worse = dev_two / dev_one
@@ -875,12 +861,8 @@ def _ch4_sensitivity(out: Path, p: Any, a: float, alpha: float, dlt: float
     """
     import tempfile
 
-    import yaml
-
     from flexarm_core.control.motor import gains_from_a
     from flexarm_core.metrics import settling_time
-    from flexarm_core.paths import config_dir
-    from flexarm_core.platforms import load_yaml
     from flexarm_core.scenario import scenario_from_dict
     rows: list[Row] = []
     more: list[tuple[str, Any]] = []
@@ -933,15 +915,12 @@ def _ch4_sensitivity(out: Path, p: Any, a: float, alpha: float, dlt: float
     # Fig. 4.12: the plant's nu from 0 to 2 nu0, the controller designed for nu0
     g = gains_from_a(p.actuator.jm, p.actuator.nu, p.actuator.km, a)
     fixed = dict(robust, kpm=g.kpm, kvm=g.kvm)
-    data = load_yaml(config_dir() / 'platforms' / 'duraluminium_ch4.yaml')
     dev = []
     with tempfile.TemporaryDirectory() as tmp:
         ref_run = None
         for scale in (0.0, 0.5, 1.0, 1.5, 2.0):
-            variant = dict(data, name=f'duraluminium_ch4_nu{scale:g}')
-            variant['actuator'] = dict(data['actuator'], nu=data['actuator']['nu'] * scale)
-            path = Path(tmp) / f'nu{scale:g}.yaml'
-            path.write_text(yaml.safe_dump(variant))
+            path = _platform_variant(Path(tmp), 'duraluminium_ch4', f'nu{scale:g}', 'actuator',
+                                     nu=p.actuator.nu * scale)
             res = run(platform=str(path), ctrl=fixed)
             ref_run = res if scale == 1.0 else ref_run
             axes[2].plot(res.t, res.theta_t[0], label=f'ν = {scale:g} ν0')
@@ -972,6 +951,21 @@ def _ch4_sensitivity(out: Path, p: Any, a: float, alpha: float, dlt: float
     axes[3].set_title('Fig. 4.13: strain-gauge noise', fontsize=9)
     _finish_tip_axes(fig, axes, out / 'ch4_sensitivity.png', 7)
     return rows, more
+
+
+def _platform_variant(tmp: Path, base: str, suffix: str, section: str,
+                      **values: float) -> str:
+    """A platform file in ``tmp``: ``base`` with ``section``'s ``values`` replaced."""
+    import yaml
+
+    from flexarm_core.paths import config_dir
+    from flexarm_core.platforms import load_yaml
+    data = load_yaml(config_dir() / 'platforms' / f'{base}.yaml')
+    variant = dict(data, name=f'{base}_{suffix}')
+    variant[section] = dict(data[section], **values)
+    path = tmp / f'{base}_{suffix}.yaml'
+    path.write_text(yaml.safe_dump(variant))
+    return str(path)
 
 
 def _finish_tip_axes(fig: Any, axes: Any, path: Path, legend_size: int) -> None:
@@ -1053,11 +1047,12 @@ def chapter5(out: Path, seeds: int = 200) -> str:
     traces: list[Any] = []
     traces_2mode: list[Any] = []
     accepted_at: dict[tuple[str, str, float], float] = {}
-    converged: dict[tuple[str, float], float] = {}
     for table_no, page, plant, kind, label, values in tables:
         source = f'Table {table_no}, p. {page}'
         model = single if kind == 'single' else two
         bm = p.link.mass if (kind == 'single' and plant != 'single_mass') else 0.0
+        done: list[tuple[float, float, str, float, float, float]] = []
+        converged: dict[float, float] = {}
         for m, thesis_g in zip(payloads, values):
             if (plant, m) not in runs:
                 spec: dict[str, Any] = {'type': plant}
@@ -1085,46 +1080,47 @@ def chapter5(out: Path, seeds: int = 200) -> str:
                     keep += hist
                 accepted_at[table_no, setup, m] = t_acc
                 if setup == 'flexarm setup':         # the window mean at the end of the run
-                    converged[table_no, m] = float(hist[0][1][-1]) - bm / 4
-                name = f'Table {table_no} ({label}), {setup}: {m * 1e3:.2f} g, estimate (g)'
-                if np.isfinite(est):
-                    rows.append(Row(f'{name} [accepted at {t_acc:.3f} s; '
-                                    f'{(est / m - 1) * 100:+.2f} % of the payload]', source,
-                                    thesis_g, round(est * 1e3, 2), tol,
-                                    note=causes[table_no]))
-                else:
-                    rows.append(Row(name, source, thesis_g, 'never accepted in 1 s',
-                                    status='differs',
-                                    note='no filter, printed rule (40 estimates, std < 1 g): '
-                                         "the window's std never falls below "
-                                         f'{least * 1e3:.1f} g in the run (the same setup '
-                                         'accepts on the single-mass plant)'))
-    rows = [replace(r, note=_ch5_open_loop_cause(r.note, causes, converged, runs, payloads, p))
-            for r in rows]
+                    converged[m] = float(hist[0][1][-1]) - bm / 4
+                done.append((m, thesis_g, setup, est, t_acc, least))
+        cause = causes[table_no]
+        if table_no in ('5.4', '5.5'):
+            cause = _ch5_open_loop_cause(cause, converged, runs, payloads, p)
+        for m, thesis_g, setup, est, t_acc, least in done:
+            name = f'Table {table_no} ({label}), {setup}: {m * 1e3:.2f} g, estimate (g)'
+            if np.isfinite(est):
+                rows.append(Row(f'{name} [accepted at {t_acc:.3f} s; '
+                                f'{(est / m - 1) * 100:+.2f} % of the payload]', source,
+                                thesis_g, round(est * 1e3, 2), tol, note=cause))
+            else:
+                rows.append(Row(name, source, thesis_g, 'never accepted in 1 s',
+                                status='differs',
+                                note='no filter, printed rule (40 estimates, std < 1 g): '
+                                     "the window's std never falls below "
+                                     f'{least * 1e3:.1f} g in the run (the same setup '
+                                     'accepts on the single-mass plant)'))
+
+    def closed_loop(batch: int, noisy: bool = True, **est_cfg: Any) -> Any:
+        # Table 5.7's runs: the adaptive PD, a step of 1 rad, every payload `batch` times
+        return scenario_from_dict(dict(
+            platform='carbon_fibre', km='thesis', payload=0.06082, payloads=payloads,
+            batch=batch, model={'type': 'single_mass'}, sample_time=0.002, duration=4.0,
+            v_max=20.0, reference=dict(type='step', target=1.0),
+            controller=dict(type='adaptive', a=0.02, compensate_coupling=True,
+                            estimator=dict(model='single_mass', wf=10.0, **est_cfg)),
+            **({'noise': {'strain_variance': 1e-5, 'seed': 11}} if noisy else {})))
     pl = None
     batches = {}
     for setup, est_cfg in (('flexarm setup', {}),
                            ('thesis setup', {'rule': 'printed', 'window': 40,
                                              'sigma_m': 1e-3})):
-        sc = scenario_from_dict(dict(
-            platform='carbon_fibre', km='thesis', payload=0.06082, payloads=payloads,
-            batch=seeds, model={'type': 'single_mass'}, sample_time=0.002, duration=4.0,
-            v_max=20.0, reference=dict(type='step', target=1.0),
-            controller=dict(type='adaptive', a=0.02, compensate_coupling=True,
-                            estimator=dict(model='single_mass', wf=10.0, **est_cfg)),
-            noise={'strain_variance': 1e-5, 'seed': 11}))
+        sc = closed_loop(seeds, **est_cfg)
         res, _ = sc.run()
         pl = np.array(sc.run_payloads())
         batches[setup] = res.logs['payload'][:, -1]
         if setup == 'flexarm setup':
             closed = (res.t, res.logs['payload'], res.logs['estimate_mean'])
     # the same closed loop without gauge noise (one run per payload): the noise's share
-    quiet = scenario_from_dict(dict(
-        platform='carbon_fibre', km='thesis', payload=0.06082, payloads=payloads, batch=1,
-        model={'type': 'single_mass'}, sample_time=0.002, duration=4.0, v_max=20.0,
-        reference=dict(type='step', target=1.0),
-        controller=dict(type='adaptive', a=0.02, compensate_coupling=True,
-                        estimator=dict(model='single_mass', wf=10.0))))
+    quiet = closed_loop(1, noisy=False)
     quiet_acc = quiet.run()[0].logs['payload'][:, -1]
     quiet_pl = np.array(quiet.run_payloads())
     rel_quiet = [(float(quiet_acc[quiet_pl == m][0]) / m - 1) * 100 for m in payloads]
@@ -1228,24 +1224,21 @@ def chapter5(out: Path, seeds: int = 200) -> str:
             + '\n![Fig. 5.14](ch5_closed_loop.png)\n')
 
 
-def _ch5_open_loop_cause(note: str, causes: dict[str, str],
-                         converged: dict[tuple[str, float], float],
+def _ch5_open_loop_cause(note: str, converged: dict[float, float],
                          runs: dict[tuple[str, float], Any], payloads: list[float],
                          p: Any) -> str:
-    """Tables 5.4-5.5: the measured part of the cause, appended to the rows' note.
+    """Tables 5.4-5.5: ``note`` with the measured part of the cause.
 
-    Measured on the runs of the table: flexarm's window mean at the end of the run (1 s), and
-    the same estimator with a stiffness 10 % above the plant's (the converged estimate scales
-    with c_e: m_e = G / (l^2 (theta_m - G/c_e)''), and G'' ~ -w0^2 G at the vibration).
+    Measured on the runs of the table: flexarm's window mean at the end of the run (1 s,
+    ``converged``, kg per payload), and the single-mass estimator with a stiffness 10 % above
+    the plant's (the converged estimate scales with c_e: m_e = G / (l^2 (theta_m - G/c_e)''),
+    and G'' ~ -w0^2 G at the vibration).
     """
-    if note not in (causes['5.4'], causes['5.5']):
-        return note
     from flexarm_core.estimation import EstimatorConfig, EstimatorModel
-    table_no = '5.4' if note == causes['5.4'] else '5.5'
 
     def span(vals: list[float]) -> str:
         return f'{min(vals):+.1f} to {max(vals):+.1f} %'
-    ours = [(converged[table_no, m] / m - 1) * 100 for m in payloads]
+    ours = [(converged[m] / m - 1) * 100 for m in payloads]
     stiff = EstimatorModel.single_mass(p.link.length, 1.1 * p.link.stiffness)
     cfg = EstimatorConfig(0.002, wf=10.0, beam_mass=p.link.mass)
     shifted = []
@@ -1319,7 +1312,7 @@ def _ch5_open_loop(out: Path, runs: dict[tuple[str, float], Any], traces_2mode: 
     m = 0.06082
     res = runs['single_mass', m]
     t, tip = res.t, res.theta_t[0]
-    acc = np.gradient(np.gradient(tip, t), t)
+    acc = np.gradient(res.outputs['omega_t'][0], t)
     late = t > 0.1                                   # past the start of the ramp
     cross = np.nonzero(late[1:] & (np.sign(acc[1:]) != np.sign(acc[:-1])))[0] + 1
     hist: list[Any] = []
@@ -1512,10 +1505,11 @@ def chapter6(out: Path) -> str:
     from flexarm_core.scenario import scenario_from_dict
 
     def scenario(ctrl: dict[str, Any], ref: dict[str, Any], damping: str,
-                 duration: float = 25.0, payload: float = 0.04376) -> Any:
+                 duration: float = 25.0, payload: float = 0.04376,
+                 model: str = 'nonlinear') -> Any:
         return scenario_from_dict(dict(
             platform='glass_fibre', km='thesis', payload=payload,
-            model={'type': 'nonlinear', 'damping_mode': damping, 'substeps': 2},
+            model={'type': model, 'damping_mode': damping, 'substeps': 2},
             sample_time=0.002, duration=duration, reference=ref, sensors={'encoder': False},
             controller={'a': 0.02, 'compensate_coupling': True, **ctrl, 'type': 'wave'}))
 
@@ -1712,17 +1706,12 @@ def _ch6_waves(out: Path, scenario: Callable[..., Any],
     # and the nonlinear beam, X1 at its far end (c_e = k_a)
     from flexarm_core.metrics import residual_vibration, settling_time
     from flexarm_core.platforms import load_platform
-    from flexarm_core.scenario import scenario_from_dict
     glass = load_platform('glass_fibre')
     m_t = glass.nonlinear.payload                  # Table 2.6: 43.76 g, alpha at that mass
     j_a = m_t * glass.link.length ** 2
     k_a = j_a * glass.nonlinear.alpha
-    chain, met_c = scenario_from_dict(dict(
-        platform='glass_fibre', km='thesis', payload=m_t,
-        model={'type': 'nonlinear_chain', 'damping_mode': 'relative', 'substeps': 2},
-        sample_time=0.002, duration=25.0, reference=step, sensors={'encoder': False},
-        controller=dict(type='wave', mode='absorb', m=j_a, k=k_a, c_e=k_a, a=0.02,
-                        compensate_coupling=True))).run()
+    chain, met_c = scenario({'mode': 'absorb', 'm': j_a, 'k': k_a, 'c_e': k_a}, step,
+                            'relative', payload=m_t, model='nonlinear_chain').run()
     err_c = float(met_c['steady_state_error'][0])
     err_p = float(first.theta_t[0][-1] - 1.0)
     rows.append(Row('Fig. 6.11: wave absorb, step, a linear element between the motor and '

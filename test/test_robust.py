@@ -216,13 +216,25 @@ def test_the_single_mass_design_on_the_two_mass_plant_is_stable_only_below_mu_7_
     # lumped masses) takes a root torque 16/7 of the single-mass c = 3EI/l, and the
     # high-frequency loop gain of (4.32) tends to mu times that ratio as delta -> 0
     _, plant = _two_mass_max_real(0.3, 1e-7)
-    np.testing.assert_allclose(plant.c[2][0] / dural.link.stiffness, 16 / 7, rtol=1e-9)
+    root = plant.c[plant.output_names.index('g_coup'), plant.state_names.index('theta_m')]
+    np.testing.assert_allclose(root / dural.link.stiffness, 16 / 7, rtol=1e-9)
     # the closed loop: a finite delta lowers the bound (the loop's high-frequency gain rolls
     # off only above 1/delta, past the second mode), so the bound grows towards 7/16 as delta
     # shrinks; at delta = 1e-7 s it is within 5 % below it (measured 2.5 %), never above
     assert _two_mass_max_real(0.95 * 7 / 16, 1e-7)[0] < 0
     assert _two_mass_max_real(1.01 * 7 / 16, 1e-7)[0] > 0
     assert _two_mass_max_real(0.95 * 7 / 16, 1e-6)[0] > 0
+
+
+def test_the_two_mass_feedback_block_is_k_times_4_41_at_every_frequency():
+    # (4.41): theta_rm / G_coup = k (1 + beta' s)^2 / (1 + delta' s)^3, k = mu a^2 / (beta'^2 c_e)
+    # (4.11); evaluated from the formula, against the state-space block the controller runs
+    cfg = RobustConfig(a=A, beta=0.029, mu=0.89, delta=1e-4, c_e=1059.0, two_mass=True,
+                       beta2=0.06, delta2=0.0048)
+    s = 1j * np.logspace(-1, 4, 50)
+    k = 0.89 * A ** 2 / (0.06 ** 2 * 1059.0)
+    np.testing.assert_allclose(cfg.outer().frequency_response(s, 1),
+                               k * (1 + 0.06 * s) ** 2 / (1 + 0.0048 * s) ** 3, rtol=1e-9)
 
 
 def _digital(platform, m, duration=0.1, deflection=0.0, **ctrl):

@@ -69,6 +69,19 @@ class LinearOuterLoop:
         """Controller poles (rad/s)."""
         return np.linalg.eigvals(self.a) if self.n else np.zeros(0)
 
+    def frequency_response(self, s: complex | Array, inp: int) -> Array:
+        """Transfer ``C (sI - A)^-1 B + D`` from input ``inp`` (0 r, 1 G_coup, 2 theta_m).
+
+        ``s`` complex (rad/s), any shape; returns theta_rm per unit input, same shape.
+        """
+        s_arr = np.atleast_1d(np.asarray(s, dtype=complex))
+        out = np.full(s_arr.shape, self.d[0, inp], dtype=complex)
+        if self.n:
+            eye = np.eye(self.n)
+            for i, si in enumerate(s_arr.flat):
+                out.flat[i] += self.c[0] @ np.linalg.solve(si * eye - self.a, self.b[:, inp])
+        return out
+
 
 def passthrough() -> LinearOuterLoop:
     """theta_rm = r."""
