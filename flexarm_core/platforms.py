@@ -219,15 +219,28 @@ class SafetyLimits:
         robust carbon move).
     saturation_time : float
         Longest uninterrupted time the command may stay saturated (s).
+    tracking_error : float
+        Largest distance of the tip (theta_m - deflection) from the reference (rad); default
+        0.5 rad, the deflection bound: a loop that follows a feasible reference lags it by
+        less than the beam may deflect (the shipped manoeuvres: at most 0.27 rad).
+    motor_speed : float
+        Largest motor speed, link side (rad/s); 0 (the default) = half the no-load speed
+        km v_max / (nu nr) of the actuator (2.1)-(2.2): the speed the full command holds
+        against the viscous friction, twice what the fastest shipped manoeuvre needs.
     """
 
     motor_angle: float = 2.0 * math.pi
     deflection: float = 0.5
     saturation_time: float = 0.5
+    tracking_error: float = 0.5
+    motor_speed: float = 0.0
 
     def __post_init__(self) -> None:
-        for key in ('motor_angle', 'deflection', 'saturation_time'):
+        for key in ('motor_angle', 'deflection', 'saturation_time', 'tracking_error'):
             positive(getattr(self, key), f'limits.{key}')
+        if not (math.isfinite(self.motor_speed) and self.motor_speed >= 0.0):
+            raise ConfigError(f'must be >= 0 rad/s (0: derived), got {self.motor_speed!r}',
+                              key='limits.motor_speed')
 
 
 @dataclass(frozen=True)
@@ -248,6 +261,15 @@ class Platform:
         """Return a copy whose motor constant is ``km`` (N m / V)."""
         return replace(self, actuator=replace(self.actuator, km=positive(km, 'km')))
 
+    def safety_limits(self) -> SafetyLimits:
+        """The platform's :class:`SafetyLimits` with the derived defaults filled in."""
+        lim = self.limits
+        if lim.motor_speed > 0:
+            return lim
+        act = self.actuator
+        no_load = act.km * act.v_max / (act.nu * act.nr)
+        return replace(lim, motor_speed=0.5 * no_load)
+
     def omega0(self, payload: float | None = None) -> float:
         """Natural frequency of the massless-beam model (rad/s), eq. (2.41)."""
         m = self.payload.nominal if payload is None else positive(payload, 'payload')
@@ -264,7 +286,8 @@ _SECTIONS = {
                  'strain_noise_std'}, set()),
     'nonlinear': ({'alpha', 'beta', 'xi', 'gamma', 'payload'},
                   {'alpha', 'beta', 'xi', 'gamma'}),
-    'limits': ({'motor_angle', 'deflection', 'saturation_time'}, set()),
+    'limits': ({'motor_angle', 'deflection', 'saturation_time', 'tracking_error',
+                'motor_speed'}, set()),
 }
 _TOP = {'name', 'description', 'source', 'variant_of', 'identification'} | set(_SECTIONS)
 """Top-level keys; ``identification`` (what ``flexarm identify`` found) is kept for the

@@ -7,12 +7,14 @@ commands and missing ones (watchdog) become 0 V and are counted, the rest is sat
 
 from __future__ import annotations
 
+from collections import deque
 import math
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from flexarm_core.errors import ConfigError
 from flexarm_core.validate import positive
 
 
@@ -123,39 +125,88 @@ class DivergenceMonitor:
     """The plant's and the bridge's e-stop: trip on a diverging arm, latch until reset.
 
     Each sample, :meth:`update` gets the measured motor angle (rad), the beam deflection
-    (rad, theta_m - theta_t, from the gauge as G / c) and whether the command was
-    saturated.  Beyond ``limits.motor_angle`` or ``limits.deflection``, or saturated for
-    longer than ``limits.saturation_time``, it trips: :attr:`tripped` names the limit and
-    the value, and stays set (0 V on the motor) until :meth:`reset`.
+    (rad, theta_m - theta_t, from the gauge as G / c), whether the command was saturated
+    and, when one is known, the tip reference (rad).  It trips, naming the limit and the
+    value, on the first of:
+
+    * the motor angle beyond ``limits.motor_angle``;
+    * the deflection's amplitude beyond ``limits.deflection``: with ``omega`` (the first
+      mode, rad/s) the amplitude of the free vibration through the present deflection and
+      its rate, sqrt(delta^2 + (delta' / omega)^2), so a growing swing trips a quarter
+      period before its peak; without it, abs(delta);
+    * the motor speed beyond ``limits.motor_speed`` (when > 0);
+    * the tip (theta_m - delta) farther than ``limits.tracking_error`` from every value the
+      tip reference took over the last :attr:`LAG_WINDOW` s (so a shaped or lagging loop may
+      trail a move, and an arm at rest must stay by its reference);
+    * the command saturated for longer than ``limits.saturation_time``.
+
+    Rates are differences over :attr:`SPAN` samples (20 ms at 500 Hz: a fifth of the gauge
+    noise of a one-sample difference, 0.15 rad of phase at 7.3 rad/s).  :attr:`tripped`
+    stays set (0 V on the motor) until :meth:`reset`.
 
     Parameters
     ----------
     limits : flexarm_core.platforms.SafetyLimits
-        The bounds (rad, rad, s).
+        The bounds (rad, rad, s, rad, rad/s).
     dt : float
         Sample time (s).
+    omega : float, optional
+        First natural frequency of the arm (rad/s) for the deflection amplitude.
     """
 
-    def __init__(self, limits: Any, dt: float) -> None:
+    SPAN = 10
+    LAG_WINDOW = 2.0
+    """s: longer than the longest shaper of the shipped platforms (ZVD on the glass arm,
+    1.93 s), the time a loop may trail its reference."""
+
+    def __init__(self, limits: Any, dt: float, omega: float | None = None) -> None:
         self.limits = limits
         self.dt = positive(dt, 'dt')
+        self.omega = None if omega is None else positive(omega, 'omega')
         self.tripped = ''
         self.trips = 0
         self._saturated_for = 0.0
+        self._hist: list[tuple[float, float]] = []
+        self._k = 0
+        self._ref_lo: deque[tuple[int, float]] = deque()     # sliding min / max of the
+        self._ref_hi: deque[tuple[int, float]] = deque()     # reference over the window
 
-    def update(self, theta_m: float, deflection: float, saturated: bool) -> str:
+    def update(self, theta_m: float, deflection: float, saturated: bool,
+               reference: float | None = None) -> str:
         """Check one sample; the trip reason ('' while none)."""
         if self.tripped:
             return self.tripped
         lim = self.limits
         self._saturated_for = self._saturated_for + self.dt if saturated else 0.0
+        hist = self._hist
+        hist.append((theta_m, deflection))
+        if len(hist) > self.SPAN + 1:
+            del hist[0]
+        span = (len(hist) - 1) * self.dt
+        speed = rate = 0.0
+        if span > 0:
+            speed = (theta_m - hist[0][0]) / span
+            rate = (deflection - hist[0][1]) / span
+        amplitude = abs(deflection)
+        if self.omega is not None and span > 0:
+            mid = 0.5 * (deflection + hist[0][1])
+            amplitude = max(amplitude, math.hypot(mid, rate / self.omega))
+        far = self._away(reference, theta_m - deflection)
         reason = ''
         if not math.isfinite(theta_m) or abs(theta_m) > lim.motor_angle:
             reason = (f'motor angle {theta_m:.4g} rad beyond the limit '
                       f'{lim.motor_angle:.4g} rad')
-        elif not math.isfinite(deflection) or abs(deflection) > lim.deflection:
-            reason = (f'beam deflection {deflection:.4g} rad beyond the limit '
-                      f'{lim.deflection:.4g} rad')
+        elif not math.isfinite(amplitude) or amplitude > lim.deflection:
+            what = 'beam deflection' if amplitude == abs(deflection) else \
+                'beam deflection amplitude (deflection and its rate)'
+            reason = f'{what} {amplitude:.4g} rad beyond the limit {lim.deflection:.4g} rad'
+        elif lim.motor_speed > 0 and abs(speed) > lim.motor_speed:
+            reason = (f'motor speed {speed:.4g} rad/s beyond the limit '
+                      f'{lim.motor_speed:.4g} rad/s')
+        elif far > lim.tracking_error:
+            reason = (f'tip {theta_m - deflection:.4g} rad {far:.4g} rad away from the '
+                      f'reference (its range over the last {self.LAG_WINDOW:g} s), beyond the '
+                      f'limit {lim.tracking_error:.4g} rad')
         elif self._saturated_for > lim.saturation_time + 1e-12:
             reason = (f'command saturated for {self._saturated_for:.4g} s, beyond the limit '
                       f'{lim.saturation_time:.4g} s')
@@ -164,7 +215,104 @@ class DivergenceMonitor:
             self.trips += 1
         return self.tripped
 
+    def _away(self, reference: float | None, tip: float) -> float:
+        """Distance of ``tip`` from the reference's range over the window (0 without one)."""
+        self._k += 1
+        k, lo, hi = self._k, self._ref_lo, self._ref_hi
+        if reference is None or not math.isfinite(reference):
+            lo.clear()
+            hi.clear()
+            return 0.0
+        span = int(round(self.LAG_WINDOW / self.dt))
+        while lo and lo[-1][1] >= reference:
+            lo.pop()
+        lo.append((k, reference))
+        while hi and hi[-1][1] <= reference:
+            hi.pop()
+        hi.append((k, reference))
+        while lo[0][0] <= k - span:
+            lo.popleft()
+        while hi[0][0] <= k - span:
+            hi.popleft()
+        return max(lo[0][1] - tip, tip - hi[0][1], 0.0)
+
     def reset(self) -> None:
         """Clear a trip (the ``~/reset`` service)."""
         self.tripped = ''
         self._saturated_for = 0.0
+        self._hist.clear()
+        self._ref_lo.clear()
+        self._ref_hi.clear()
+
+
+class CommandAge:
+    """The stale-command rule of the plant and the bridge (realtime).
+
+    A stamped command says which sample it answers.  At sample ``k`` the newest command,
+    answering sample ``j``, has the age ``k - j`` samples.  The rule (:meth:`decide`):
+
+    * age 0: applied (``fresh``);
+    * age 1 ... ``max_age``: applied, the last fresh command held (``late``);
+    * older: never applied, 0 V (``stale``);
+    * no command yet: 0 V (``missing``);
+    * a command for a sample not published yet (age < 0): refused, 0 V (``future``).
+
+    So the command in force is never older than ``max_age`` samples, which is bounded by
+    the delay the controller's loop tolerates (:func:`flexarm_core.deadline.delay_margin`).
+    The counts keep the history; :meth:`bad_fraction` gives the share of 0 V samples over
+    the last ``window`` samples (for the node's WARN).
+
+    Parameters
+    ----------
+    max_age : int
+        Oldest command applied (samples, >= 0).
+    window : int
+        Samples of the recent history (>= 1).
+    """
+
+    CAUSES = ('fresh', 'late', 'stale', 'missing', 'future')
+
+    def __init__(self, max_age: int, window: int = 500) -> None:
+        self.max_age = non_negative_int(max_age, 'max_command_age')
+        self.counts = dict.fromkeys(self.CAUSES, 0)
+        self.oldest_applied = 0
+        self._recent: deque[bool] = deque()
+        self._window = max(1, int(window))
+        self._n_bad = 0
+
+    def classify(self, k: int, answered: int | None) -> str:
+        """The cause for sample ``k`` of the newest command answering ``answered`` (uncounted)."""
+        if answered is None:
+            return 'missing'
+        age = k - answered
+        return ('future' if age < 0 else 'fresh' if age == 0 else
+                'late' if age <= self.max_age else 'stale')
+
+    def record(self, cause: str, age: int = 0) -> bool:
+        """Count one sample of ``cause``; True when its command is applied."""
+        ok = cause in ('fresh', 'late')
+        if ok:
+            self.oldest_applied = max(self.oldest_applied, int(age))
+        self.counts[cause] += 1
+        rec = self._recent
+        rec.append(not ok)
+        self._n_bad += not ok
+        if len(rec) > self._window:
+            self._n_bad -= rec.popleft()
+        return ok
+
+    def decide(self, k: int, answered: int | None) -> bool:
+        """True when the command answering sample ``answered`` may drive sample ``k`` (counted)."""
+        return self.record(self.classify(k, answered),
+                           0 if answered is None else k - answered)
+
+    def bad_fraction(self) -> float:
+        """Share of the recent samples driven at 0 V by this rule."""
+        return self._n_bad / len(self._recent) if self._recent else 0.0
+
+
+def non_negative_int(value: Any, key: str) -> int:
+    """``value`` as an int >= 0, or a ConfigError naming ``key``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise ConfigError(f'must be an integer >= 0, got {value!r}', key=key)
+    return int(value)

@@ -319,7 +319,7 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
              coulomb_torque: float = 0.0, x0: Array | None = None,
              log: Callable[[Controller], dict[str, Array]] | None = None,
              hold: str = 'zoh', record: Sequence[str] | None = None,
-             command_delay: int = 0) -> SimulationResult:
+             command_delay: int | Sequence[int] = 0) -> SimulationResult:
     """Run ``batch`` closed loops for ``duration`` seconds at sample time ``dt``.
 
     Parameters
@@ -360,6 +360,7 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
         sample it answers, as in lockstep; 1: the cross-process realtime case, where the
         command for sample k arrives during sample k and the plant applies it from k + 1).
         ``command`` holds what the plant applied, ``requested`` what the controller asked.
+        A sequence of B integers gives each run its own delay.
     """
     plist = [plants] if not isinstance(plants, (list, tuple)) else list(plants)
     if len(plist) > 1:
@@ -380,13 +381,25 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
                   or coulomb_torque or sensors.gauge.noise_std > 0):
         raise ConfigError('the exact hold needs the analog inner loop, a linear controller, '
                           'no Coulomb friction and no gauge noise', key='hold')
-    if not isinstance(command_delay, int) or isinstance(command_delay, bool) or \
+    per_run = None
+    if isinstance(command_delay, (list, tuple, np.ndarray)):
+        per_run = np.asarray(command_delay)
+        if per_run.shape != (batch,) or per_run.dtype.kind not in 'iu' or \
+                np.any(per_run < 0):
+            raise ConfigError(f'must be {batch} integers >= 0 (one per run), got '
+                              f'{command_delay!r}', key='command_delay')
+        per_run = per_run.astype(int)
+    elif not isinstance(command_delay, int) or isinstance(command_delay, bool) or \
             command_delay < 0:
         raise ConfigError(f'must be an integer >= 0, got {command_delay!r}',
                           key='command_delay')
-    if command_delay and inner_loop != 'digital':
+    delayed = bool(np.any(per_run)) if per_run is not None else bool(command_delay)
+    if delayed and inner_loop != 'digital':
         raise ConfigError('a command delay needs the digital inner loop', key='command_delay')
-    pending = [np.zeros(batch) for _ in range(command_delay)]
+    pending = [np.zeros(batch) for _ in range(command_delay)] if per_run is None else []
+    if per_run is not None:
+        ring = np.zeros((int(per_run.max()) + 1, batch))     # the commands of the last samples
+        runs = np.arange(batch)
     n = int(round(duration / dt)) + 1
     # sample times from integer nanoseconds, exactly as the ROS graph stamps them
     t = (np.arange(n) * int(round(dt * 1e9))) * 1e-9
@@ -451,7 +464,11 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
             v_req = controller.command(meas, ref_k)
             theta_rm = getattr(controller, 'last_theta_rm', None)
             v = safe_command(v_req, v_max)
-            if command_delay:
+            if per_run is not None:
+                ring[k % len(ring)] = v
+                src = k - per_run
+                v = np.where(src >= 0, ring[src % len(ring), runs], 0.0)
+            elif command_delay:
                 pending.append(v)
                 v = pending.pop(0)
             u[:, 0] = v

@@ -11,6 +11,7 @@ TOPICS = {
     'coupling_torque': 'geometry_msgs/msg/WrenchStamped',
     'tip/joint_states': 'sensor_msgs/msg/JointState',
     'reference': 'sensor_msgs/msg/JointState',
+    'motor_command/stamped': 'sensor_msgs/msg/JointState',
     'motor_command': 'std_msgs/msg/Float64',
     'motor_command/applied': 'std_msgs/msg/Float64',
     'motor_command/applied_stamped': 'sensor_msgs/msg/JointState',

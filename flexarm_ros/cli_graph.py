@@ -287,28 +287,53 @@ def _service_call(args: argparse.Namespace) -> int:
 
 
 def _goal(args: argparse.Namespace) -> int:
-    from std_msgs.msg import Float64, String
+    """Send a goal with a deadline: it must start before ``--timeout`` runs out.
+
+    The goal goes on ``goal/stamped`` stamped with the latest ROS time (the graph's
+    ``/clock``) at which its move may start: the client's time left when it sends it.  A
+    goal the client gave up on is never executed: the server refuses it at the start
+    sample once the deadline has passed.
+    """
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
     s = _Session('flexarm_goal')
     try:
         ns = args.namespace.rstrip('/')
         answers: list[str] = []
+        clock: list[tuple[int, float]] = []        # (ROS time ns, wall time) of the last tick
         s.node.create_subscription(String, f'{ns}/reference/status',
                                    lambda m: answers.append(m.data), 10)
-        pub = s.node.create_publisher(Float64, f'{ns}/goal', 10)
+        s.node.create_subscription(
+            Clock, '/clock', lambda m: clock.__setitem__(slice(None), [(
+                m.clock.sec * 1_000_000_000 + m.clock.nanosec, time.monotonic())]), 1)
+        pub = s.node.create_publisher(JointState, f'{ns}/goal/stamped', 10)
         end = time.monotonic() + args.timeout
         while time.monotonic() < end and (pub.get_subscription_count() < 1 or
-                                          s.node.count_publishers(f'{ns}/reference/status') < 1):
+                                          s.node.count_publishers(f'{ns}/reference/status') < 1
+                                          or not clock):
             s.spin(0.05)
         if pub.get_subscription_count() < 1:
-            print(f'flexarm goal: no trajectory server listens on {ns}/goal', file=sys.stderr)
+            print(f'flexarm goal: no trajectory server listens on {ns}/goal/stamped',
+                  file=sys.stderr)
             return 2
-        s.spin(0.3)                  # the status reader matched on the server's side too
+        if not clock:
+            print('flexarm goal: no /clock from the graph: cannot give the goal a deadline',
+                  file=sys.stderr)
+            return 2
+        s.spin(min(0.3, max(0.0, end - time.monotonic())))   # the status reader matched
         sent = time.monotonic()
-        pub.publish(Float64(data=float(args.angle)))
+        ros_ns, wall = clock[0]
+        deadline = ros_ns + int(max(0.0, end - wall) * 1e9)
+        goal = JointState(name=['tip'], position=[float(args.angle)])
+        goal.header.stamp.sec, goal.header.stamp.nanosec = divmod(deadline, 1_000_000_000)
+        pub.publish(goal)
         while not answers and time.monotonic() < end:
             s.spin(0.02)
         if not answers:
-            print(f'flexarm goal: no answer on {ns}/reference/status', file=sys.stderr)
+            print(f'flexarm goal: no answer on {ns}/reference/status within {args.timeout:g} s: '
+                  f'the goal expires at {deadline * 1e-9:.6g} s (ROS time) and will not start '
+                  'after it', file=sys.stderr)
             return 2
         print(f'{answers[0]} (answered in {time.monotonic() - sent:.3f} s)')
         return 0 if answers[0].startswith('accepted') else 1
@@ -369,5 +394,7 @@ def register(sub: Any) -> None:
                        'wait for its accepted/refused answer')
     g.add_argument('angle', type=float)
     g.add_argument('--namespace', default='/flexarm')
-    g.add_argument('--timeout', type=float, default=10.0)
+    g.add_argument('--timeout', type=float, default=10.0,
+                   help='seconds to wait for the answer; the goal carries this deadline and '
+                   'is never executed after it')
     g.set_defaults(func=_goal)

@@ -11,6 +11,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -29,12 +30,37 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 
 
 #: QoS of the per-sample topics (sensors, torque, reference, command): reliable.  Writers keep
-#: the last 1000 samples, so a reader that lags loses nothing for 2 s at 500 Hz (a recorder
-#: behind a single-process lockstep run, ~8e4 messages/s); readers keep 50, so a node that
-#: stalled in realtime catches up on 0.1 s of samples, not more.  Depth does not affect
-#: matching: any of these endpoints matches any other.
+#: the last 1000 samples, so a reader that lags and keeps them all (the recorder) loses
+#: nothing for 2 s at 500 Hz (a single-process lockstep run, ~8e4 messages/s).  The control
+#: path reads keep-last 3 (``SAMPLES_IN``): a node that stalled answers the newest sample,
+#: not a queue of old ones (lockstep has one sample in flight, realtime wants the freshest).
+#: Depth does not affect matching: any of these endpoints matches any other.
 SAMPLES_OUT = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-SAMPLES_IN = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+SAMPLES_IN = QoSProfile(depth=3, reliability=ReliabilityPolicy.RELIABLE)
+
+#: Topic of the stamped commands the controllers publish: sensor_msgs/JointState, joint
+#: ``motor``, effort = volts, stamp = the stamp of the ``joint_states`` sample it answers.
+STAMPED_COMMAND = 'motor_command/stamped'
+#: Latched std_msgs/Int32: the command delay (samples) the publishing controller's loop
+#: tolerates (:func:`flexarm_core.deadline.delay_margin`); bounds ``max_command_age``.
+DEADLINE = 'motor_command/deadline'
+#: Latched std_msgs/String (JSON ``{"run", "event", "sample"}``): the plant or the bridge
+#: announces the start of a run and every ``~/reset`` of a trip; the other nodes re-seed on
+#: it (no other message can make a node drop its state).
+RUN_EVENTS = 'run_events'
+
+
+def stamped_command(key: int, volts: float, event: str = '') -> Any:
+    """The ``motor_command/stamped`` message answering the sample stamped ``key`` (ns).
+
+    ``event``: the key of the last run event the controller acted on (in ``frame_id``).
+    """
+    msg = JointState()
+    msg.header.frame_id = event
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(key), NS_PER_S)
+    msg.name = ['motor']
+    msg.effort = [float(volts)]
+    return msg
 
 
 def to_stamp(t: float) -> tuple[int, int]:
@@ -79,6 +105,12 @@ def declare_value(node: Node, name: str, value: Any, description: str,
                   lo: float | None = None, hi: float | None = None,
                   read_only: bool = False) -> Any:
     """Declare ``name`` with a descriptor; returns the (possibly overridden) value."""
+    overrides = getattr(node, '_parameter_overrides', {})
+    given = overrides.get(name)
+    if given is not None and isinstance(value, float) and not isinstance(value, bool):
+        from rclpy.parameter import Parameter
+        if given.type_ == Parameter.Type.INTEGER:      # `duration:=2`: a double, as meant
+            overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(given.value))
     if isinstance(value, bool):
         desc = descriptor(description, read_only=read_only)
         desc.type = ParameterType.PARAMETER_BOOL
@@ -183,6 +215,10 @@ def spin_node(node_factory: Callable[[], Node], args: Sequence[str] | None = Non
     except FlexarmError as exc:            # a refused start value: say why, no traceback
         import sys
         print(f'error: {exc}', file=sys.stderr)
+        return 2
+    except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+        import sys                          # a start value of the wrong type or range
+        print(f'error: {" ".join(str(exc).split())}', file=sys.stderr)
         return 2
     finally:
         if node is not None:
@@ -331,16 +367,15 @@ class InputMonitor:
 
 
 class StampJoin:
-    """Pairs the samples of several stamped inputs.
-
-    Pairs the samples of several stamped inputs: a controller combines samples of the
-    same stamp.
+    """Pairs the samples of several stamped inputs (a controller combines those of one stamp).
 
     ``add(name, stamp_ns, value)`` returns ``{name: value}`` for every input once all of them
     have arrived for that stamp (and forgets older, incomplete stamps), else None.  A stamp is
     completed once: inputs of the last completed stamp again (the plant repeating sample 0 at
     the lockstep start) return None, :meth:`repeated` tells them apart.  A stamp before it is
-    a new run (a restarted plant): the join starts over.
+    refused (:meth:`old` is true for it; the caller counts it): a hand-made message (stamp
+    0), a late duplicate, a stranger's stream.  A new run of the plant is an explicit event
+    (:data:`RUN_EVENTS`): :meth:`restart`.
     """
 
     def __init__(self, names: Sequence[str]) -> None:
@@ -352,13 +387,19 @@ class StampJoin:
         """True for the stamp completed last."""
         return key == self.last
 
+    def old(self, key: int) -> bool:
+        """True for a stamp before the last completed one (refused)."""
+        return self.last is not None and key < self.last
+
+    def restart(self) -> None:
+        """Forget everything: a new run starts (its stamps begin again)."""
+        self._pending.clear()
+        self.last = None
+
     def add(self, name: str, key: int, value: Any) -> dict[str, Any] | None:
         """Store one input of sample ``key``; the complete sample when it is complete."""
-        if self.repeated(key):
+        if self.repeated(key) or self.old(key):
             return None
-        if self.last is not None and key < self.last:      # a new run: start over
-            self._pending.clear()
-            self.last = None
         slot = self._pending.setdefault(key, {})
         slot[name] = value
         if len(slot) < len(self.names):
@@ -371,21 +412,69 @@ class StampJoin:
         return slot
 
 
+class RunEvents:
+    """The :data:`RUN_EVENTS` topic: published by the plant and the bridge, read by the rest."""
+
+    def __init__(self, node: Node, on_event: Callable[[dict[str, Any]], None] | None = None
+                 ) -> None:
+        import json
+        import uuid
+        from std_msgs.msg import String
+        self.node, self._json, self._string = node, json, String
+        self.run = uuid.uuid4().hex[:12]
+        self.seen: dict[str, Any] | None = None
+        #: the key of the last event acted on (``run:event:sample``; '' before any): the
+        #: nodes write it into the ``frame_id`` of what they publish after it (reference,
+        #: stamped command), so the plant applies after a reset only what was computed
+        #: after it, whatever the delivery order
+        self.key = ''
+        if on_event is None:
+            self.pub = node.create_publisher(String, RUN_EVENTS, LATCHED)
+        else:
+            self._cb = on_event
+            node.create_subscription(String, RUN_EVENTS, self._on, LATCHED)
+
+    def announce(self, event: str, sample: int) -> str:
+        """Publish ``event`` ('start' | 'reset') at ``sample``; returns its key."""
+        self.pub.publish(self._string(data=self._json.dumps(
+            {'run': self.run, 'event': event, 'sample': int(sample)})))
+        return f'{self.run}:{event}:{int(sample)}'
+
+    def _on(self, msg: Any) -> None:
+        try:
+            ev = self._json.loads(msg.data)
+            ev = {'run': str(ev['run']), 'event': str(ev['event']), 'sample': int(ev['sample'])}
+        except (ValueError, KeyError, TypeError):
+            self.node.get_logger().warn(f'unreadable {RUN_EVENTS} message: {msg.data!r}')
+            return
+        prev = self.seen
+        if ev == prev:
+            return
+        self.seen = ev
+        if prev is None and ev['event'] == 'start':
+            return                 # the run this node starts with: nothing to start over
+        self.key = f"{ev['run']}:{ev['event']}:{ev['sample']}"
+        self._cb(ev)
+
+
 class CommandPublisherCheck:
     """Refusal of several motor_command publishers.
 
     The plant's and the bridge's rule: a sample is refused (0 V, counted in ``guard``,
-    the publishers named in the log) while more than one node publishes ``sub``'s topic.
+    the publishers named in the log) while more than one node publishes commands on the
+    topics of ``subs`` together (``motor_command`` and ``motor_command/stamped``).
 
-    Every sample looks at the publishers matched to ``sub`` (a cheap counter); every
+    Every sample looks at the publishers matched to ``subs`` (a cheap counter); every
     ``every``-th sample, and every sample while several are known, it also asks the graph
     for the publishers discovered but not matched yet.  The names are fetched only on
     refusal.
     """
 
-    def __init__(self, node: Node, sub: Any, guard: Any, every: int = 25) -> None:
-        self.node, self.sub, self.guard, self.every = node, sub, guard, int(every)
-        self.topic: str = sub.topic_name
+    def __init__(self, node: Node, subs: Any, guard: Any, every: int = 25) -> None:
+        self.node, self.guard, self.every = node, guard, int(every)
+        self.subs = list(subs) if isinstance(subs, (list, tuple)) else [subs]
+        self.topics: list[str] = [s.topic_name for s in self.subs]
+        self.topic = self.topics[0]
         self._n = 0
         self._known_many = False
 
@@ -394,15 +483,15 @@ class CommandPublisherCheck:
         self._n += 1
         if self._known_many or self._n >= self.every:
             self._n = 0
-            self._known_many = self.node.count_publishers(self.topic) > 1
-        if not self._known_many and self.sub.get_publisher_count() <= 1:
+            self._known_many = sum(self.node.count_publishers(t) for t in self.topics) > 1
+        if not self._known_many and sum(s.get_publisher_count() for s in self.subs) <= 1:
             return False
-        pubs = self.node.get_publishers_info_by_topic(self.topic)
-        names = sorted({f'{p.node_namespace.rstrip("/")}/{p.node_name}' for p in pubs})
+        names = sorted({f'{p.node_namespace.rstrip("/")}/{p.node_name}' for t in self.topics
+                        for p in self.node.get_publishers_info_by_topic(t)})
         if len(names) <= 1:
             return False
         self.guard.refuse_multiple(names)
-        self.node.get_logger().error(f'{len(names)} nodes publish {self.topic} '
+        self.node.get_logger().error(f'{len(names)} nodes publish {" / ".join(self.topics)} '
                                      f'({", ".join(names)}): applying 0 V',
                                      throttle_duration_sec=1.0)
         return True
@@ -451,28 +540,48 @@ class Diagnostics:
 class EStop:
     """The divergence e-stop of a node that drives the motor (plant_sim, hardware_bridge).
 
-    Declares ``limit_motor_angle`` (rad), ``limit_deflection`` (rad) and
-    ``limit_saturation_time`` (s), defaulting to the platform's ``limits``, changeable live,
-    and the ``~/reset`` service (std_srvs/Trigger) that clears a trip; owns the core
-    :class:`flexarm_core.safety.DivergenceMonitor`.
+    Declares ``limit_motor_angle`` (rad), ``limit_deflection`` (rad),
+    ``limit_saturation_time`` (s), ``limit_tracking_error`` (rad) and ``limit_motor_speed``
+    (rad/s), defaulting to the platform's ``limits`` (:meth:`Platform.safety_limits`),
+    changeable live, and the ``~/reset`` service (std_srvs/Trigger) that clears a trip; owns
+    the core :class:`flexarm_core.safety.DivergenceMonitor` (the deflection amplitude at the
+    platform's first mode ``omega``).  A trip is logged once (rosout, error); ``on_reset``
+    is called after a trip is cleared (the node announces it on :data:`RUN_EVENTS`).
     """
 
     KEYS = {'limit_motor_angle': 'motor_angle', 'limit_deflection': 'deflection',
-            'limit_saturation_time': 'saturation_time'}
+            'limit_saturation_time': 'saturation_time',
+            'limit_tracking_error': 'tracking_error', 'limit_motor_speed': 'motor_speed'}
 
-    def __init__(self, node: Node, limits: Any, dt: float) -> None:
+    def __init__(self, node: Node, limits: Any, dt: float, omega: float | None = None,
+                 on_reset: Callable[[], None] | None = None) -> None:
         from dataclasses import replace
         from std_srvs.srv import Trigger
         from flexarm_core.safety import DivergenceMonitor
         self.node = node
+        self.on_reset = on_reset
         text = {'limit_motor_angle': 'trip (0 V, latched) beyond this motor angle (rad)',
-                'limit_deflection': 'trip beyond this beam deflection, gauge G/c (rad)',
-                'limit_saturation_time': 'trip when saturated longer than this (s)'}
+                'limit_deflection': 'trip beyond this beam deflection amplitude, gauge G/c '
+                                    'and its rate (rad)',
+                'limit_saturation_time': 'trip when saturated longer than this (s)',
+                'limit_tracking_error': 'trip when the tip is farther than this from the '
+                                        'reference (rad)',
+                'limit_motor_speed': 'trip beyond this motor speed, link side (rad/s)'}
         values = {key: declare_value(node, key, float(getattr(limits, field)), text[key],
                                      1e-6, 1e6) for key, field in self.KEYS.items()}
         self.monitor = DivergenceMonitor(
-            replace(limits, **{self.KEYS[k]: v for k, v in values.items()}), dt)
+            replace(limits, **{self.KEYS[k]: v for k, v in values.items()}), dt, omega)
+        self._logged = ''
         node.create_service(Trigger, '~/reset', self._on_reset)
+
+    def update(self, theta_m: float, deflection: float, saturated: bool,
+               reference: float | None = None) -> str:
+        """:meth:`DivergenceMonitor.update`, logging a new trip once."""
+        tripped = self.monitor.update(theta_m, deflection, saturated, reference)
+        if tripped and tripped != self._logged:
+            self._logged = tripped
+            self.node.get_logger().error(tripped)
+        return tripped
 
     def apply(self, params: list[Any]) -> None:
         """Take new limits from an accepted parameter change."""
@@ -484,8 +593,103 @@ class EStop:
     def _on_reset(self, _req: Any, resp: Any) -> Any:
         was = self.monitor.tripped
         self.monitor.reset()
+        self._logged = ''
         resp.success = True
         resp.message = f'cleared: {was}' if was else 'no trip to clear'
         if was:
             self.node.get_logger().warn(f'divergence trip cleared by ~/reset ({was})')
+            if self.on_reset is not None:
+                self.on_reset()
         return resp
+
+
+class CommandDeadline:
+    """``max_command_age`` of the plant and the bridge, bounded by the controller's deadline.
+
+    Declares ``max_command_age`` (samples) and reads :data:`DEADLINE` (latched, from the
+    controller): the delay the controller's loop tolerates.  A value above it is refused
+    with the reason; a deadline that arrives below the value in force lowers the limit in
+    force (logged).  Owns the core :class:`flexarm_core.safety.CommandAge` rule.
+    """
+
+    def __init__(self, node: Node, default: int = 3) -> None:
+        from std_msgs.msg import Int32
+        from flexarm_core.safety import CommandAge
+        self.node = node
+        self.asked = declare_value(
+            node, 'max_command_age', int(default), 'oldest stamped command applied (samples '
+            'since the sample it answers); older ones are never applied (0 V, counted); at '
+            "most the delay the controller's loop tolerates", 0, 1000)
+        self.tolerated: int | None = None
+        self.rule = CommandAge(self.asked)
+        node.create_subscription(Int32, DEADLINE, self._on_deadline, LATCHED)
+
+    @property
+    def limit(self) -> int:
+        """The age limit in force (samples)."""
+        return self.rule.max_age
+
+    def check(self, params: list[Any]) -> str | None:
+        """The reason to refuse a new ``max_command_age``, or None."""
+        for p in params:
+            if p.name == 'max_command_age' and self.tolerated is not None and \
+                    int(p.value) > max(self.tolerated, 0):
+                return (f'max_command_age {p.value} samples is above the {self.tolerated} '
+                        "samples of command delay the controller's loop tolerates")
+        return None
+
+    def apply(self, params: list[Any]) -> None:
+        """Take a new ``max_command_age``."""
+        for p in params:
+            if p.name == 'max_command_age':
+                self.asked = int(p.value)
+                self._set()
+
+    def _set(self) -> None:
+        lim = self.asked if self.tolerated is None else min(self.asked, max(self.tolerated, 0))
+        if lim != self.rule.max_age:
+            self.node.get_logger().info(f'stamped commands applied while at most {lim} '
+                                        'samples old')
+        self.rule.max_age = lim
+
+    def _on_deadline(self, msg: Any) -> None:
+        self.tolerated = int(msg.data)
+        if self.tolerated < self.asked:
+            self.node.get_logger().warn(
+                f"the controller's loop tolerates {self.tolerated} samples of command delay: "
+                f'max_command_age {self.asked} lowered to {max(self.tolerated, 0)}')
+        self._set()
+
+
+def realtime_setup(node: Node) -> None:
+    """Declare ``realtime_priority`` and ``cpu_affinity`` and apply them to the process.
+
+    ``realtime_priority`` > 0 puts every thread of the process (the executor's and the DDS
+    threads) under SCHED_FIFO at that priority (``os.sched_setscheduler``, as ros2_control's
+    controller manager does); ``cpu_affinity`` (e.g. ``'1'`` or ``'0,1'``) pins them.  Where
+    the system refuses (no privilege, no RT budget), a warning says so and the node runs on
+    at the normal priority.
+    """
+    import os
+    prio = declare_value(node, 'realtime_priority', 0, "SCHED_FIFO priority of the node's "
+                         'threads (1-98); 0 = normal scheduling', 0, 98, read_only=True)
+    cpus = declare_value(node, 'cpu_affinity', '', "CPUs for the node's threads, e.g. '1' or "
+                         "'0,1'; empty = any", read_only=True)
+    tids = [int(t) for t in os.listdir('/proc/self/task')] if os.path.isdir(
+        '/proc/self/task') else [0]
+    if cpus:
+        try:
+            want = {int(c) for c in str(cpus).split(',') if c.strip()}
+            for tid in tids:
+                os.sched_setaffinity(tid, want)
+            node.get_logger().info(f'threads pinned to CPUs {sorted(want)}')
+        except (ValueError, OSError) as exc:
+            node.get_logger().warn(f'cpu_affinity {cpus!r} not applied: {exc}')
+    if prio > 0:
+        try:
+            for tid in tids:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(int(prio)))
+            node.get_logger().info(f'{len(tids)} threads at SCHED_FIFO priority {prio}')
+        except (OSError, AttributeError) as exc:
+            node.get_logger().warn(f'realtime_priority {prio} refused by the system ({exc}): '
+                                   'running at the normal priority')

@@ -7,8 +7,9 @@ alike): ``/clock``; ``joint_states`` (joint ``motor``: the encoder angle);
 (``motor``, ``tip``: positions, velocities, effort = coupling torque on ``motor``);
 ``reference`` (``tip``, ``tip_d34`` as the trajectory server publishes it);
 ``coupling_torque`` (the calibrated torque the controller used, frame ``beam_root``);
-``tip/joint_states`` (the tip estimate (2.68)); ``motor_command`` (the controller's
-request) and ``motor_command/applied`` (after saturation), both std_msgs/Float64 at t_k, and
+``tip/joint_states`` (the tip estimate (2.68)); ``motor_command/stamped`` (the controller's
+request, JointState effort, stamped with the sample it answers), ``motor_command/applied``
+(after saturation, std_msgs/Float64 at t_k), and
 ``motor_command/applied_stamped`` (joint ``motor``, effort = the applied volts, stamped t_k).
 Topics live under ``namespace`` (default ``/flexarm``, the graph's).  Only the first run of
 a batch is written.
@@ -47,7 +48,8 @@ def write_bag(result: Any, scenario: Any, path: str | Path, namespace: str = '/f
     Vector3, Clock = T['geometry_msgs/msg/Vector3'], T['rosgraph_msgs/msg/Clock']
     ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
     from flexarm_ros.bag_topics import TOPICS
-    offline = set(TOPICS) - {'payload', 'payload/std'}       # no payload estimator offline
+    # no payload estimator offline, no manual command
+    offline = set(TOPICS) - {'payload', 'payload/std', 'motor_command'}
     topics = {(n if n.startswith('/') else f'{ns}/{n}'): t for n, t in TOPICS.items()
               if n in offline}
     gauge = scenario.sensors().gauge
@@ -104,7 +106,8 @@ def write_bag(result: Any, scenario: Any, path: str | Path, namespace: str = '/f
                                           [ref[k, 1], ref[k, 4]], [ref[k, 2], 0.0]), ns_t)
             put(f'{ns}/coupling_torque', wrench(hdr('beam_root'), g_meas[k]), ns_t)
             put(f'{ns}/tip/joint_states', joints(hdr(), ['tip'], [tip_est[k]]), ns_t)
-            put(f'{ns}/motor_command', Float64(data=float(result.requested[0, k])), ns_t)
+            put(f'{ns}/motor_command/stamped',
+                joints(hdr(), ['motor'], [], None, [result.requested[0, k]]), ns_t)
             put(f'{ns}/motor_command/applied', Float64(data=float(result.command[0, k])), ns_t)
             put(f'{ns}/motor_command/applied_stamped',
                 joints(hdr(), ['motor'], [], None, [result.command[0, k]]), ns_t)

@@ -10,6 +10,7 @@ launch:
 - arg: {name: port, default: 'tcp://127.0.0.1:5600', description: 'serial device, pty or tcp://host:port'}
 - arg: {name: scenario, default: $(find-pkg-share flexarm_ros)/config/scenarios/adaptive_carbon.yaml}
 - arg: {name: namespace, default: /flexarm}
+- arg: {name: realtime_priority, default: '40', description: 'SCHED_FIFO priority of every node (1-98; 0 = normal scheduling; refused with a warning where not permitted)'}
 - arg: {name: use_sim_time, default: 'true'}
 - arg: {name: play_scenario, default: 'false', description: "true: play the scenario's reference (lockstep runs); false: hold until a goal"}
 - node:
@@ -18,6 +19,7 @@ launch:
     namespace: $(var namespace)
     param:
     - {name: scenario, value: $(var scenario)}
+    - {name: realtime_priority, value: $(var realtime_priority)}
     - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: flexarm_ros
@@ -25,6 +27,7 @@ launch:
     namespace: $(var namespace)
     param:
     - {name: scenario, value: $(var scenario)}
+    - {name: realtime_priority, value: $(var realtime_priority)}
     - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: flexarm_ros
@@ -32,6 +35,7 @@ launch:
     namespace: $(var namespace)
     param:
     - {name: scenario, value: $(var scenario)}
+    - {name: realtime_priority, value: $(var realtime_priority)}
     - {name: play_scenario, value: $(var play_scenario)}
     - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
@@ -40,6 +44,7 @@ launch:
     namespace: $(var namespace)
     param:
     - {name: scenario, value: $(var scenario)}
+    - {name: realtime_priority, value: $(var realtime_priority)}
     - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: flexarm_ros
@@ -50,3 +55,4 @@ launch:
     - from: $(find-pkg-share flexarm_ros)/config/params/hardware_bridge.yaml
     - {name: port, value: $(var port)}
     - {name: scenario, value: $(var scenario)}
+    - {name: realtime_priority, value: $(var realtime_priority)}

@@ -12,6 +12,7 @@ launch:
 - arg: {name: scenario, default: $(find-pkg-share flexarm_ros)/config/scenarios/robust_carbon.yaml,
         description: 'scenario YAML: platform, payload, model, gains'}
 - arg: {name: namespace, default: /flexarm}
+- arg: {name: realtime_priority, default: '40', description: 'SCHED_FIFO priority of every node (1-98; 0 = normal scheduling; refused with a warning where not permitted)'}
 - arg: {name: mode, default: realtime, description: 'realtime | lockstep'}
 - arg: {name: duration, default: '0.0', description: 'run length (s); 0 = until stopped'}
 - arg: {name: record_path, default: '', description: npz record of the run ('' = none)}
@@ -23,6 +24,7 @@ launch:
     namespace: $(var namespace)
     param:
     - {name: scenario, value: $(var scenario)}
+    - {name: realtime_priority, value: $(var realtime_priority)}
     - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: flexarm_ros
@@ -30,6 +32,7 @@ launch:
     namespace: $(var namespace)
     param:
     - {name: scenario, value: $(var scenario)}
+    - {name: realtime_priority, value: $(var realtime_priority)}
     - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: flexarm_ros
@@ -37,6 +40,7 @@ launch:
     namespace: $(var namespace)
     param:
     - {name: scenario, value: $(var scenario)}
+    - {name: realtime_priority, value: $(var realtime_priority)}
     - {name: play_scenario, value: $(var play_scenario)}
     - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
@@ -45,6 +49,7 @@ launch:
     namespace: $(var namespace)
     param:
     - {name: scenario, value: $(var scenario)}
+    - {name: realtime_priority, value: $(var realtime_priority)}
     - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: flexarm_ros
@@ -53,6 +58,7 @@ launch:
     on_exit: shutdown
     param:
     - {name: scenario, value: $(var scenario)}
+    - {name: realtime_priority, value: $(var realtime_priority)}
     - {name: mode, value: $(var mode)}
     - {name: duration, value: $(var duration)}
     - {name: record_path, value: $(var record_path)}

@@ -99,6 +99,9 @@ class Expect:
         self.counts = {}
         self.seen = set()
 
+    def refused(self, topic):
+        self.counts[topic] = self.counts.get(topic, 0) + 1
+
     def take(self, topic, name, good):
         if good:
             self.seen.add(name)
@@ -129,7 +132,7 @@ def nodes(ros_domain):
     out = {}                          # every value published, per node
     for name, node in built.items():
         if name.endswith('_controller'):        # offer motor_command as the matched graph does
-            node.pub = node.create_publisher(Float64, 'motor_command', 10)
+            node.pub = node.create_publisher(JointState, 'motor_command/stamped', 10)
         out[name] = []
         for pub in list(node.publishers):
             original = pub.publish
@@ -143,6 +146,12 @@ def nodes(ros_domain):
         getattr(node, 'close', lambda: None)()
         node.destroy_node()
     rclpy.try_shutdown()
+
+
+def _key(msg):
+    """The stamp of a generated message (ns), None for one without a header."""
+    head = getattr(msg, 'header', None)
+    return None if head is None else head.stamp.sec * 1_000_000_000 + head.stamp.nanosec
 
 
 def _finite(msg):
@@ -167,9 +176,29 @@ def test_generated_messages_never_kill_a_node_nor_reach_an_output_unfinite(nodes
             node.inputs_bad.hold = HoldLast()
     for v in out.values():
         v.clear()
+    for node in built.values():                  # every example starts a new run
+        if hasattr(node, 'join'):
+            node.join.restart()
+        if hasattr(node, '_last'):
+            node._last = None
     for kind, msg in evs:
         for name, node in built.items():
             ctrl = name.endswith('_controller')
+            # a stamp before the newest sample is refused and counted, nothing else
+            key = _key(msg)
+            joined = ctrl or name == 'payload_estimator'
+            if key is not None and joined and kind in ('js', 'g', 'ref') and \
+                    node.join.old(key) and (kind != 'ref' or ctrl) and \
+                    (kind != 'js' or isinstance(msg, JointState)):
+                topic = {'js': 'joint_states', 'g': 'coupling_torque', 'ref': 'reference'}[kind]
+                getattr(node, {'js': '_on_js', 'g': '_on_g', 'ref': '_on_ref'}[kind])(msg)
+                expect[name].refused(topic)
+                continue
+            if key is not None and name == 'strain_torque_estimator' and kind == 'g' and \
+                    node._last is not None and key < node._last[0]:
+                node._on_raw(msg)
+                expect[name].refused('strain_gauge/raw')
+                continue
             if kind == 'js' and isinstance(msg, JointState):
                 if ctrl or name in ('payload_estimator', 'strain_torque_estimator'):
                     node._on_js(msg)
@@ -200,5 +229,5 @@ def test_generated_messages_never_kill_a_node_nor_reach_an_output_unfinite(nodes
         assert all(_finite(m) for m in out[name]), name
         if hasattr(node, 'inputs_bad'):
             got = _by_topic(node.inputs_bad.counts)
-            got.pop('motor_command', None)            # a non-finite command computed: none
+            got.pop('motor_command/stamped', None)    # a non-finite command computed: none
             assert got == expect[name].counts, name

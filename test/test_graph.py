@@ -93,14 +93,20 @@ def _lockstep_run(graph, out, controller='robust_controller', scenario=SCENARIO,
     return np.load(out)
 
 
-def test_a_stamp_join_completes_each_stamp_once_and_starts_over_on_a_new_run():
+def test_a_stamp_join_completes_each_stamp_once_refuses_older_ones_and_restarts_when_told():
     from flexarm_ros.common import StampJoin
     j = StampJoin(('m', 'g'))
     assert j.add('m', 0, 1.0) is None and j.add('g', 0, 2.0) == {'m': 1.0, 'g': 2.0}
     # sample 0 repeated (the lockstep start): no second completion
     assert j.repeated(0) and j.add('m', 0, 1.0) is None and j.add('g', 0, 2.0) is None
     assert j.add('m', 2, 3.0) is None and j.add('g', 2, 4.0) == {'m': 3.0, 'g': 4.0}
-    # a restarted plant counts from 0 again: a new run, joined as before
+    # a stamp before the last one (a hand-made message: stamp 0) is refused, and what is
+    # pending for the next sample is kept
+    assert j.add('m', 4, 7.0) is None
+    assert j.old(0) and j.add('g', 0, 5.0) is None and j.add('m', 0, 6.0) is None
+    assert j.add('g', 4, 8.0) == {'m': 7.0, 'g': 8.0}
+    # a restarted plant (announced on run_events) counts from 0 again: joined as before
+    j.restart()
     assert j.add('g', 0, 5.0) is None and j.add('m', 0, 6.0) == {'m': 6.0, 'g': 5.0}
 
 
@@ -180,12 +186,17 @@ def test_swapping_controllers_keeps_the_arm_safe_in_between(graph, probe, tmp_pa
     first.wait(10)
     graph.start('pid_controller', f'scenario:={SCENARIO}')     # ... another one starts
     before = len(applied)
-    assert probe.spin_until(lambda: nonzero_count(applied[before:]) >= 500, 60, [plant])
+    assert probe.spin_until(lambda: nonzero_count(applied[before:]) >= 500, 60, [plant]), \
+        sorted(set(_plant_levels(diags)))
     plant.send_signal(signal.SIGINT)          # the plant writes its record and ends
     plant.wait(30)
     rec = np.load(out)
     cmd = rec['command']
-    assert int(rec['guard_watchdog']) > 0
+    # between the controllers the last command grew older than max_command_age: 0 V,
+    # counted as stale (never applied late)
+    assert int(rec['commands_stale']) > 0
+    applied_age = rec['age'][rec['age'] >= 0]
+    assert applied_age.max() <= int(rec['max_command_age'])
     # the longest run of 0 V is the swap (a loaded machine may add short watchdog blips)
     zero = np.concatenate([[0], (cmd == 0.0).astype(int), [0]])
     edges = np.diff(zero)
@@ -201,7 +212,7 @@ def test_swapping_controllers_keeps_the_arm_safe_in_between(graph, probe, tmp_pa
     # commands came
     levels = [lv for lv, _ in _plant_levels(diags)]
     first_warn = levels.index(DiagnosticStatus.WARN)
-    assert DiagnosticStatus.OK in levels[first_warn:]
+    assert DiagnosticStatus.OK in levels[first_warn:], _plant_levels(diags)[first_warn:][-5:]
     assert all(arr.header.stamp.sec or arr.header.stamp.nanosec for arr in diags)
 
 
@@ -443,7 +454,7 @@ def test_a_command_beyond_the_range_is_saturated_and_counted(graph, probe):
     plant = graph.start('plant_sim', f'scenario:={SCENARIO}', 'mode:=realtime',
                         'duration:=0.0', 'wait_for_subscribers:=1',
                         'limit_saturation_time:=1000.0', 'limit_motor_angle:=1000.0',
-                        'limit_deflection:=10.0')
+                        'limit_deflection:=10.0', 'limit_motor_speed:=1000.0')
     assert probe.spin_until(lambda: sum(v == 2.0 for v in applied) >= 200, 60, [plant])
     assert all(v in (0.0, 2.0) for v in applied)          # 2 V, or 0 V before a command
     probe.spin_until(lambda: False, 1.5)                  # a 1 Hz report with the count

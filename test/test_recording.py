@@ -70,7 +70,7 @@ def _assert_every_sample_recorded(bag, n, extra):
     with Reader(bag) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
     for topic in ('joint_states', 'strain_gauge/raw', 'ground_truth/joint_states',
-                  'coupling_torque', 'tip/joint_states', 'reference', 'motor_command',
+                  'coupling_torque', 'tip/joint_states', 'reference', 'motor_command/stamped',
                   'motor_command/applied', '/clock'):
         name = topic if topic.startswith('/') else f'/flexarm/{topic}'
         assert n <= counts[name] <= n + extra, topic

@@ -1,9 +1,16 @@
 """Controller nodes: one node class over the flexarm_core controller registry.
 
 Subscribes ``joint_states`` (motor), ``coupling_torque``, ``reference`` (see
-trajectory_server) and, for the adaptive controller, ``payload``; publishes
-``motor_command`` (std_msgs/Float64, V) once per sample, when the three stamped inputs of
-that sample have arrived (lockstep-safe).  Every key of the scenario's ``controller``
+trajectory_server), ``run_events`` and, for the adaptive controller, ``payload``; publishes
+``motor_command/stamped`` (sensor_msgs/JointState, joint ``motor``, effort = V, stamped with
+the sample it answers) once per sample, when the three stamped inputs of that sample have
+arrived (lockstep-safe), and ``motor_command/deadline`` (latched std_msgs/Int32): the
+command delay its loop tolerates on the scenario's plant
+(:func:`flexarm_core.deadline.delay_margin`, recomputed on a gain change, also in
+``~/status``), which bounds the plant's and the bridge's ``max_command_age``.  An input
+stamped before the last sample answered is refused and counted (``<node>: inputs``); a new
+run or a ``~/reset`` of the plant (``run_events``) restarts the join and the controller's
+state, primed at the arm's present position.  Every key of the scenario's ``controller``
 mapping is a parameter; a change is validated by building the core configuration and takes
 effect at the next sample, or is refused with the core's reason (e.g. ``controller.mu: must
 be in (0, 1)``).
@@ -19,16 +26,17 @@ from typing import Any
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64, String
+from std_msgs.msg import Float64, Int32, String
 
 from flexarm_core.control import build_controller
 from flexarm_core.control.base import Measurement
 from flexarm_core.errors import FlexarmError
 from flexarm_core.scenario import ControllerContext, load_scenario
 from flexarm_ros import intra
-from flexarm_ros.common import (declare_value, FlexarmNode, InputMonitor, LATCHED, read_joint,
-                                SAMPLES_IN,
-                                SAMPLES_OUT, spin_node, stamp_ns, StampJoin, steady_timer)
+from flexarm_ros.common import (DEADLINE, declare_value, FlexarmNode, InputMonitor, LATCHED,
+                                read_joint, realtime_setup, RunEvents, SAMPLES_IN, SAMPLES_OUT,
+                                spin_node, stamp_ns, STAMPED_COMMAND, stamped_command,
+                                StampJoin, steady_timer)
 from flexarm_ros.nodes.trajectory_server import derivatives_from_message
 
 MAX_PAYLOAD = 100.0
@@ -98,6 +106,8 @@ class ControllerNode(FlexarmNode):
             cfg[key] = declare_value(self, key, value, f'controller {key} (see docs)')
         self.ctrl = self._build(cfg)
         self._pending: tuple[dict[str, Any], Any] | None = None
+        self.margin = self._margin(cfg)
+        realtime_setup(self)
         self.declared()
         rel = SAMPLES_IN
         self._rel = SAMPLES_OUT
@@ -106,6 +116,9 @@ class ControllerNode(FlexarmNode):
         # answer its next sample (the lockstep start handshake)
         self.pub: Any = None
         self.pub_status = self.create_publisher(String, '~/status', LATCHED)
+        self.pub_deadline = self.create_publisher(Int32, DEADLINE, LATCHED)
+        self.pub_deadline.publish(Int32(data=self.margin.samples))
+        self.get_logger().info(self.margin.describe())
         self.inputs = [
             intra.subscription(self, JointState, 'joint_states', self._on_js, rel),
             intra.subscription(self, WrenchStamped, 'coupling_torque', self._on_g, rel),
@@ -115,15 +128,16 @@ class ControllerNode(FlexarmNode):
             self.create_subscription(Float64, 'payload', self._on_payload, LATCHED)
         self.join = StampJoin(('m', 'g', 'r'))
         self.inputs_bad = InputMonitor(self)
-        self._answer: Float64 | None = None   # the command sent for join.last
+        self._answer: Any = None   # the command sent for join.last
         self.samples = 0
+        self.events = RunEvents(self, self._on_event)
 
     def _check_inputs(self) -> None:
         if all(sub.get_publisher_count() >= 1 for sub in self.inputs):
-            self.pub = intra.publisher(self, Float64, 'motor_command', self._rel)
+            self.pub = intra.publisher(self, JointState, STAMPED_COMMAND, self._rel)
             self._ready_timer.cancel()
             self.destroy_timer(self._ready_timer)
-            self.get_logger().info('inputs matched: publishing motor_command')
+            self.get_logger().info(f'inputs matched: publishing {STAMPED_COMMAND}')
 
     def _build(self, cfg: dict[str, Any]) -> Any:
         """A core controller for ``cfg`` (raises FlexarmError naming the bad key)."""
@@ -134,6 +148,25 @@ class ControllerNode(FlexarmNode):
         ctrl = build_controller(copy.deepcopy(cfg), ctx, sc.source)
         ctrl.reset(1)
         return ctrl
+
+    def _margin(self, cfg: dict[str, Any]) -> Any:
+        """The command delay the loop of ``cfg`` tolerates on the scenario's plant."""
+        from dataclasses import replace
+        from flexarm_core.deadline import delay_margin
+        sc = self.scenario
+        data = dict(sc.data)
+        data['controller'] = {k: v for k, v in cfg.items() if k != 'estimator'}
+        return delay_margin(replace(sc, data=data), d_max=20)
+
+    def _on_event(self, event: dict[str, Any]) -> None:
+        """A new run or a reset of the plant: start over at the arm's present position."""
+        self.join.restart()
+        self.ctrl.reset(1)
+        if self.payload is not None:
+            self.ctrl.set_payload(self.payload)     # the estimate outlives a reset
+        self._answer = None
+        self.get_logger().info(f"plant {event['event']} (run {event['run']}): controller "
+                               'state reset')
 
     def check(self, params: list[Any]) -> str | None:
         new = dict(self.cfg)
@@ -154,6 +187,11 @@ class ControllerNode(FlexarmNode):
             return
         new, fresh = self._pending
         self._pending = None
+        margin = self._margin(new)
+        if margin.samples != self.margin.samples:
+            self.pub_deadline.publish(Int32(data=margin.samples))
+            self.get_logger().info(margin.describe())
+        self.margin = margin
         if hasattr(self.ctrl, 'configure') and hasattr(fresh, 'config') and \
                 type(fresh) is type(self.ctrl):
             self.ctrl.configure(fresh.config)
@@ -167,7 +205,7 @@ class ControllerNode(FlexarmNode):
 
     def _publish_status(self) -> None:
         st = String()
-        st.data = json.dumps(self.ctrl.status())
+        st.data = json.dumps({**self.ctrl.status(), 'tolerated_delay': self.margin.samples})
         self.pub_status.publish(st)
 
     def _on_payload(self, msg: Float64) -> None:
@@ -179,20 +217,41 @@ class ControllerNode(FlexarmNode):
         self.ctrl.set_payload(self.payload)
         self._publish_status()
 
+    def _old(self, topic: str, key: int) -> bool:
+        """True (and counted) for a message stamped before the last sample answered."""
+        if self.join.old(key):
+            self.inputs_bad.bad(topic, 'stamp older than the newest sample (refused)')
+            return True
+        return False
+
     def _on_js(self, msg: JointState) -> None:
+        key = stamp_ns(msg.header.stamp)
+        if self._old('joint_states', key):
+            return
         m = self.inputs_bad.take('joint_states', 'm', *read_joint(msg, 'motor'))
         if m is not None:
-            self._try(stamp_ns(msg.header.stamp), 'm', m)
+            self._try(key, 'm', m)
 
     def _on_g(self, msg: WrenchStamped) -> None:
+        key = stamp_ns(msg.header.stamp)
+        if self._old('coupling_torque', key):
+            return
         g = self.inputs_bad.take('coupling_torque', 'g', float(msg.wrench.torque.z))
         if g is not None:
-            self._try(stamp_ns(msg.header.stamp), 'g', g)
+            self._try(key, 'g', g)
 
     def _on_ref(self, msg: JointState) -> None:
+        key = stamp_ns(msg.header.stamp)
+        if self._old('reference', key):
+            return
+        if self.events.key and msg.header.frame_id != self.events.key:
+            # computed before the plant's last reset (the trajectory server has not
+            # re-seeded yet): not used
+            self.inputs_bad.bad('reference', 'from before the last reset (refused)')
+            return
         r = self.inputs_bad.take_all('reference', 'r', *derivatives_from_message(msg))
         if r is not None:
-            self._try(stamp_ns(msg.header.stamp), 'r', r)
+            self._try(key, 'r', r)
 
     def _try(self, key: int, name: str, value: Any) -> None:
         if self.join.repeated(key):
@@ -205,15 +264,15 @@ class ControllerNode(FlexarmNode):
             return
         meas = Measurement(t=key * 1e-9, theta_m=np.array([sample['m']]),
                            g_coup=np.array([sample['g']]))
-        out = Float64()
-        out.data = float(self.ctrl.command(meas, np.asarray(sample['r']))[0])
-        if not math.isfinite(out.data):
+        volts = float(self.ctrl.command(meas, np.asarray(sample['r']))[0])
+        if not math.isfinite(volts):
             # finite inputs gave a non-finite command (an overflowing loop): start the
             # controller afresh rather than keep a poisoned state, and send 0 V
-            self.inputs_bad.bad('motor_command', 'non-finite command computed: controller '
+            self.inputs_bad.bad(STAMPED_COMMAND, 'non-finite command computed: controller '
                                 'state reset, 0 V sent')
             self.ctrl.reset(1)
-            out.data = 0.0
+            volts = 0.0
+        out = stamped_command(key, volts, self.events.key)
         self.pub.publish(out)
         self._answer = out
         self.samples += 1

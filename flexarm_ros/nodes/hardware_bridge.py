@@ -6,8 +6,13 @@ rig's sample time k T, ``joint_states`` (joint ``motor``, counts x ``encoder_res
 ``strain_gauge/raw`` (torque.z = amplifier volts), ``/clock`` and, from the volts each
 SAMPLE frame reports the rig held over the interval before it, ``motor_command/applied_stamped``
 (joint ``motor``, effort = volts over [t_k, t_k + T), stamped t_k: what drove the arm, by the
-rig's clock); ``motor_command`` (V) is answered with a COMMAND frame for the newest sample
-(published as sent on ``motor_command/applied``).  Safety as in ``plant_sim``
+rig's clock); ``motor_command/stamped`` (the controllers' commands, JointState effort = V,
+stamped with the sample they answer) and ``motor_command`` (Float64 V, manual) are answered
+with a COMMAND frame for the newest sample (published as sent on ``motor_command/applied``).
+A stamped command is sent only while it answers a sample at most ``max_command_age``
+samples before the rig's newest, and a command in force that grows older than that is
+replaced by 0 V at the next SAMPLE frame (:class:`flexarm_core.safety.CommandAge`, counted
+per cause on /diagnostics).  Safety as in ``plant_sim``
 (:class:`flexarm_core.safety.CommandGuard`): saturation, non-finite commands never sent
 (0 V, counted), 0 V while two nodes publish ``motor_command``, and a watchdog that sends 0 V
 when no command came within ``watchdog_timeout``; faults and link errors on
@@ -30,9 +35,10 @@ from flexarm_core.errors import ConfigError
 from flexarm_core.rig import encode_command, FrameDecoder, MICROVOLT, Sample, SeqTracker
 from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
-from flexarm_ros.common import (applied_stamped, CommandPublisherCheck, declare_value,
-                                Diagnostics, EStop, FlexarmNode, SAMPLES_IN, SAMPLES_OUT,
-                                set_stamp, spin_node, steady_timer, to_stamp)
+from flexarm_ros.common import (applied_stamped, CommandDeadline, CommandPublisherCheck,
+                                declare_value, Diagnostics, EStop, FlexarmNode, read_joint,
+                                realtime_setup, RunEvents, SAMPLES_IN, SAMPLES_OUT, set_stamp,
+                                spin_node, stamp_ns, STAMPED_COMMAND, steady_timer, to_stamp)
 
 
 def open_stream(port: str, baud: int) -> Any:
@@ -78,7 +84,11 @@ class HardwareBridge(FlexarmNode):
                                    read_only=True)
         self.timeout = declare_value(self, 'watchdog_timeout', 0.05,
                                      'wall time without a command before 0 V (s)', 1e-3, 60.0)
-        self.estop = EStop(self, plat.limits, self.dt)
+        self.events = RunEvents(self)
+        self.estop = EStop(self, plat.safety_limits(), self.dt, plat.omega0(sc.payload),
+                           on_reset=self._on_reset)
+        self.deadline = CommandDeadline(self)
+        realtime_setup(self)
         cal = sc.sensors().calibration
         self._gain, self._offset = float(cal.gain), float(cal.offset)
         self._stiffness = float(plat.link.stiffness)
@@ -97,7 +107,19 @@ class HardwareBridge(FlexarmNode):
         self.diag = Diagnostics(self, 'rig link', self.port)
         self._lost_reported = 0
         self.sub_cmd = self.create_subscription(Float64, 'motor_command', self._on_cmd, rel)
-        self._pub_check = CommandPublisherCheck(self, self.sub_cmd, self.guard)
+        self.sub_st = self.create_subscription(JointState, STAMPED_COMMAND, self._on_stamped,
+                                               rel)
+        self.create_subscription(JointState, 'reference', self._on_ref, rel)
+        self._pub_check = CommandPublisherCheck(self, [self.sub_st, self.sub_cmd], self.guard)
+        self._dt_ns = int(round(self.dt * 1e9))
+        self._sent_j: int | None = None     # the sample the stamped command in force answers
+        self._sent_v = 0.0
+        self._ref: tuple[int, float] | None = None
+        self.bad_commands = {'unreadable': 0, 'stale on arrival': 0,
+                             'for a sample not published yet': 0, 'older than the one sent': 0,
+                             'computed before the reset': 0}
+        self._reset_key = ''
+        self._started = False
         self.lock = threading.Lock()
         self.seq = 0
         self.samples = 0
@@ -116,11 +138,15 @@ class HardwareBridge(FlexarmNode):
         steady_timer(self, 0.1, self._diagnose)    # on change within 0.1 s, else 1 Hz
         self.get_logger().info(f'rig on {self.port}')
 
+    def check(self, params: list[Any]) -> str | None:
+        return self.deadline.check(params)
+
     def apply(self, params: list[Any]) -> None:
         for p in params:
             if p.name == 'watchdog_timeout':
                 self.timeout = float(p.value)
         self.estop.apply(params)
+        self.deadline.apply(params)
 
     # --- rig -> topics ----------------------------------------------------------------
     def _read_loop(self) -> None:
@@ -145,13 +171,23 @@ class HardwareBridge(FlexarmNode):
         t = s.seq * self.dt
         with self.lock:
             self.seq = s.seq
+        if not self._started:
+            self._started = True
+            self.events.announce('start', s.seq)
         was = self.estop.monitor.tripped
         deflection = (s.gauge_uv * MICROVOLT - self._offset) / self._gain / self._stiffness
-        if self.estop.monitor.update(s.encoder * self.resolution, deflection,
-                                     self._saturated) and not was:
+        ref = self._ref[1] if self._ref is not None and abs(self._ref[0] - s.seq) <= 50 \
+            else None
+        if self.estop.update(s.encoder * self.resolution, deflection, self._saturated,
+                             ref) and not was:
             self.trip_sample = s.seq
-            self.get_logger().error(self.estop.monitor.tripped)
             self._send(0.0)
+        elif self._sent_j is not None:
+            # the stamped command in force drove the interval before this sample: past the
+            # age limit it is replaced by 0 V now
+            if not self.deadline.rule.decide(s.seq - 1, self._sent_j) and self._sent_v != 0.0:
+                self._send(0.0)
+                self._sent_v = 0.0
         self.samples += 1
         if self.seqs.update(s.seq):
             self.get_logger().warn(f'{self.seqs.lost} rig samples lost so far',
@@ -188,7 +224,49 @@ class HardwareBridge(FlexarmNode):
             msg.data = volts
             self.pub_applied.publish(msg)
 
+    def _on_reset(self) -> None:
+        # from now on only commands computed after the reset (tagged with its key) are sent
+        self._reset_key = self.events.announce('reset', self.seq)
+        self._sent_j = None
+
+    def _on_ref(self, msg: JointState) -> None:
+        r, cause = read_joint(msg, 'tip')
+        if not cause:
+            self._ref = ((stamp_ns(msg.header.stamp) + self._dt_ns // 2) // self._dt_ns, r)
+
+    def _on_stamped(self, msg: JointState) -> None:
+        v, cause = read_joint(msg, 'motor', 'effort')
+        if cause:
+            self.bad_commands['unreadable'] += 1
+            return
+        j = (stamp_ns(msg.header.stamp) + self._dt_ns // 2) // self._dt_ns
+        with self.lock:
+            seq = self.seq
+        if j > seq:
+            self.bad_commands['for a sample not published yet'] += 1
+            return
+        if self._reset_key and msg.header.frame_id != self._reset_key:
+            self.bad_commands['computed before the reset'] += 1
+            return
+        if self._sent_j is not None and j < self._sent_j:
+            self.bad_commands['older than the one sent'] += 1
+            return
+        if seq - j > self.deadline.limit:
+            self.bad_commands['stale on arrival'] += 1      # never sent
+            return
+        self._sent_j = j
+        self.last_cmd_wall = time.monotonic()
+        if self.estop.monitor.tripped or self._pub_check.refused():
+            self._saturated = False
+            self._sent_v = 0.0
+            self._send(0.0)
+            return
+        self._saturated = abs(v) > self.v_max      # NaN: False (refused: 0 V)
+        self._sent_v = self.guard.apply(v)
+        self._send(self._sent_v)
+
     def _on_cmd(self, msg: Float64) -> None:
+        self._sent_j = None
         self.last_cmd_wall = time.monotonic()
         if self.estop.monitor.tripped or self._pub_check.refused():
             self._saturated = False
@@ -209,6 +287,7 @@ class HardwareBridge(FlexarmNode):
     def _diagnose(self) -> None:
         g = self.guard
         lost = self.seqs.lost - self._lost_reported
+        age = self.deadline.rule
         if self.estop.monitor.tripped:
             level, message = 'error', self.estop.monitor.tripped
         elif self.link_fault:
@@ -217,6 +296,9 @@ class HardwareBridge(FlexarmNode):
             level, message = g.level, g.fault
         elif lost:
             level, message = 'warn', 'rig samples lost'
+        elif age.bad_fraction() > 0.01:
+            level, message = 'warn', (f'{100 * age.bad_fraction():.3g} % of the last samples '
+                                      'without a fresh command (0 V)')
         else:
             level, message = 'ok', ''
 
@@ -225,7 +307,9 @@ class HardwareBridge(FlexarmNode):
                     'samples_lost': self.seqs.lost,
                     'samples_out_of_order': self.seqs.out_of_order,
                     'divergence_trips': self.estop.monitor.trips,
-                    'trip_sample': self.trip_sample}
+                    'trip_sample': self.trip_sample, 'max_command_age': self.deadline.limit,
+                    **{f'commands {c}': n for c, n in age.counts.items()},
+                    **{f'commands {c}': n for c, n in self.bad_commands.items()}}
         if self.diag.update(level, message, values):
             self._lost_reported = self.seqs.lost
 

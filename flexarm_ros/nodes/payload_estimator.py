@@ -22,8 +22,8 @@ from flexarm_core.estimation import estimator_from_config
 from flexarm_core.scenario import load_scenario
 from flexarm_ros import intra
 from flexarm_ros.common import (declare_value, FlexarmNode, InputMonitor, LATCHED, read_joint,
-                                SAMPLES_IN,
-                                SAMPLES_OUT, spin_node, stamp_ns, StampJoin)
+                                realtime_setup, RunEvents, SAMPLES_IN, SAMPLES_OUT, spin_node,
+                                stamp_ns, StampJoin)
 
 
 class PayloadEstimatorNode(FlexarmNode):
@@ -47,6 +47,7 @@ class PayloadEstimatorNode(FlexarmNode):
         }
         self.est = self._build(self.cfg)
         self._pending: tuple[dict[str, Any], Any] | None = None
+        realtime_setup(self)
         self.declared()
         rel = SAMPLES_IN
         self.pub = self.create_publisher(Float64, 'payload', LATCHED)
@@ -55,6 +56,7 @@ class PayloadEstimatorNode(FlexarmNode):
         intra.subscription(self, WrenchStamped, 'coupling_torque', self._on_g, rel)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.join = StampJoin(('m', 'g'))
+        self.events = RunEvents(self, lambda _ev: self.join.restart())
         self.inputs_bad = InputMonitor(self)
         self._published = False
 
@@ -87,15 +89,28 @@ class PayloadEstimatorNode(FlexarmNode):
         resp.message = 'estimator reset'
         return resp
 
+    def _old(self, topic: str, key: int) -> bool:
+        """True (and counted) for a message stamped before the newest sample."""
+        if self.join.old(key):
+            self.inputs_bad.bad(topic, 'stamp older than the newest sample (refused)')
+            return True
+        return False
+
     def _on_js(self, msg: JointState) -> None:
+        key = stamp_ns(msg.header.stamp)
+        if self._old('joint_states', key):
+            return
         m = self.inputs_bad.take('joint_states', 'm', *read_joint(msg, 'motor'))
         if m is not None:
-            self._try(stamp_ns(msg.header.stamp), 'm', m)
+            self._try(key, 'm', m)
 
     def _on_g(self, msg: WrenchStamped) -> None:
+        key = stamp_ns(msg.header.stamp)
+        if self._old('coupling_torque', key):
+            return
         g = self.inputs_bad.take('coupling_torque', 'g', float(msg.wrench.torque.z))
         if g is not None:
-            self._try(stamp_ns(msg.header.stamp), 'g', g)
+            self._try(key, 'g', g)
 
     def _try(self, key: int, name: str, value: float) -> None:
         sample = self.join.add(name, key, value)   # a repeated sample is counted once

@@ -5,15 +5,24 @@ Publishes ``joint_states`` (joint ``motor``: encoder angle, rad), ``strain_gauge
 joint_states`` (``motor``, ``tip`` and, for the nonlinear model, ``tip_radius`` in m as the
 third position), ``motor_command/applied`` (std_msgs/Float64, V) and
 ``motor_command/applied_stamped`` (JointState, joint ``motor``, effort = the volts applied over
-[t_k, t_k + T), stamped t_k), and ``/clock``; subscribes ``motor_command`` (std_msgs/Float64,
-V).
+[t_k, t_k + T), stamped t_k), ``/clock`` and ``run_events`` (latched: the run's start and
+every ``~/reset``); subscribes ``motor_command/stamped`` (JointState, joint ``motor``,
+effort = V, stamped with the sample it answers: what the controllers publish),
+``motor_command`` (std_msgs/Float64, V: manual commands), ``reference`` (the tracking-error
+trip) and ``motor_command/deadline`` (the controller's tolerated delay).
 
 Modes: ``lockstep`` publishes sample k and advances only when the command answering it has
-arrived (deterministic, as fast as the graph allows); ``realtime`` ticks at the sample time
-and applies the latest command.  Safety: saturation to +-v_max, non-finite commands refused
-and counted (0 V applied), a watchdog (no command within ``watchdog_timeout`` s -> 0 V and a
-diagnosed fault; recovery when commands resume), and refusal (0 V, error naming the nodes)
-while more than one node publishes ``motor_command``.
+arrived (deterministic, as fast as the graph allows); ``realtime`` ticks at the sample time.
+In realtime a stamped command drives sample k only while it answers a sample at most
+``max_command_age`` samples before k (:class:`flexarm_core.safety.CommandAge`): the last
+fresh command is held that long, then 0 V; every sample is counted by cause (fresh, late,
+stale, missing, future) on /diagnostics and in the record (``age``).  A manual Float64
+command is applied until ``watchdog_timeout`` s without one.  Safety: saturation to +-v_max,
+non-finite commands refused and counted (0 V applied), refusal (0 V, error naming the
+nodes) while more than one node publishes commands, and the divergence e-stop
+(:class:`flexarm_ros.common.EStop`, logged once).  /diagnostics goes WARN while more than
+:data:`WARN_FRACTION` of the last second's samples were overruns or driven at 0 V by the
+age rule, or the command is saturated for more than :data:`SATURATION_STREAK` s.
 """
 
 from __future__ import annotations
@@ -33,9 +42,16 @@ from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
 from flexarm_core.simulation import BatchPlant
 from flexarm_ros import intra
-from flexarm_ros.common import (applied_stamped, CommandPublisherCheck, declare_value,
-                                Diagnostics, EStop, FlexarmNode, SAMPLES_IN, SAMPLES_OUT,
-                                set_stamp, spin_node, to_stamp)
+from flexarm_ros.common import (applied_stamped, CommandDeadline, CommandPublisherCheck,
+                                declare_value, Diagnostics, EStop, FlexarmNode, read_joint,
+                                realtime_setup, RunEvents, SAMPLES_IN, SAMPLES_OUT, set_stamp,
+                                spin_node, stamp_ns, STAMPED_COMMAND, to_stamp)
+
+MODES = ('lockstep', 'realtime')
+WARN_FRACTION = 0.01
+"""Share of the last second's samples (overruns, or 0 V by the age rule) that makes WARN."""
+SATURATION_STREAK = 0.1
+"""Seconds of uninterrupted saturation that make WARN (the trip comes at the limit)."""
 
 
 class PlantSim(FlexarmNode):
@@ -76,7 +92,12 @@ class PlantSim(FlexarmNode):
                                     'the other nodes to discover each other (s)', 0.0, 60.0,
                                     read_only=True)
         self._build()
-        self.estop = EStop(self, self.scenario.platform.limits, self.dt)
+        plat = self.scenario.platform
+        self.events = RunEvents(self)
+        self.estop = EStop(self, plat.safety_limits(), self.dt, plat.omega0(self.payload),
+                           on_reset=self._on_reset)
+        self.deadline = CommandDeadline(self)
+        realtime_setup(self)
         self.declared()
         rel = SAMPLES_IN
         self.pub_js = intra.publisher(self, JointState, 'joint_states', SAMPLES_OUT)
@@ -88,19 +109,33 @@ class PlantSim(FlexarmNode):
         self.pub_applied_st = intra.publisher(self, JointState, 'motor_command/applied_stamped',
                                               SAMPLES_OUT)
         self.sub_cmd = intra.subscription(self, Float64, 'motor_command', self._on_cmd, rel)
-        self._pub_check = CommandPublisherCheck(self, self.sub_cmd, self.guard)
+        self.sub_st = intra.subscription(self, JointState, STAMPED_COMMAND, self._on_stamped,
+                                         rel)
+        self.sub_ref = intra.subscription(self, JointState, 'reference', self._on_ref, rel)
+        self._pub_check = CommandPublisherCheck(self, [self.sub_st, self.sub_cmd], self.guard)
+        self._dt_ns = int(round(self.dt * 1e9))
         self._cmd: float | None = None
+        self._cmd_sample: int | None = None    # the sample the stamped command answers
+        self._stamped = False                   # a stamped command has been received
+        self._ref: tuple[int, float] | None = None      # (sample, tip reference)
+        self.bad_commands = {'unreadable': 0, 'older than the command held': 0,
+                             'for a sample not published yet': 0, 'computed before the reset': 0}
+        self._reset_key = ''
+        self._overrun_at: list[int] = []
         self._last_cmd_wall = time.monotonic()
         self.k = 0
         self.log: dict[str, list[float]] = {'t': [], 'theta_m': [], 'theta_t': [],
                                             'g_coup': [], 'command': [], 'wall': [],
-                                            'gauge': []}
+                                            'gauge': [], 'age': []}
         self._gauge = 0.0
         self._arrivals: list[float] = []        # monotonic time of every command received
         self._pub_wall = 0.0
         self._sent: list[tuple[Any, Any]] = []
         self.retries = 0
         self.overruns = 0           # realtime: ticks woken more than a period late
+        self._age = -1              # age of the command applied at this sample (-1: none)
+        self._cause = ''            # realtime: the age rule's cause for this sample
+        self._saturated_for = 0.0
 
     def _build(self) -> None:
         sc = self.scenario
@@ -123,7 +158,9 @@ class PlantSim(FlexarmNode):
         for p in params:
             if p.name == 'payload' and not p.value > 0:
                 return f'payload must be > 0 kg, got {p.value}'
-        return None
+            if p.name == 'mode' and p.value not in MODES:
+                return f'mode must be one of {", ".join(MODES)}, got {p.value!r}'
+        return self.deadline.check(params)
 
     def apply(self, params: list[Any]) -> None:
         for p in params:
@@ -135,11 +172,51 @@ class PlantSim(FlexarmNode):
             elif p.name == 'watchdog_timeout':
                 self.timeout = float(p.value)
         self.estop.apply(params)
+        self.deadline.apply(params)
+
+    def _on_reset(self) -> None:
+        # from now on only commands computed after the reset (tagged with its key) drive
+        self._reset_key = self.events.announce('reset', self.k)
+        self._cmd, self._cmd_sample = None, None
 
     def _on_cmd(self, msg: Float64) -> None:
+        """A manual command (Float64): applied until the watchdog."""
         self._cmd = float(msg.data)
+        self._cmd_sample = None
         self._last_cmd_wall = time.monotonic()
         self._arrivals.append(self._last_cmd_wall)
+
+    def _on_stamped(self, msg: JointState) -> None:
+        """A controller's command, stamped with the sample it answers."""
+        v, cause = read_joint(msg, 'motor', 'effort')
+        if cause:
+            self.bad_commands['unreadable'] += 1
+            return
+        j = (stamp_ns(msg.header.stamp) + self._dt_ns // 2) // self._dt_ns
+        if j > self.k:
+            self.bad_commands['for a sample not published yet'] += 1
+            return
+        if self._reset_key and msg.header.frame_id != self._reset_key:
+            self.bad_commands['computed before the reset'] += 1
+            return
+        if self._stamped and self._cmd_sample is not None and j < self._cmd_sample:
+            self.bad_commands['older than the command held'] += 1
+            return
+        self._stamped = True
+        self._cmd, self._cmd_sample = v, j       # non-finite: the guard refuses it (0 V)
+        self._last_cmd_wall = time.monotonic()
+        self._arrivals.append(self._last_cmd_wall)
+
+    def _on_ref(self, msg: JointState) -> None:
+        r, cause = read_joint(msg, 'tip')
+        if not cause:
+            self._ref = ((stamp_ns(msg.header.stamp) + self._dt_ns // 2) // self._dt_ns, r)
+
+    def reference_now(self) -> float | None:
+        """The tip reference of a recent sample (within 50), for the tracking trip."""
+        if self._ref is None or abs(self.k - self._ref[0]) > 50:
+            return None
+        return self._ref[1]
 
     # --- one sample -------------------------------------------------------------------
     def publish_sample(self) -> None:
@@ -194,7 +271,8 @@ class PlantSim(FlexarmNode):
         """Apply the guarded command over one sample; returns the applied voltage."""
         y = self._y[0]
         saturated = command is not None and abs(command) > self.guard.v_max
-        if self.estop.monitor.update(float(y[0]), float(y[0] - y[1]), saturated):
+        self._saturated_for = self._saturated_for + self.dt if saturated else 0.0
+        if self.estop.update(float(y[0]), float(y[0] - y[1]), saturated, self.reference_now()):
             v = 0.0                   # tripped: 0 V until ~/reset
         elif self._pub_check.refused():
             v = 0.0
@@ -205,9 +283,12 @@ class PlantSim(FlexarmNode):
             u[0, 1] = -self.coulomb * np.sign(self._y[0, 3])
         self.x = self.batch_plant.step(self.x, u)
         t = (self.k * int(round(self.dt * 1e9))) * 1e-9
+        if self._cause:
+            self.deadline.rule.record(self._cause, self._age)
+            self._cause = ''
         for key, val in (('t', t), ('theta_m', self._y[0, 0]), ('theta_t', self._y[0, 1]),
                          ('g_coup', self._y[0, 2]), ('command', v), ('wall', self._pub_wall),
-                         ('gauge', self._gauge)):
+                         ('gauge', self._gauge), ('age', self._age)):
             self.log[key].append(float(val))
         if self.pub_applied.get_subscription_count():
             applied = Float64()
@@ -218,26 +299,70 @@ class PlantSim(FlexarmNode):
         self.k += 1
         return v
 
+    def answered(self) -> bool:
+        """Lockstep: the command answering sample k (or a manual one) has arrived."""
+        return self._cmd is not None and (self._cmd_sample is None or
+                                          self._cmd_sample >= self.k)
+
+    def drive(self) -> float | None:
+        """Realtime: the command for this sample by the age rule (None: 0 V).
+
+        The cause is counted by :meth:`advance` together with the sample it drives.
+        """
+        rule = self.deadline.rule
+        if self._stamped and self._cmd_sample is not None:
+            self._cause = rule.classify(self.k, self._cmd_sample)
+            ok = self._cause in ('fresh', 'late')
+            self._age = self.k - self._cmd_sample if ok else -1
+            return self._cmd if ok else None
+        self._age = -1
+        if self._stamped or self._cmd is None:
+            self._cause = 'missing'                  # no command: counted missing
+            return None
+        if time.monotonic() - self._last_cmd_wall > self.timeout:
+            self.guard.watchdog_fault(self.timeout)
+            return None
+        return self._cmd
+
     def diagnose(self, force: bool = False) -> None:
         """The safety state on /diagnostics: on change, and once a second."""
         g, trip = self.guard, self.estop.monitor.tripped
+        recent = [k for k in self._overrun_at if k > self.k - int(round(1.0 / self.dt))]
+        self._overrun_at = recent
+        overrun_share = len(recent) * self.dt
+        level, message = ('error' if trip else g.level), (trip or g.fault)
+        if level == 'ok':
+            age = self.deadline.rule
+            if age.bad_fraction() > WARN_FRACTION:
+                level, message = 'warn', (f'{100 * age.bad_fraction():.3g} % of the last '
+                                          'samples without a fresh command (0 V)')
+            elif overrun_share > WARN_FRACTION:
+                level, message = 'warn', f'{100 * overrun_share:.3g} % of the last second overran'
+            elif self._saturated_for > SATURATION_STREAK:
+                level, message = 'warn', f'command saturated for {self._saturated_for:.3g} s'
 
         def values() -> dict[str, Any]:
             return {**g.counters(), 'overruns': self.overruns, 'sample': self.k,
-                    'divergence_trips': self.estop.monitor.trips}
-        self.diag.update('error' if trip else g.level, trip or g.fault, values, force)
+                    'divergence_trips': self.estop.monitor.trips,
+                    'max_command_age': self.deadline.limit,
+                    **{f'commands {c}': n for c, n in self.deadline.rule.counts.items()},
+                    **{f'commands {c}': n for c, n in self.bad_commands.items()},
+                    'oldest command applied': self.deadline.rule.oldest_applied}
+        self.diag.update(level, message, values, force)
 
     def start_conditions(self) -> list[str]:
         """What the start still waits for (empty: go)."""
         out = []
         cmd_topic = self.sub_cmd.topic_name
-        if self.sub_cmd.get_publisher_count() < 1:
-            out.append(f'a matched publisher of {cmd_topic}')
+        if self.sub_cmd.get_publisher_count() + self.sub_st.get_publisher_count() < 1:
+            out.append(f'a matched publisher of {cmd_topic} or {self.sub_st.topic_name}')
         if self.pub_js.get_subscription_count() < self.wait_for:
             out.append(f'{self.wait_for} subscribers of {self.pub_js.topic_name} '
                        f'({self.pub_js.get_subscription_count()} matched)')
-        if self.count_subscribers(cmd_topic) < self.wait_cmd_subs:
-            out.append(f'{self.wait_cmd_subs} subscribers of {cmd_topic}')
+        n_cmd = max(self.count_subscribers(cmd_topic),
+                    self.count_subscribers(self.sub_st.topic_name))
+        if n_cmd < self.wait_cmd_subs:
+            out.append(f'{self.wait_cmd_subs} subscribers of {self.sub_st.topic_name}')
         for pub in (self.pub_js, self.pub_raw, self.pub_gt, self.pub_clock, self.pub_applied,
                     self.pub_applied_st, self.diag.pub):
             known, matched = self.count_subscribers(pub.topic_name), pub.get_subscription_count()
@@ -251,6 +376,8 @@ class PlantSim(FlexarmNode):
             np.savez(self.record, **{k: np.asarray(v) for k, v in self.log.items()},
                      **{f'guard_{k}': v for k, v in self.guard.counters().items()},
                      start_retries=self.retries, overruns=self.overruns,
+                     max_command_age=self.deadline.limit,
+                     **{f'commands_{c}': n for c, n in self.deadline.rule.counts.items()},
                      divergence_trips=self.estop.monitor.trips,
                      command_wall=np.asarray(self._arrivals))
 
@@ -283,12 +410,13 @@ def _run(node: PlantSim, executor: Any) -> None:
     end = time.monotonic() + (node.settle if node.wait_cmd_subs <= 1 else max(node.settle, 3.0))
     while rclpy.ok() and time.monotonic() < end:
         executor.spin_once(timeout_sec=0.05)
+    node.events.announce('start', 0)
     if node.mode == 'lockstep':
         while rclpy.ok() and (n_steps is None or node.k < n_steps):
             node._cmd = None
             node.publish_sample()
             start = time.monotonic()
-            while node._cmd is None and rclpy.ok():
+            while not node.answered() and rclpy.ok():
                 executor.spin_once(timeout_sec=0.01)
                 waited = time.monotonic() - start
                 if node.k == 0 and waited > START_RETRY and node.retries < START_RETRIES:
@@ -300,17 +428,19 @@ def _run(node: PlantSim, executor: Any) -> None:
                 elif waited >= node.timeout and (node.k > 0 or
                                                  node.retries >= START_RETRIES):
                     break
-            if node._cmd is not None and node.k == 0 and node.retries:
+            if node.answered() and node.k == 0 and node.retries:
                 # an answer to an earlier copy may still be on its way: let it arrive
                 first, end = node._cmd, time.monotonic() + START_DRAIN
                 while time.monotonic() < end:
                     executor.spin_once(timeout_sec=0.01)
                 node._cmd = first
-            if node._cmd is None:
+            if not node.answered():
+                node._cmd = None
                 node.guard.watchdog_fault(node.timeout)
                 node.get_logger().warn(f'no command within {node.timeout:g} s at sample '
                                        f'{node.k}: applying 0 V', throttle_duration_sec=1.0)
                 node.diagnose()
+            node._age = 0 if node._cmd is not None else -1
             node.advance(node._cmd)
             node.diagnose()
         node.diagnose(force=True)
@@ -331,11 +461,9 @@ def _run(node: PlantSim, executor: Any) -> None:
             # the lost ticks are skipped, as a ROS timer does, rather than published in a
             # burst that no graph could answer in time
             node.overruns += 1
+            node._overrun_at.append(node.k)
             nxt += period * int(late / period)
-        stale = time.monotonic() - node._last_cmd_wall > node.timeout
-        if stale and node._cmd is not None:
-            node.guard.watchdog_fault(node.timeout)
-        node.advance(None if stale else node._cmd)
+        node.advance(node.drive())
         node.diagnose()
 
 

@@ -24,8 +24,9 @@ from flexarm_core.estimation import tip_estimate
 from flexarm_core.scenario import load_scenario
 from flexarm_core.sensors import StrainCalibration
 from flexarm_ros import intra
-from flexarm_ros.common import (declare_value, FlexarmNode, InputMonitor, read_joint, SAMPLES_IN,
-                                SAMPLES_OUT, spin_node, stamp_ns, StampJoin, steady_timer)
+from flexarm_ros.common import (declare_value, FlexarmNode, InputMonitor, read_joint,
+                                realtime_setup, RunEvents, SAMPLES_IN, SAMPLES_OUT, spin_node,
+                                stamp_ns, StampJoin, steady_timer)
 
 
 class StrainTorqueEstimator(FlexarmNode):
@@ -49,6 +50,7 @@ class StrainTorqueEstimator(FlexarmNode):
         self.dt = float(sc.sample_time)
         self._lp: float | None = None
         self.cal = StrainCalibration(gain, offset)
+        realtime_setup(self)
         self.declared()
         rel = SAMPLES_IN
         self.pub_g = intra.publisher(self, WrenchStamped, 'coupling_torque', SAMPLES_OUT)
@@ -61,6 +63,7 @@ class StrainTorqueEstimator(FlexarmNode):
         self.create_service(Trigger, '~/tare', self._on_tare)
         self._raw: deque[float] = deque(maxlen=self.tare_n)
         self.join = StampJoin(('m', 'g'))
+        self.events = RunEvents(self, self._on_event)
         self.inputs_bad = InputMonitor(self)
         self._last: tuple[int, Any] | None = None     # (stamp, coupling_torque sent)
 
@@ -107,8 +110,19 @@ class StrainTorqueEstimator(FlexarmNode):
         resp.message = f'offset = {self.cal.offset:.6g} V from {len(self._raw)} samples'
         return resp
 
+    def _on_event(self, _event: dict[str, Any]) -> None:
+        """A new run or a reset of the plant: the stamps start over."""
+        self.join.restart()
+        self._last = None
+
     def _on_raw(self, msg: WrenchStamped) -> None:
         key = stamp_ns(msg.header.stamp)
+        if self._last is not None and key < self._last[0]:
+            # older than the newest sample (a hand-made stamp 0, a stranger): refused, the
+            # filter and the tare untouched
+            self.inputs_bad.bad('strain_gauge/raw', 'stamp older than the newest sample '
+                                '(refused)')
+            return
         raw = self.inputs_bad.take('strain_gauge/raw', 'raw', float(msg.wrench.torque.z))
         if self._last is not None and key == self._last[0]:
             self.pub_g.publish(self._last[1])  # the plant repeated a sample: same answer

@@ -27,6 +27,18 @@ inverted motor reference (3.6)/(3.8) for the scenario's payload and ``a``.
 arm holds, its first move ``reference.t0`` s after the call; refused (with the reason) while
 the arm moves or a goal is being planned, or when the scenario's reference is another type.
 Goals are refused while the experiment runs; at its end the arm holds where it started.
+
+A goal with a deadline comes on ``goal/stamped`` (sensor_msgs/JointState, joint ``tip``,
+position = target, header.stamp = the latest ROS time at which the move may start; 0 = no
+deadline): a goal whose deadline has passed when its move would start is refused
+(``refused: deadline ...``) and never executed; ``flexarm goal --timeout`` sends that.
+
+Safety: a ``/clock`` that goes back in time or jumps forward by more than
+``max_clock_jump`` s is refused (no reference for it, counted); a new run or a ``~/reset``
+of the plant (``run_events``) drops every goal and re-seeds the hold at the arm's present
+position (no motion after a reset without a goal).  ``/diagnostics``
+(``trajectory_server: reference``) counts the refused ticks, the goals accepted, refused and
+expired, and goes WARN for 2 s after a refused tick.
 """
 
 from __future__ import annotations
@@ -47,8 +59,9 @@ from flexarm_core.safety import HoldLast, INPUT_BOUND
 from flexarm_core.scenario import load_scenario
 from flexarm_core.trajectory import ArmLimits, join_move, PolynomialTrajectory, RULES
 from flexarm_ros import intra
-from flexarm_ros.common import (declare_value, FlexarmNode, read_joint, SAMPLES_IN, SAMPLES_OUT,
-                                set_stamp, spin_node, stamp_ns)
+from flexarm_ros.common import (declare_value, Diagnostics, FlexarmNode, read_joint,
+                                realtime_setup, RunEvents, SAMPLES_IN, SAMPLES_OUT, set_stamp,
+                                spin_node, stamp_ns, steady_timer)
 
 NS = 1e-9
 INVERSIONS = ('none', 'beam', 'system')
@@ -62,6 +75,7 @@ class _Goal(NamedTuple):
     target: float
     t_f: float
     vt: float
+    deadline: float = 0.0
 
 
 def reference_message(derivs: Any, t: float) -> JointState:
@@ -123,7 +137,15 @@ class TrajectoryServer(FlexarmNode):
                                        'publish the inverted motor reference (joint motor)')
         self.a = declare_value(self, 'a', 0.02, 'motor-loop time constant of (3.8) (s)', 1e-5,
                                1.0)
+        self.max_jump = declare_value(self, 'max_clock_jump', 1.0, 'largest forward step of '
+                                      '/clock taken (s); a larger one or one back is refused',
+                                      1e-4, 1e6)
+        realtime_setup(self)
         self.declared()
+        self.counts = {'clock refused': 0, 'goals accepted': 0, 'goals refused': 0,
+                       'goals expired': 0, 'resets': 0}
+        self._refused_at = -1e9
+        self.diag = Diagnostics(self, 'reference', self.scenario.platform.name)
         # no motion without a goal: unless asked to play the scenario, hold the position
         # the encoder reports first (None until then: no reference, the plant holds 0 V)
         self.reference: Any = self.scenario.build_reference() if self.play else None
@@ -139,8 +161,35 @@ class TrajectoryServer(FlexarmNode):
             JointState, 'joint_states', self._on_js, rel)
         intra.subscription(self, Clock, '/clock', self._on_clock, rel)
         self.create_subscription(Float64, 'goal', self._on_goal, 10)
+        self.create_subscription(JointState, 'goal/stamped', self._on_goal_stamped, 10)
         self.create_service(Trigger, '~/identify', self._on_identify)
-        self._now = 0.0
+        self._now: float | None = None
+        self.events = RunEvents(self, self._on_event)
+        steady_timer(self, 1.0, self._diagnose)
+
+    def apply(self, params: list[Any]) -> None:
+        for p in params:
+            if p.name == 'max_clock_jump':
+                self.max_jump = float(p.value)
+
+    def _diagnose(self) -> None:
+        import time
+        recent = time.monotonic() - self._refused_at < 2.0
+        self.diag.update('warn' if recent else 'ok',
+                         '/clock refused (back in time or a jump)' if recent else '',
+                         lambda: dict(self.counts))
+
+    def _on_event(self, event: dict[str, Any]) -> None:
+        """A new run or a reset of the plant: drop the goals, hold where the arm is."""
+        self.counts['resets'] += 1
+        self._next = self._ready = self._wanted = None
+        self.reference = None
+        self._now = None                    # a new run's clock starts again
+        if self._js is None:
+            self._js = self.create_subscription(JointState, 'joint_states', self._on_js,
+                                                SAMPLES_IN)
+        self.get_logger().warn(f"plant {event['event']} (run {event['run']}): goals dropped, "
+                               'holding the arm where it is')
 
     def check(self, params: list[Any]) -> str | None:
         for p in params:
@@ -161,6 +210,15 @@ class TrajectoryServer(FlexarmNode):
 
     def _on_clock(self, msg: Clock) -> None:
         t = stamp_ns(msg.clock) * NS
+        if self._now is not None and (t < self._now or t - self._now > self.max_jump):
+            import time
+            self.counts['clock refused'] += 1
+            self._refused_at = time.monotonic()
+            self.get_logger().warn(f'/clock {t:.6g} s refused after {self._now:.6g} s (back '
+                                   f'in time or a jump over {self.max_jump:g} s)',
+                                   throttle_duration_sec=1.0)
+            self._diagnose()
+            return
         self._now = t
         if self.reference is None:
             return
@@ -180,6 +238,7 @@ class TrajectoryServer(FlexarmNode):
             self.reference = Step(self.reference.target, self.reference.target)   # at rest
         d = self.reference.derivatives(t)
         msg = reference_message(d, t)
+        msg.header.frame_id = self.events.key      # the run event it was computed after
         inv = self.get_parameter('inversion').value
         if inv != 'none':
             w0 = self.scenario.platform.omega0(self.scenario.payload)
@@ -199,13 +258,13 @@ class TrajectoryServer(FlexarmNode):
                    'identification experiment (reference.type: identification)')
         elif ref is None:
             why = 'no position known yet (no joint_states received)'
-        elif self._now < ref.end_time or self._next is not None or self._ready is not None \
-                or self._wanted is not None:
+        elif (self._now or 0.0) < ref.end_time or self._next is not None or \
+                self._ready is not None or self._wanted is not None:
             why = ('the arm is moving or a goal is being planned (motion until '
                    f'{ref.end_time:.6g} s)')
         if why is None:
             lead = float(cfg.get('t0', 0.5))
-            cfg.update(start=float(ref.target), t0=self._now + lead)
+            cfg.update(start=float(ref.target), t0=(self._now or 0.0) + lead)
             try:
                 exp = identification_reference(cfg, self.scenario, self.scenario.source)
             except FlexarmError as exc:
@@ -221,9 +280,22 @@ class TrajectoryServer(FlexarmNode):
         self._answer(response.message)
         return response
 
-    def _on_goal(self, msg: Float64) -> None:
+    def _on_goal_stamped(self, msg: JointState) -> None:
+        """A goal with a deadline (joint ``tip``; the stamp: latest start, ROS time)."""
+        target, cause = read_joint(msg, 'tip')
+        if cause:
+            self._answer(f'refused: goal/stamped must carry joint tip ({cause})')
+            return
+        self._on_goal(Float64(data=target), stamp_ns(msg.header.stamp) * NS)
+
+    def _on_goal(self, msg: Float64, deadline: float = 0.0) -> None:
         """Take a goal: designed by the planner process, started at a later sample."""
         target = float(msg.data)
+        if deadline > 0 and self._now is not None and self._now > deadline:
+            self.counts['goals expired'] += 1
+            self._answer(f'refused: deadline {deadline:.6g} s passed at {self._now:.6g} s '
+                         '(received too late)')
+            return
         if isinstance(self.reference, IdentificationReference):
             self._answer('refused: the identification experiment runs until '
                          f'{self.reference.end_time:.6g} s')
@@ -242,7 +314,7 @@ class TrajectoryServer(FlexarmNode):
             self._next = None
         self._requests += 1
         goal = _Goal(self._requests, float(self.reference.target), target, float(t_f),
-                     float(vt))
+                     float(vt), float(deadline))
         self._wanted = goal                          # older designs in flight are dropped
         if target == goal.start or (alpha > 0 and delta > 0):
             self._ready = (goal, float(alpha), float(delta))     # nothing to design
@@ -266,6 +338,11 @@ class TrajectoryServer(FlexarmNode):
     def _start(self, goal: '_Goal', alpha: float, delta: float, t: float) -> None:
         """Start (or queue) a planned goal at the sample ``t`` (s)."""
         self._wanted = None
+        if goal.deadline > 0 and t > goal.deadline:
+            self.counts['goals expired'] += 1
+            self._answer(f'refused: deadline {goal.deadline:.6g} s passed: the move would '
+                         f'start at {t:.6g} s (never executed)')
+            return
         ref, start, target = self.reference, goal.start, goal.target
         if target == start:
             self._answer(f'accepted: {start:.6g} -> {target:.6g} rad (already there)')
@@ -299,6 +376,7 @@ class TrajectoryServer(FlexarmNode):
     def _answer(self, text: str) -> None:
         status = String()
         status.data = text
+        self.counts['goals accepted' if text.startswith('accepted') else 'goals refused'] += 1
         if text.startswith('accepted'):       # one call site per severity (rcutils)
             self.get_logger().info(text)
         else:

@@ -1,0 +1,284 @@
+"""Realtime across processes: what the graph promises, judged by the plant's own record.
+
+Every node its own process over DDS on the module's domain, as ``ros2 launch`` starts them.
+The promises (issue #23): a stamped command is applied only while it answers a sample at
+most ``max_command_age`` samples old (else 0 V, counted per cause); no motion without a
+goal, also under load, after a stall of the controller, under a flood of hand-made
+messages and after a ``~/reset``; a goal whose client gave up never starts.  Timing is not
+judged (a loaded machine is slow); only what the rule promises whatever the timing.
+"""
+
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from flexarm_ros.processes import popen, start_node, stop_all  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIO = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')
+LAUNCH = str(ROOT / 'launch' / 'sim.launch.yaml')
+
+
+@pytest.fixture()
+def procs():
+    running = []
+    yield running
+    stop_all(running, timeout=20)
+
+
+@pytest.fixture()
+def busy():
+    """A busy loop on each core for the test's duration (ended by the test)."""
+    loops = [subprocess.Popen([sys.executable, '-c', 'while True: pass']) for _ in range(2)]
+    yield loops
+    for p in loops:
+        p.kill()
+        p.wait()
+
+
+def _rest_bound(limit=3, duration=60.0):
+    """How far the noise alone moves the arm at rest (rad), from the offline loop.
+
+    With the thesis' gauge noise (Table 5.7: variance 1e-5 N^2 m^2) the closed loop at rest
+    jitters: ``flexarm simulate`` of the same scenario, seed and duration holding the start,
+    without delay and with the fixed delay of ``limit`` samples (the worst the age rule
+    lets through); the largest motor or tip excursion of either, times 1.5 (the realtime
+    run mixes delays 0 ... limit, its noise sequence is the plant's seeded one).
+    """
+    from flexarm_core.scenario import load_scenario
+    worst = 0.0
+    for d in (0, limit):
+        sc = load_scenario(SCENARIO, ['reference={type: step, target: 0.0}',
+                                      f'duration={duration}', f'command_delay={d}'])
+        res, _ = sc.run()
+        worst = max(worst, float(np.max(np.abs(res.theta_t))),
+                    float(np.max(np.abs(res.theta_m))))
+    return 1.5 * worst
+
+
+def _counts(rec):
+    return {k[len('commands_'):]: int(rec[k]) for k in rec.files if k.startswith('commands_')}
+
+
+def _check_the_age_rule(rec):
+    """Every applied command within the age limit; every sample counted once by cause."""
+    age, cmd = rec['age'], rec['command']
+    limit = int(rec['max_command_age'])
+    assert age.max() <= limit, f'a command {age.max()} samples old was applied (limit {limit})'
+    assert np.all(cmd[age < 0] == 0.0)                 # no command in force: 0 V
+    counts = _counts(rec)
+    assert sum(counts.values()) == len(age), counts    # honest: one cause per sample
+    assert counts['fresh'] + counts['late'] == int(np.count_nonzero(age >= 0))
+    return counts
+
+
+def _start_graph(env, procs, *plant_params, controller='adaptive_controller', extra=()):
+    sc = f'scenario:={SCENARIO}'
+    for node in ('strain_torque_estimator', 'payload_estimator', 'trajectory_server'):
+        procs.append(start_node(env, node, [sc, 'realtime_priority:=40', *extra]))
+    ctrl = start_node(env, controller, [sc, 'realtime_priority:=40'])
+    procs.append(ctrl)
+    plant = start_node(env, 'plant_sim', [sc, 'mode:=realtime', 'wait_for_subscribers:=2',
+                                          'realtime_priority:=40', *plant_params])
+    procs.append(plant)
+    return ctrl, plant
+
+
+def test_at_rest_under_load_for_60_s_the_launched_graph_never_applies_a_stale_command(
+        env, tmp_path, busy):
+    out = tmp_path / 'rest.npz'
+    launcher = popen([sys.executable, '-m', 'flexarm_ros.cli', 'launch', LAUNCH,
+                      'controller:=adaptive', f'scenario:={SCENARIO}', 'mode:=realtime',
+                      'duration:=60.0', f'record_path:={out}'], env, 'launch')
+    try:
+        launcher.wait(180)
+    finally:
+        if launcher.poll() is None:
+            launcher.send_signal(signal.SIGINT)
+            launcher.wait(30)
+    rec = np.load(out)
+    assert len(rec['t']) == 30001                      # 60 s at 2 ms, every sample
+    counts = _check_the_age_rule(rec)
+    # no goal: the arm stays at rest, within what the gauge noise alone moves the ideal
+    # loop (1.1 mrad over 60 s; bound 1.5 times the worse of delay 0 and delay `limit`)
+    bound = _rest_bound(int(rec['max_command_age']))
+    assert bound < 3e-3
+    assert np.max(np.abs(rec['theta_m'])) < bound
+    assert np.max(np.abs(rec['theta_t'])) < bound
+    assert int(rec['divergence_trips']) == 0
+    print(f'busy loop per core, 60 s at rest: {counts}, overruns {int(rec["overruns"])}')
+
+
+def test_a_controller_stopped_for_100_ms_gets_0_v_within_the_age_limit_and_resumes(
+        env, probe, procs, tmp_path):
+    from std_msgs.msg import Float64
+    out = tmp_path / 'stop.npz'
+    applied = probe.collect(Float64, 'motor_command/applied')
+    ctrl, plant = _start_graph(env, procs, f'record_path:={out}', 'duration:=0.0',
+                               extra=['play_scenario:=true'])
+    # the manoeuvre runs (0.5 s of samples driven) ...
+    assert probe.spin_until(lambda: sum(v != 0.0 for v in applied) >= 250, 90, [plant])
+    ctrl.send_signal(signal.SIGSTOP)                   # ... the controller stalls 100 ms
+    time.sleep(0.1)
+    ctrl.send_signal(signal.SIGCONT)
+    n0 = len(applied)
+    assert probe.spin_until(lambda: len(applied) >= n0 + 1000, 60, [plant])
+    plant.send_signal(signal.SIGINT)
+    plant.wait(30)
+    rec = np.load(out)
+    counts = _check_the_age_rule(rec)
+    limit = int(rec['max_command_age'])
+    # the stall left samples without a fresh command: held at most `limit` samples, then
+    # 0 V (at least the 50 samples of the stall less the hold)
+    assert counts['stale'] + counts['missing'] >= 50 - limit - 5, counts
+    # ... and control resumed: commands applied again over the last 1000 samples (a loaded
+    # machine may blank a few, each counted)
+    assert np.count_nonzero(rec['age'][-1000:] >= 0) > 800
+
+
+def test_a_zero_stamped_flood_on_every_input_moves_nothing_and_is_counted(env, probe, procs):
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import WrenchStamped
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    diags = probe.collect(DiagnosticArray, '/diagnostics', field=None)
+    truth = probe.collect(JointState, 'ground_truth/joint_states', field='position')
+    applied = probe.collect(Float64, 'motor_command/applied')
+    _ctrl, plant = _start_graph(env, procs, 'duration:=0.0')
+    assert probe.spin_until(lambda: len(truth) >= 500, 90, [plant])
+    pubs = {
+        'joint_states': (probe.node.create_publisher(JointState, 'joint_states', 10),
+                         JointState(name=['motor'], position=[0.5])),
+        'strain_gauge/raw': (probe.node.create_publisher(WrenchStamped, 'strain_gauge/raw', 10),
+                             None),
+        'coupling_torque': (probe.node.create_publisher(WrenchStamped, 'coupling_torque', 10),
+                            None),
+        'reference': (probe.node.create_publisher(JointState, 'reference', 10),
+                      JointState(name=['tip'], position=[1.0], velocity=[0.0], effort=[0.0])),
+        '/clock': (probe.node.create_publisher(Clock, '/clock', 10), Clock()),
+    }
+    w = WrenchStamped()
+    w.wrench.torque.z = 1.0
+    pubs['strain_gauge/raw'] = (pubs['strain_gauge/raw'][0], w)
+    pubs['coupling_torque'] = (pubs['coupling_torque'][0], w)
+    assert probe.spin_until(lambda: all(p.get_subscription_count() >= 1
+                                        for p, _ in pubs.values()), 30)
+    start = len(truth)
+    sent = 0
+    t_end = time.monotonic() + 2.0
+    nxt = time.monotonic()
+    while time.monotonic() < t_end:                    # 1 kHz of each, stamp 0
+        for pub, msg in pubs.values():
+            pub.publish(msg)
+        sent += 1
+        nxt += 1e-3
+        rclpy.spin_once(probe.node, timeout_sec=max(0.0, nxt - time.monotonic()))
+    probe.spin_for(3.0)                                # the 1 Hz reports with the counts
+    # the arm did not move: motor and tip within what the gauge noise alone moves the
+    # ideal loop at rest (the flood's 0.5 rad, 1.0 rad and 1 V would show as far more)
+    pos = np.array([p[:2] for p in truth[start:]])
+    assert np.max(np.abs(pos)) < _rest_bound()
+    assert all(abs(v) < 0.5 for v in applied[start:])
+    # every flood message that reached a node was refused and counted
+    values = {}
+    for arr in diags:
+        for st in arr.status:
+            values[st.name] = {kv.key: kv.value for kv in st.values}
+    refused = 'stamp older than the newest sample (refused)'
+    ctrl = values['adaptive_controller: inputs']
+    for topic in ('joint_states', 'coupling_torque', 'reference'):
+        n = int(ctrl.get(f'{topic}: {refused}', 0))
+        assert 0.9 * sent <= n <= sent, (topic, n, sent)
+    n = int(values['strain_torque_estimator: inputs'].get(f'strain_gauge/raw: {refused}', 0))
+    assert 0.9 * sent <= n <= sent, n
+    n = int(values['trajectory_server: reference']['clock refused'])
+    assert 0.9 * sent <= n <= sent, n
+
+
+def test_after_a_trip_and_reset_without_a_goal_the_arm_stays_where_it_is(
+        env, probe, procs, tmp_path):
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    from std_msgs.msg import Float64
+    from std_srvs.srv import Trigger
+    from sensor_msgs.msg import JointState
+    out = tmp_path / 'reset.npz'
+    applied = probe.collect(Float64, 'motor_command/applied')
+    speed = probe.collect(JointState, 'ground_truth/joint_states', field='velocity')
+    _ctrl, plant = _start_graph(env, procs, f'record_path:={out}', 'duration:=0.0')
+    assert probe.spin_until(lambda: len(applied) >= 500, 90, [plant])
+    goal = probe.node.create_publisher(Float64, 'goal', 10)
+    assert probe.spin_until(lambda: goal.get_subscription_count() >= 1, 30)
+    goal.publish(Float64(data=0.5))
+    # mid-move, the motor-angle limit is lowered under the arm: a trip (0 V, latched)
+    params = probe.node.create_client(SetParameters, 'plant_sim/set_parameters')
+    assert params.wait_for_service(30)
+    assert probe.spin_until(lambda: sum(v != 0.0 for v in applied) >= 300, 60, [plant])
+    fut = params.call_async(SetParameters.Request(parameters=[
+        Parameter('limit_motor_angle', value=0.05).to_parameter_msg()]))
+    assert probe.spin_until(fut.done, 30)
+    # the arm comes to rest at 0 V (the beam's swing dies out through the motor's friction)
+    assert probe.spin_until(lambda: len(speed) > 500 and
+                            max(max(abs(v) for v in w) for w in speed[-250:]) < 1e-3, 60,
+                            [plant])
+    fut = params.call_async(SetParameters.Request(parameters=[
+        Parameter('limit_motor_angle', value=6.28).to_parameter_msg()]))
+    assert probe.spin_until(fut.done, 30)
+    reset = probe.node.create_client(Trigger, 'plant_sim/reset')
+    assert reset.wait_for_service(30)
+    n_reset = len(applied)
+    fut = reset.call_async(Trigger.Request())
+    assert probe.spin_until(fut.done, 30) and fut.result().message.startswith('cleared')
+    assert probe.spin_until(lambda: len(applied) >= n_reset + 1500, 60, [plant])
+    plant.send_signal(signal.SIGINT)
+    plant.wait(30)
+    rec = np.load(out)
+    _check_the_age_rule(rec)
+    # the sample of the reset: the last of the latched 0 V run
+    k_trip = int(np.nonzero(np.abs(rec['theta_m']) > 0.05)[0][0])
+    driven = np.nonzero(rec['command'] != 0.0)[0]
+    k_reset = int(driven[driven > k_trip + 100][0])
+    after = rec['theta_m'][k_reset:]
+    assert len(after) > 1000
+    # no motion: the hold is where the arm was (the noise's jitter aside; the old rule
+    # drove it back to the position held before the trip, 0.05 rad or more away)
+    assert np.max(np.abs(after - after[0])) < _rest_bound(), np.max(np.abs(after - after[0]))
+
+
+def test_a_goal_whose_deadline_passes_before_its_start_never_starts(env, probe, procs):
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+    status = probe.collect(String, 'reference/status')
+    refs = probe.collect(JointState, 'reference', field='position')
+    clock = probe.collect(Clock, '/clock', field='clock')
+    _ctrl, plant = _start_graph(env, procs, 'duration:=0.0')
+    assert probe.spin_until(lambda: len(refs) >= 500, 90, [plant])
+    # `flexarm goal --timeout` sends its goal with the deadline; answered in time, it runs
+    cmd = subprocess.run([sys.executable, '-m', 'flexarm_ros.cli', 'goal', '0.5',
+                          '--timeout', '20'], env=env, capture_output=True, text=True,
+                         timeout=60)
+    assert cmd.returncode == 0 and 'accepted' in cmd.stdout, cmd.stderr
+    probe.spin_for(3.0)
+    n0, n_status = len(refs), len(status)
+    # a goal that must start within 50 ms of ROS time (the max-accel design alone takes
+    # 0.3 s or more): refused at its start sample, never executed
+    goal = probe.node.create_publisher(JointState, 'goal/stamped', 10)
+    assert probe.spin_until(lambda: goal.get_subscription_count() >= 1, 30)
+    now = clock[-1].sec * 1_000_000_000 + clock[-1].nanosec + 50_000_000
+    msg = JointState(name=['tip'], position=[-0.5])
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(now, 1_000_000_000)
+    goal.publish(msg)
+    assert probe.spin_until(lambda: len(status) > n_status, 30)
+    assert status[-1].startswith('refused: deadline'), status[-1]
+    probe.spin_for(3.0)
+    held = [p[0] for p in refs[n0:]]
+    assert max(held) - min(held) < 1e-9 and abs(held[-1] - 0.5) < 1e-9
