@@ -188,7 +188,7 @@ class DivergenceMonitor:
             speed = (theta_m - hist[0][0]) / span
             rate = (deflection - hist[0][1]) / span
         amplitude = abs(deflection)
-        if self.omega is not None and span > 0:
+        if self.omega is not None and len(hist) == self.SPAN + 1:    # a full difference
             mid = 0.5 * (deflection + hist[0][1])
             amplitude = max(amplitude, math.hypot(mid, rate / self.omega))
         far = self._away(reference, theta_m - deflection)
