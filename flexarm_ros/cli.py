@@ -77,11 +77,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _extra_parsers() -> list[Callable[[Any], None]]:
-    from flexarm_ros import (cli_bag, cli_graph, cli_identify, cli_rig, cli_robust, cli_ros,
-                             cli_shaper, cli_sweep, cli_trajectory, compare, demo, reproduce)
+    from flexarm_ros import (cli_bag, cli_deadline, cli_graph, cli_identify, cli_rig,
+                             cli_robust, cli_ros, cli_shaper, cli_sweep, cli_trajectory, compare,
+                             demo, reproduce)
     return [cli_trajectory.register, cli_robust.register, cli_shaper.register, cli_ros.register,
             cli_graph.register, cli_bag.register, cli_rig.register, demo.register,
-            reproduce.register, compare.register, cli_sweep.register, cli_identify.register]
+            reproduce.register, compare.register, cli_sweep.register, cli_identify.register,
+            cli_deadline.register]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -282,3 +282,38 @@ def test_a_goal_whose_deadline_passes_before_its_start_never_starts(env, probe, 
     probe.spin_for(3.0)
     held = [p[0] for p in refs[n0:]]
     assert max(held) - min(held) < 1e-9 and abs(held[-1] - 0.5) < 1e-9
+
+
+@pytest.mark.parametrize('param, words', [
+    ('payload:=-1.0', ['payload', '-1.0']),
+    ('mode:=bogus', ['mode', 'lockstep, realtime', 'bogus']),
+    ('max_command_age:=-3', ['max_command_age']),
+    ('duration:=true', ['duration']),
+])
+def test_a_bad_start_value_is_refused_in_one_line_naming_the_parameter(env, param, words):
+    cmd = [sys.executable, '-m', 'flexarm_ros.cli', 'run', 'plant_sim', '--ros-args',
+           '-r', '__ns:=/flexarm', '-p', param]
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2, done.stderr
+    err = [line for line in done.stderr.splitlines() if line.startswith('error:')]
+    assert len(err) == 1 and 'Traceback' not in done.stderr, done.stderr
+    for w in words:
+        assert w in err[0], err[0]
+
+
+def test_an_int_where_a_double_is_declared_is_taken_as_the_double_it_means(env, tmp_path):
+    # `duration:=2` (what a launch argument gives) is 2.0 s, not a type error
+    out = tmp_path / 'int.npz'
+    procs = []
+    try:
+        sc = f'scenario:={SCENARIO}'
+        for node in ('strain_torque_estimator', 'payload_estimator', 'trajectory_server',
+                     'adaptive_controller'):
+            procs.append(start_node(env, node, [sc, 'play_scenario:=true']))
+        plant = start_node(env, 'plant_sim', [sc, 'duration:=1', f'record_path:={out}',
+                                              'wait_for_subscribers:=2'])
+        procs.append(plant)
+        assert plant.wait(120) == 0
+    finally:
+        stop_all(procs, timeout=20)
+    assert len(np.load(out)['t']) == 501
