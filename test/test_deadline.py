@@ -81,8 +81,8 @@ def test_a_delay_margin_refuses_a_bad_bound():
 @settings(max_examples=200, deadline=None)
 @given(max_age=st.integers(0, 6),
        arrivals=st.lists(st.one_of(st.none(), st.integers(-3, 12)), min_size=1, max_size=200))
-def test_the_age_rule_never_lets_an_older_command_drive_and_counts_every_sample(max_age,
-                                                                             arrivals):
+def test_the_age_rule_never_lets_an_older_command_drive_and_counts_every_sample(
+        max_age, arrivals):
     rule = CommandAge(max_age)
     answered = None
     for k, lag in enumerate(arrivals):
