@@ -3,9 +3,16 @@
 
     python3 dev.py demo     # .venv, then the main job: flexarm demo (node graph, bags, report)
     python3 dev.py test     # .venv, then the whole test suite (pytest)
+    python3 dev.py lock     # refresh constraints.txt from the newest releases (see below)
 
-The environment is ``.venv`` beside this file, with ``pip install -e .[ros,test]``; it is
-rebuilt only when setup.py, setup.cfg or package.xml change (a hash is kept in .venv).
+The environment is ``.venv`` beside this file, with ``pip install -e .[ros,test] -c
+constraints.txt``: the package's own requirements are ranges (setup.py), the development
+environment is pinned (constraints.txt, every distribution at the version the suite was
+last run with), so every fresh machine tests the same numbers.  It is rebuilt only when
+setup.py, setup.cfg, package.xml or constraints.txt change (a hash is kept in .venv).
+``lock`` builds a scratch environment from the ranges alone (the newest releases the
+registry serves), writes its ``pip freeze`` to constraints.txt and leaves .venv to be
+rebuilt on the next run: run the suite then, and commit the file when it is green.
 Only Python >= 3.11 and pip (with access to PyPI) are needed.
 """
 
@@ -20,12 +27,14 @@ ROOT = Path(__file__).resolve().parent
 VENV = Path(os.environ.get('FLEXARM_VENV', ROOT / '.venv'))
 PY = VENV / 'bin' / 'python'
 STAMP = VENV / '.flexarm-env'
+CONSTRAINTS = ROOT / 'constraints.txt'
 
 
 def _hash() -> str:
     h = hashlib.sha256()
-    for name in ('setup.py', 'setup.cfg', 'package.xml'):
-        h.update((ROOT / name).read_bytes())
+    for name in ('setup.py', 'setup.cfg', 'package.xml', 'constraints.txt'):
+        if (ROOT / name).exists():
+            h.update((ROOT / name).read_bytes())
     return h.hexdigest()
 
 
@@ -39,10 +48,32 @@ def ensure_env() -> None:
     if not PY.exists():
         print(f'creating {VENV}', flush=True)
         venv.EnvBuilder(with_pip=True).create(VENV)
-    print('installing flexarm and its dependencies (pip install -e .[ros,test])', flush=True)
+    pins = ['-c', str(CONSTRAINTS)] if CONSTRAINTS.exists() else []
+    print('installing flexarm and its dependencies (pip install -e .[ros,test]'
+          f'{" -c constraints.txt" if pins else ""})', flush=True)
     subprocess.run([str(PY), '-m', 'pip', 'install', '-q', '--disable-pip-version-check',
-                    '-e', f'{ROOT}[ros,test]'], check=True, cwd=ROOT)
+                    '-e', f'{ROOT}[ros,test]', *pins], check=True, cwd=ROOT)
     STAMP.write_text(want + '\n')
+
+
+def lock() -> int:
+    """Write constraints.txt from a scratch environment of the newest allowed releases."""
+    import tempfile
+    with tempfile.TemporaryDirectory() as d:
+        scratch = Path(d) / 'venv'
+        venv.EnvBuilder(with_pip=True).create(scratch)
+        py = scratch / 'bin' / 'python'
+        subprocess.run([str(py), '-m', 'pip', 'install', '-q', '--disable-pip-version-check',
+                        f'{ROOT}[ros,test,sweep]'], check=True, cwd=ROOT)
+        frozen = subprocess.run([str(py), '-m', 'pip', 'freeze', '--exclude-editable'],
+                                check=True, capture_output=True, text=True).stdout
+    keep = [line for line in frozen.splitlines()
+            if line and not line.startswith(('flexarm', '#', '-e '))]
+    CONSTRAINTS.write_text('# The development environment, pinned (python3 dev.py lock writes '
+                           "it;\n# the package's own requirements are the ranges of "
+                           'setup.py).\n' + '\n'.join(keep) + '\n')
+    print(f'{CONSTRAINTS.name}: {len(keep)} pins; .venv is rebuilt on the next run')
+    return 0
 
 
 def _skipped(report: Path) -> int:
@@ -58,9 +89,11 @@ def _skipped(report: Path) -> int:
 
 def main(argv: list) -> int:
     """Run ``demo`` or ``test`` (extra arguments go to the tool)."""
-    if not argv or argv[0] not in ('demo', 'test', 'env'):
+    if not argv or argv[0] not in ('demo', 'test', 'env', 'lock'):
         print(__doc__)
         return 2
+    if argv[0] == 'lock':
+        return lock()
     ensure_env()
     cmd, rest = argv[0], argv[1:]
     env = dict(os.environ)

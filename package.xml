@@ -34,13 +34,18 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-serial</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- python-control: the LQR and shaped controllers, flexarm shaper/compare (pip: control) -->
+  <exec_depend>python-control-pip</exec_depend>
+  <!-- flexarm_ros.domains (the demo, the benchmarks and the tests reserve a domain id) -->
+  <exec_depend>domain_coordinator</exec_depend>
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
-  <test_depend>python3-control-pip</test_depend>
-  <!-- flexarm sweep, flexarm compare with a scheduler: dask.distributed (optional) -->
-  <test_depend>python3-distributed</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <!-- optional, with no rosdep key: dask.distributed for `flexarm sweep/compare
+       scheduler` (pip install 'flexarm_ros[sweep]'); the suite's sweep tests need it -->
 
   <export>
     <build_type>ament_python</build_type>

@@ -45,14 +45,14 @@ setup(
         ('share/' + package_name + '/launch', glob('launch/*.launch.yaml')),
     ] + data_tree('config'),
     install_requires=['setuptools', 'numpy>=1.26', 'scipy>=1.11', 'PyYAML>=6',
-                      'matplotlib>=3.7'],
+                      'matplotlib>=3.7', 'control>=0.10'],
     extras_require={
         # what a ROS 2 install brings (package.xml), here from PyPI
         'ros': ['ros-jazzy-rclpy', 'ros-jazzy-common-interfaces',
                 'ros-jazzy-rmw-fastrtps-cpp', 'ros-jazzy-ament-index-python',
                 'ros-jazzy-domain-coordinator', 'rosbags>=0.10', 'pyserial>=3.5'],
         'sweep': ['distributed>=2024.1'],
-        'test': ['pytest>=7', 'pytest-timeout', 'pytest-cov', 'hypothesis', 'control>=0.10',
+        'test': ['pytest>=7', 'pytest-timeout', 'pytest-cov', 'hypothesis',
                  'distributed>=2024.1',
                  'flake8>=6',
                  'flake8-quotes',

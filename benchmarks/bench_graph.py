@@ -5,11 +5,14 @@ strain_torque_estimator, payload_estimator, trajectory_server, robust_controller
 private ROS domain and reports lockstep steps/s (the plant's wall time from sample 1 to
 the last of the 1501 samples) as separate processes, in one process over DDS
 (``--single-process --no-intra-process``) and in one process with intra-process delivery
-(``--single-process``), and for realtime runs at 500 Hz (separate processes, one process)
-the sample-to-command latency p50/p99 over all samples and the fraction of samples whose
-command came after the next tick.  Measured in the same run, for ratios: ROS-NOTES'
-3-process 3-hop rclpy loop (benchmarks/hop_loop.py) and a bare Python loop sleeping to
-500 Hz ticks (the machine's own late ticks, a floor for the missed fraction).
+(``--single-process``), and for realtime runs at 500 Hz (separate processes with and
+without SCHED_FIFO, quiet and with a busy loop on each core; one process) the
+sample-to-command latency p50/p99 over all samples, the fraction of samples driven by a
+command answering another sample (``not_fresh``: held by the age rule, or 0 V) and the
+fraction at 0 V by the age rule (``zero_volt``: stale, missing), from the plant's record.
+Measured in the same run, for ratios: ROS-NOTES' 3-process 3-hop rclpy loop
+(benchmarks/hop_loop.py) and a bare Python loop sleeping to 500 Hz ticks, quiet and
+loaded (the machine's own late ticks, a floor for the missed fraction).
 
     python benchmarks/bench_graph.py [--json]
 """
@@ -34,14 +37,16 @@ ROOT = Path(__file__).resolve().parent.parent
 SC = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
 
 
-def _launch(tmp: Path, mode: str, duration: float, launch: str) -> dict:
+def _launch(tmp: Path, mode: str, duration: float, launch: str, priority: int = 0) -> dict:
     """Run the graph; ``launch`` is processes | single-dds | single (intra-process)."""
-    out = tmp / f'{mode}_{launch}.npz'
-    nodes = [{'exec': n, 'params': {'scenario': SC, 'play_scenario': True}} for n in
+    out = tmp / f'{mode}_{launch}_{priority}.npz'
+    nodes = [{'exec': n, 'params': {'scenario': SC, 'play_scenario': True,
+                                    'realtime_priority': priority}} for n in
              ('strain_torque_estimator', 'payload_estimator', 'trajectory_server',
               'robust_controller')]
     nodes.append({'exec': 'plant_sim', 'shutdown': True,
                   'params': {'scenario': SC, 'wait_for_subscribers': 2, 'mode': mode,
+                             'realtime_priority': priority,
                              'duration': duration, 'record_path': str(out),
                              'watchdog_timeout': 0.5 if mode == 'lockstep' else 0.02}})
     desc = tmp / 'graph.launch.yaml'
@@ -67,25 +72,26 @@ def lockstep_rate(rec: dict) -> float:
 
 
 def realtime_figures(rec: dict, period: float) -> dict:
-    """Sample-to-command latency and missed samples of a realtime run.
+    """Sample-to-command latency and freshness of a realtime run.
 
-    A sample is answered when a command arrives between its publication and the next one
-    (the plant applies the latest command at that tick); its latency is that first
-    arrival.  A sample without one is missed and counts as an infinite latency in the
-    percentiles (a late answer taken for the next sample's is not told apart: Float64
-    commands carry no stamp).
+    The latency of a sample is the first command arrival after its publication (the
+    percentiles over every sample, one without an arrival before the next tick counted as
+    infinite).  Freshness from the plant's record of the age rule: ``age`` is the age of
+    the command that drove each sample (0: it answered that sample; -1: 0 V).
     """
     wall = rec['wall']
     arr = np.sort(rec['command_wall'])
     ends = np.append(wall[1:], wall[-1] + period)
     idx = np.searchsorted(arr, wall)
     first = np.append(arr, np.inf)[idx]
-    fresh = first < ends
-    lat = np.where(fresh, first - wall, np.inf)
+    answered = first < ends
+    lat = np.where(answered, first - wall, np.inf)
+    age = rec['age']
     return {'latency_p50_ms': float(np.percentile(lat, 50, method='higher') * 1e3),
             'latency_p99_ms': float(np.percentile(lat, 99, method='higher') * 1e3),
-            'missed_fraction': float(1 - fresh.mean()),
-            'commands_per_sample': len(arr) / len(wall),
+            'not_fresh_fraction': float(np.mean(age != 0)),
+            'zero_volt_fraction': float(np.mean(age < 0)),
+            'oldest_applied': int(age.max()),
             'overrun_fraction': float(rec['overruns']) / len(wall)}
 
 
@@ -144,11 +150,22 @@ def main() -> None:
         out['lockstep_processes_over_3hop_loop'] = (
             out['lockstep_processes_steps_per_s'] /
             out['reference_3hop_loop_processes_steps_per_s'])
-        out['baseline_500hz_bare_loop_late_tick_fraction'] = tick_baseline(0.002, 10.0)
-        for launch in ('processes', 'single'):
-            rec = _launch(tmp, 'realtime', 10.0, launch)
-            for k, v in realtime_figures(rec, 0.002).items():
-                out[f'realtime_500hz_{launch}_{k}'] = v
+        for load in ('quiet', 'busy'):
+            hogs = [subprocess.Popen([sys.executable, '-c', 'while True: pass'])
+                    for _ in range(2 if load == 'busy' else 0)]
+            try:
+                out[f'baseline_500hz_bare_loop_late_tick_fraction_{load}'] = \
+                    tick_baseline(0.002, 10.0)
+                for launch, prio in (('processes', 0), ('processes', 40), ('single', 0)):
+                    if launch == 'single' and load == 'busy':
+                        continue
+                    rec = _launch(tmp, 'realtime', 20.0, launch, prio)
+                    for k, v in realtime_figures(rec, 0.002).items():
+                        out[f'realtime_500hz_{launch}_fifo{prio}_{load}_{k}'] = v
+            finally:
+                for h in hogs:
+                    h.kill()
+                    h.wait()
     if args.json:
         print(json.dumps(out, indent=2))
     else:

@@ -26,6 +26,21 @@ from flexarm_core.metrics import METRIC_KEYS
 Row = dict[str, Any]
 
 
+def require_distributed() -> Any:
+    """The ``distributed`` module (dask.distributed), or a clear error when it is missing.
+
+    dask.distributed is optional (the ``sweep`` extra): only the scheduler paths of
+    ``flexarm sweep`` and ``flexarm compare`` need it.
+    """
+    try:
+        import distributed
+    except ImportError:
+        raise ConfigError('--scheduler needs dask.distributed, an optional dependency: pip '
+                          "install 'flexarm_ros[sweep]' (or the distributed package)",
+                          key='scheduler') from None
+    return distributed
+
+
 def parse_grid(items: list[str]) -> dict[str, list[str]]:
     """``['controller.mu=0.5,0.6', ...]`` -> ``{'controller.mu': ['0.5', '0.6']}``."""
     grid: dict[str, list[str]] = {}
@@ -84,7 +99,8 @@ def sweep(scenario: str, grid: dict[str, list[str]], payloads: list[float] | Non
             if progress:
                 progress(i + 1, n)
     else:
-        from distributed import as_completed, Client
+        distributed = require_distributed()
+        as_completed, Client = distributed.as_completed, distributed.Client
         with Client(scheduler, timeout=30) as client:
             futures = [client.submit(run_point, str(Path(scenario).resolve())
                                      if Path(scenario).exists() else scenario, p, payloads,
@@ -134,7 +150,7 @@ def local_cluster(workers: int = 2, timeout: float = 120.0) -> Iterator[str]:
     import subprocess
     import sys
     import time
-    from distributed import Client
+    Client = require_distributed().Client
     with socket.socket() as s:
         s.bind(('127.0.0.1', 0))
         port = s.getsockname()[1]

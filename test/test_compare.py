@@ -11,12 +11,14 @@ from flexarm_core.study import command_noise, CONTROLLERS, PAYLOADS, run_study
 RESULTS = Path(__file__).resolve().parents[1] / 'docs' / 'results'
 
 
-def test_flexarm_compare_regenerates_the_committed_page_byte_for_byte(tmp_path):
+def test_flexarm_compare_regenerates_the_committed_page_at_its_printed_precision(tmp_path):
+    from golden import compare_pages
     from matplotlib.image import imread
 
     from flexarm_ros.cli import main
     assert main(['compare', '--out', str(tmp_path)]) == 0
-    assert (tmp_path / 'compare.md').read_text() == (RESULTS / 'compare.md').read_text()
+    compare_pages((tmp_path / 'compare.md').read_text(), (RESULTS / 'compare.md').read_text(),
+                  'compare.md')
     for png in ('compare_responses.png', 'compare_residual.png'):
         assert imread(tmp_path / png).shape == imread(RESULTS / png).shape
 
@@ -69,3 +71,24 @@ def test_the_study_of_the_glass_arm_designs_every_controller_at_its_own_nominal_
     for name, (_family, cfg) in GLASS_CONTROLLERS.items():
         design = cfg.get('payload', cfg.get('model_payload', cfg.get('design_payload')))
         assert design == GLASS_NOMINAL, name
+
+
+def test_a_golden_page_allows_a_flip_of_the_last_printed_digit_and_nothing_more():
+    from golden import compare_pages
+    old = '| robust | 2.44 | 0.0241 | 2.88658e-15 | 124.542 | reproduced | 126 rows |'
+    for ok in ('| robust | 2.43 | 0.024 | 2.55351e-15 | 124.541 | reproduced | 126 rows |',
+               old):
+        compare_pages(ok, old, 'page')
+    for bad, why in (
+            ('| robust | 2.42 | 0.0241 | 2.88658e-15 | 124.542 | reproduced | 126 rows |',
+             '2.44 became 2.42'),
+            ('| robust | 2.44 | 0.0241 | 2.88658e-15 | 124.542 | differs | 126 rows |',
+             'line 1 changed'),
+            ('| robust | 2.44 | 0.0241 | 2.88658e-15 | 124.542 | reproduced | 125 rows |',
+             '126 became 125'),
+            ('| robust | 2.44 | 0.0243 | 2.88658e-15 | 124.542 | reproduced | 126 rows |',
+             '0.0241 became 0.0243')):
+        with pytest.raises(AssertionError, match=why):
+            compare_pages(bad, old, 'page')
+    with pytest.raises(AssertionError, match='2 lines, committed 1'):
+        compare_pages(old + '\nmore', old, 'page')

@@ -167,9 +167,12 @@ def test_the_two_mass_model_with_m1_0_3_kg_at_mid_span_has_table_4_2s_second_mod
     np.testing.assert_allclose(np.sort(np.sqrt(w2.real)), fr, rtol=1e-6)
 
 
-def test_flexarm_reproduce_regenerates_the_committed_report_byte_for_byte(tmp_path):
-    # the Markdown pages and the summary byte for byte; the figures as images of the same
-    # size (their bytes depend on the matplotlib release, not on flexarm)
+def test_flexarm_reproduce_regenerates_the_committed_report_at_its_printed_precision(tmp_path):
+    # the Markdown pages and the summary word for word, their numbers to the last digit
+    # printed (test/golden.py: a value on a rounding edge may flip it on another numpy /
+    # BLAS build); the figures as images of the same size (their bytes depend on the
+    # matplotlib release, not on flexarm)
+    from golden import compare_pages
     from matplotlib.image import imread
 
     from flexarm_ros.cli import main
@@ -179,7 +182,7 @@ def test_flexarm_reproduce_regenerates_the_committed_report_byte_for_byte(tmp_pa
     for name in committed:
         new, old = tmp_path / name, RESULTS / name
         if name.endswith('.md'):
-            assert new.read_text() == old.read_text(), f'{name} differs: run flexarm reproduce'
+            compare_pages(new.read_text(), old.read_text(), name)
         else:
             assert imread(new).shape == imread(old).shape, name
 

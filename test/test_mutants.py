@@ -1,0 +1,96 @@
+"""Tests that catch the mutants a mutation run left alive (issue #24), each from outside.
+
+Every expected value here is written from the rule's definition (the guard's both signs,
+the first sample inside the band, a delay that rounds and truncates differently, the
+thesis' (4.18b) at a point only it decides, a filter that starts at rest), never read
+back from the code.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from flexarm_core.control.base import Measurement
+from flexarm_core.control.robust import routh_conditions
+from flexarm_core.metrics import (max_tracking_error, overshoot, residual_vibration,
+                                  settling_time, steady_state_error)
+from flexarm_core.safety import CommandGuard, safe_command
+from flexarm_core.scenario import load_scenario
+from flexarm_core.shaping import Shaper
+
+
+def test_the_plant_side_guard_saturates_both_signs_and_turns_every_non_finite_into_0_v():
+    v = [5.0, -5.0, 1.5, -1.5, math.inf, -math.inf, math.nan, 2.0, -2.0]
+    np.testing.assert_array_equal(safe_command(v, 2.0),
+                                  [2.0, -2.0, 1.5, -1.5, 0.0, 0.0, 0.0, 2.0, -2.0])
+    g = CommandGuard(2.0)
+    assert [g.apply(x) for x in (5.0, -5.0, math.inf, -math.inf)] == [2.0, -2.0, 0.0, 0.0]
+    assert g.saturated == 2 and g.non_finite == 2
+
+
+def test_settling_time_is_the_first_sample_from_which_the_tip_stays_in_the_band():
+    dt = 0.01
+    t = np.arange(0, 3.0, dt)
+    # a ramp from 0 to the target 1 in 0.995 s: 2.5 % off at sample 97, 1.5 % at 98
+    y = np.minimum(t / 0.995, 1.0)
+    assert settling_time(t, y, 1.0, 0.0) == t[98]
+    # a move of -3 rad from 2 rad, with one excursion out of the band at sample 150
+    z = 2.0 - 3.0 * np.minimum(t / 0.995, 1.0)
+    z[150] = -1.0 + 0.07                                # 2.3 % of the move: outside
+    assert settling_time(t, z, -1.0, 2.0) == t[151]
+    # batched: one row per run, each its own time
+    slow = np.minimum(t / 1.99, 1.0)                   # 2.01 % off at 195, 1.5 % at 196
+    both = settling_time(t, np.stack([y, slow]), 1.0, 0.0)
+    np.testing.assert_array_equal(both, [t[98], t[196]])
+
+
+def test_the_metrics_of_a_batch_are_the_metrics_of_each_run():
+    t = np.arange(0, 2.0, 0.001)
+    start, target = 0.5, -0.25                          # a move of -0.75 rad
+    runs = np.stack([target + 0.1 * np.exp(-3 * t) * np.cos(20 * t),
+                     target - 0.03 * np.exp(-t) * np.sin(7 * t) - 0.01])
+    over = overshoot(runs, target, start)
+    # past the target in the direction of the move (downwards), as a fraction of 0.75
+    for b in range(2):
+        assert over[b] == pytest.approx(max(0.0, np.max(target - runs[b])) / 0.75)
+        assert over[b] == overshoot(runs[b], target, start)
+    np.testing.assert_allclose(steady_state_error(runs, target),
+                               [target - runs[b, -100:].mean() for b in range(2)])
+    res = residual_vibration(t, runs, 1.0)
+    for b in range(2):
+        seg = runs[b, t >= 1.0]
+        assert res[b] == pytest.approx(0.5 * (seg.max() - seg.min()))
+    ref = np.full_like(t, target)
+    np.testing.assert_allclose(max_tracking_error(ref, runs), np.max(np.abs(runs - target), 1))
+
+
+def test_a_shaper_delay_is_rounded_to_the_nearest_sample_not_truncated():
+    dt = 0.01
+    # the second impulse at 2.6 samples: rounded to 3 (truncation would give 2)
+    s = Shaper('zv', np.array([0.5, 0.5]), np.array([0.0, 2.6 * dt]), 1.0, 0.0)
+    u = np.r_[np.zeros(1), np.ones(9)]                  # a unit step at sample 1
+    out = s.shape(u, dt)
+    # half the step at sample 1, the other half 3 samples later, at sample 4
+    np.testing.assert_array_equal(out, [0, 0.5, 0.5, 0.5, 1, 1, 1, 1, 1, 1])
+
+
+def test_4_18b_mu_below_beta_over_a_is_decided_as_printed():
+    w0 = 10.0
+    # beta / a = 1.5: mu = 0.8 satisfies (4.18b) (a reversed a / beta = 0.67 would not)
+    assert routh_conditions(0.02, 0.03, 0.8, w0)['(4.18b) mu < beta/a']
+    # beta / a = 0.8: mu = 0.9 < 1 meets (4.18a) but not (4.18b)
+    cond = routh_conditions(0.025, 0.02, 0.9, w0)
+    assert cond['(4.18a) mu < 1'] and not cond['(4.18b) mu < beta/a']
+
+
+def test_the_adaptive_derivative_filter_starts_at_the_arms_rest_wherever_it_is():
+    sc = load_scenario('config/scenarios/adaptive_carbon.yaml')
+    ctrl = sc.build_controller()
+    ctrl.estimator = None
+    ctrl.reset(1)
+    # at rest at 0.7 rad, the reference there: no error and no speed, so theta_rm = 0.7
+    for _ in range(3):
+        meas = Measurement(t=0.0, theta_m=np.array([0.7]), g_coup=np.array([0.0]))
+        rm = ctrl.motor_reference(meas, np.array([0.7, 0, 0, 0, 0]))
+        assert rm[0] == pytest.approx(0.7, abs=1e-12)
