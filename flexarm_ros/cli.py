@@ -57,8 +57,42 @@ def _simulate(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``flexarm``."""
+#: verb -> (module of flexarm_ros that registers it, help): a verb's module is imported only
+#: when that verb runs (or its --help is asked), so ``flexarm --help`` and the ROS-free verbs
+#: load neither rclpy nor scipy nor matplotlib before they need them
+VERBS = {
+    'trajectory': ('cli_trajectory', 'chapter 3 trajectories: feasibility and design'),
+    'robust': ('cli_robust', 'chapter 4 robust controller design'),
+    'shaper': ('cli_shaper', 'design an input shaper (ZV, ZVD, ZVDD, EI)'),
+    'run': ('cli_ros', 'run a node (like ros2 run flexarm_ros NODE)'),
+    'launch': ('cli_ros', 'start a node graph from a launch file (like ros2 launch): flexarm '
+               'launch [PACKAGE] FILE.launch.yaml [name:=value ...]'),
+    'param': ('cli_ros', 'get, set or list the parameters of a running node'),
+    'topic': ('cli_graph', 'list, echo, hz, pub (like ros2 topic)'),
+    'node': ('cli_graph', 'list (like ros2 node)'),
+    'service': ('cli_graph', 'call (like ros2 service)'),
+    'goal': ('cli_graph', 'send a goal angle (rad) to the trajectory server and wait for its '
+             'accepted/refused answer'),
+    'bag': ('cli_bag', 'record or inspect rosbag2 bags'),
+    'analyze': ('cli_bag', 'metrics and plots of a recorded run'),
+    'rig-emulator': ('cli_rig', 'emulate the rig behind its byte protocol (for '
+                     'hardware_bridge)'),
+    'demo': ('demo', 'the node graph, recorded, with a report'),
+    'reproduce': ('reproduce', "regenerate the thesis' tables and figures"),
+    'compare': ('compare', 'the thesis controllers against input shaping and LQR'),
+    'sweep': ('cli_sweep', 'run a scenario over a grid of keys, write a CSV table'),
+    'identify': ('cli_identify', 'identify the arm of a recorded experiment'),
+    'deadline': ('cli_deadline', "the command delay each controller's loop tolerates (the "
+                 'bound of max_command_age)'),
+}
+
+
+def build_parser(verb: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser of ``flexarm``.
+
+    With ``verb`` (the first word of the command line) only that verb's module is imported
+    and registered; without one (or an unknown one), every verb is listed by its help alone.
+    """
     parser = argparse.ArgumentParser(prog='flexarm', description=__doc__.split('\n')[0])
     sub = parser.add_subparsers(dest='command', required=True)
     p = sub.add_parser('simulate', help='run a scenario offline (no ROS)')
@@ -71,25 +105,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--bag', metavar='OUT', help='write the run as a rosbag2 bag (the topics, '
                    'types and stamps the graph records)')
     p.set_defaults(func=_simulate)
-    for register in _extra_parsers():
-        register(sub)
+    if verb in VERBS:
+        import importlib
+        importlib.import_module(f'flexarm_ros.{VERBS[verb][0]}').register(sub)
+    elif verb is None or verb not in ('simulate',):
+        for name, (_module, text) in VERBS.items():
+            sub.add_parser(name, help=text, add_help=False)
     return parser
 
 
-def _extra_parsers() -> list[Callable[[Any], None]]:
-    from flexarm_ros import (cli_bag, cli_deadline, cli_graph, cli_identify, cli_rig,
-                             cli_robust, cli_ros, cli_shaper, cli_sweep, cli_trajectory, compare,
-                             demo, reproduce)
-    return [cli_trajectory.register, cli_robust.register, cli_shaper.register, cli_ros.register,
-            cli_graph.register, cli_bag.register, cli_rig.register, demo.register,
-            reproduce.register, compare.register, cli_sweep.register, cli_identify.register,
-            cli_deadline.register]
+def _all_parsers() -> argparse.ArgumentParser:
+    """Every verb registered (the tests that walk the whole command line)."""
+    import importlib
+    parser = build_parser('simulate')
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for module in dict.fromkeys(m for m, _ in VERBS.values()):
+        importlib.import_module(f'flexarm_ros.{module}').register(sub)
+    return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``flexarm``."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    words = sys.argv[1:] if argv is None else list(argv)
+    verb = next((w for w in words if not w.startswith('-')), None)
+    parser = build_parser(verb)
+    args = parser.parse_args(words)
     try:
         return int(args.func(args))
     except FlexarmError as exc:

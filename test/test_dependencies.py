@@ -94,7 +94,7 @@ def test_each_executable_imports_with_the_optional_extras_blocked(module):
             '    sys.modules[name] = None       # blocked: an import raises ImportError\n'
             f'import {module}\n')
     if module == 'flexarm_ros.cli':
-        code += 'flexarm_ros.cli.build_parser()\n'
+        code += 'flexarm_ros.cli._all_parsers()\n'
     done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                           timeout=120, cwd=ROOT)
     assert done.returncode == 0, done.stderr
