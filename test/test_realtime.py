@@ -138,6 +138,8 @@ def test_a_controller_stopped_for_100_ms_gets_0_v_within_the_age_limit_and_resum
     # the stall left samples without a fresh command: held at most `limit` samples, then
     # 0 V (at least the 50 samples of the stall less the hold)
     assert counts['stale'] + counts['missing'] >= 50 - limit - 5, counts
+    print(f'controller stopped 100 ms: {counts}, limit {limit}, oldest applied '
+          f'{int(rec["age"].max())}')
     # ... and control resumed: commands applied again over the last 1000 samples (a loaded
     # machine may blank a few, each counted)
     assert np.count_nonzero(rec['age'][-1000:] >= 0) > 800
@@ -201,6 +203,10 @@ def test_a_zero_stamped_flood_on_every_input_moves_nothing_and_is_counted(env, p
     assert 0.9 * sent <= n <= sent, n
     n = int(values['trajectory_server: reference']['clock refused'])
     assert 0.9 * sent <= n <= sent, n
+    by_topic = [int(ctrl.get(f'{t}: {refused}', 0))
+                for t in ('joint_states', 'coupling_torque', 'reference')]
+    print(f'flood: {sent} of each sent; refused by the controller {by_topic}, /clock {n}; '
+          f'largest excursion {np.max(np.abs(pos)):.3g} rad')
 
 
 def test_after_a_trip_and_reset_without_a_goal_the_arm_stays_where_it_is(
@@ -251,6 +257,8 @@ def test_after_a_trip_and_reset_without_a_goal_the_arm_stays_where_it_is(
     # no motion: the hold is where the arm was (the noise's jitter aside; the old rule
     # drove it back to the position held before the trip, 0.05 rad or more away)
     assert np.max(np.abs(after - after[0])) < _rest_bound(), np.max(np.abs(after - after[0]))
+    print(f'reset at {after[0]:.4g} rad (trip at 0.05): travel after it '
+          f'{np.max(np.abs(after - after[0])):.3g} rad, bound {_rest_bound():.3g}')
 
 
 def test_a_goal_whose_deadline_passes_before_its_start_never_starts(env, probe, procs):
