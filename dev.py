@@ -98,6 +98,8 @@ def main(argv: list) -> int:
     cmd, rest = argv[0], argv[1:]
     env = dict(os.environ)
     env.setdefault('MPLBACKEND', 'Agg')
+    env['FLEXARM_FULL_SUITE'] = '1'      # every test module (a bare pytest or colcon test:
+    #                                      lint, core, in-process nodes; test/conftest.py)
     if cmd == 'env':
         return 0
     if cmd == 'test':

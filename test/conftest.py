@@ -1,8 +1,62 @@
-"""Shared fixtures."""
+"""Shared fixtures, and which modules a run collects.
+
+``python3 dev.py test`` (and CI) sets ``FLEXARM_FULL_SUITE=1``: every module.  Without it
+(``colcon test``, a bare ``pytest``) the modules that start node graphs as separate
+processes (:data:`GRAPH_MODULES`, tens of minutes on a 2-core machine) are not collected:
+lint, the core and the nodes built in-process remain, a few minutes.
+"""
+
+import os
+from pathlib import Path
+import signal
 
 import pytest
 
 from flexarm_core.platforms import load_platform
+
+GRAPH_MODULES = ('test_bridge.py', 'test_graph.py', 'test_recording.py', 'test_launch.py',
+                 'test_fail_safe_graph.py', 'test_readme.py', 'test_two_hosts.py',
+                 'test_realtime.py', 'test_workspace.py')
+
+
+def pytest_ignore_collect(collection_path: Path, config) -> bool | None:
+    """Leave the node-graph modules out unless the full suite is asked for."""
+    if os.environ.get('FLEXARM_FULL_SUITE') == '1':
+        return None
+    return True if collection_path.name in GRAPH_MODULES else None
+
+
+def _interrupt(signum, _frame):
+    raise KeyboardInterrupt(f'signal {signum}')
+
+
+@pytest.fixture(autouse=True, scope='session')
+def stoppable_by_sigint_and_sigterm():
+    """The suite stops on SIGINT and SIGTERM, ending every process its tests started.
+
+    rclpy.init() installs its own SIGINT/SIGTERM handlers, which shut the ROS context down
+    instead of interrupting the run (colcon test could not be stopped: the next test
+    started).  The test process's nodes are initialised without them, and SIGTERM raises
+    KeyboardInterrupt like SIGINT, so pytest stops and the fixtures' finalizers end the
+    node processes.
+    """
+    old = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        import rclpy
+        from rclpy.signals import SignalHandlerOptions
+    except ImportError:
+        rclpy = None
+    if rclpy is not None:
+        original = rclpy.init
+
+        def init(*args, **kwargs):
+            kwargs.setdefault('signal_handler_options', SignalHandlerOptions.NO)
+            return original(*args, **kwargs)
+        rclpy.init = init
+    yield
+    if rclpy is not None:
+        rclpy.init = original
+    signal.signal(signal.SIGTERM, old)
 
 
 @pytest.fixture(scope='session')

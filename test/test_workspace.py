@@ -12,6 +12,7 @@ import shutil
 import subprocess
 import sys
 
+from conftest import GRAPH_MODULES      # the modules a default run leaves out
 import numpy as np
 import pytest
 
@@ -159,8 +160,6 @@ def test_colcon_build_with_symlink_install_reads_the_source_data(tmp_path):
 
 # the node-graph modules (realtime loops over DDS) run in the outer suite already; run twice
 # they only double CI's time and its exposure to this VM's stalls
-GRAPH_MODULES = ('test_bridge.py', 'test_graph.py', 'test_recording.py', 'test_launch.py',
-                 'test_fail_safe_graph.py', 'test_readme.py', 'test_two_hosts.py')
 
 
 def test_colcon_test_runs_the_suite_and_colcon_test_result_reports_it(workspace):
