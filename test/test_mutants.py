@@ -94,3 +94,25 @@ def test_the_adaptive_derivative_filter_starts_at_the_arms_rest_wherever_it_is()
         meas = Measurement(t=0.0, theta_m=np.array([0.7]), g_coup=np.array([0.0]))
         rm = ctrl.motor_reference(meas, np.array([0.7, 0, 0, 0, 0]))
         assert rm[0] == pytest.approx(0.7, abs=1e-12)
+
+
+def test_the_hac_covariance_is_newey_west_with_bartlett_weights_1_minus_l_over_l_plus_1():
+    from flexarm_core.identification import hac_regression
+    rng = np.random.default_rng(7)
+    n, lags = 400, 3
+    x = rng.normal(size=(n, 1))
+    e = np.zeros(n)
+    for k in range(1, n):                               # AR(1) errors: autocorrelated
+        e[k] = 0.6 * e[k - 1] + rng.normal()
+    y = 2.0 * x[:, 0] + e
+    beta, cov, _ = hac_regression(x, y, lags)
+    # Newey & West (1987) for one regressor, from the paper's definition: residuals of the
+    # least-squares fit, S = sum u_t^2 + 2 sum_l (1 - l / (L + 1)) sum_t u_t u_(t-l)
+    b = float(x[:, 0] @ y / (x[:, 0] @ x[:, 0]))
+    u = x[:, 0] * (y - b * x[:, 0])
+    s = float(u @ u)
+    for lag in range(1, lags + 1):
+        s += 2.0 * (1.0 - lag / (lags + 1.0)) * float(u[lag:] @ u[:-lag])
+    var = s / float(x[:, 0] @ x[:, 0]) ** 2
+    assert beta[0] == pytest.approx(b, rel=1e-12)
+    assert cov[0, 0] == pytest.approx(var, rel=1e-9)
