@@ -156,7 +156,7 @@ def reindex(bag: str | Path) -> dict[str, Any]:
     conns = {}
     for cid, (topic, sid) in sorted(got.channels.items()):
         conns[cid] = writer.add_connection(topic, got.schemas[sid], typestore=typestore)
-    counts: dict[str, int] = {}
+    counts: dict[str, int] = {topic: 0 for topic, _sid in got.channels.values()}
     for cid, t, data in sorted(got.messages, key=lambda m: m[1]):
         if cid in conns:
             writer.write(conns[cid], t, data)

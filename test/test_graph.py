@@ -165,11 +165,13 @@ def _realtime_robust_loop(graph, probe, applied, out):
     Strain estimator, trajectory server, robust controller and a realtime plant (run
     until stopped, watchdog 0.05 s), once 0.5 s of samples were driven by the controller.
     """
-    graph.start('strain_torque_estimator', f'scenario:={SCENARIO}')
-    graph.start('trajectory_server', f'scenario:={SCENARIO}', 'play_scenario:=true')
-    ctrl = graph.start('robust_controller', f'scenario:={SCENARIO}')
+    graph.start('strain_torque_estimator', f'scenario:={SCENARIO}', 'realtime_priority:=40')
+    graph.start('trajectory_server', f'scenario:={SCENARIO}', 'play_scenario:=true',
+                'realtime_priority:=40')
+    ctrl = graph.start('robust_controller', f'scenario:={SCENARIO}', 'realtime_priority:=40')
     plant = graph.start('plant_sim', f'scenario:={SCENARIO}', f'record_path:={out}',
-                        'mode:=realtime', 'duration:=90.0', 'watchdog_timeout:=0.05')
+                        'mode:=realtime', 'duration:=90.0', 'watchdog_timeout:=0.05',
+                        'realtime_priority:=40')
     assert probe.spin_until(lambda: nonzero_count(applied) >= 250, 60, [plant])
     return ctrl, plant
 
@@ -184,7 +186,8 @@ def test_swapping_controllers_keeps_the_arm_safe_in_between(graph, probe, tmp_pa
     first, plant = _realtime_robust_loop(graph, probe, applied, out)
     first.send_signal(signal.SIGINT)          # ... is stopped ...
     first.wait(10)
-    graph.start('pid_controller', f'scenario:={SCENARIO}')     # ... another one starts
+    graph.start('pid_controller', f'scenario:={SCENARIO}',     # ... another one starts
+                'realtime_priority:=40')
     before = len(applied)
     assert probe.spin_until(lambda: nonzero_count(applied[before:]) >= 500, 60, [plant]), \
         sorted(set(_plant_levels(diags)))
@@ -485,13 +488,17 @@ def test_watchdog_zeroes_the_command_when_the_controller_dies(graph, probe, tmp_
     plant.send_signal(signal.SIGINT)
     plant.wait(30)
     rec = np.load(out)
-    assert int(rec['guard_watchdog']) > 0
+    # the dead controller's last command grew older than max_command_age: held that long,
+    # then 0 V for every later sample, each counted stale
+    assert int(rec['commands_stale']) > 400
+    assert rec['age'].max() <= int(rec['max_command_age'])
     # the last half second: nothing but 0 V applied
     tail = rec['command'][rec['t'] > rec['t'][-1] - 0.5]
     assert len(tail) > 100 and np.all(tail == 0.0)
-    # and the fault is reported on /diagnostics, naming the watchdog
+    # and the fault is reported on /diagnostics
     levels = _plant_levels(diags)
-    assert any(lv == DiagnosticStatus.WARN and msg.startswith('watchdog') for lv, msg in levels)
+    assert any(lv == DiagnosticStatus.WARN and 'without a fresh command' in msg
+               for lv, msg in levels)
 
 
 def test_a_stalled_realtime_plant_skips_the_lost_ticks_instead_of_bursting(graph, probe,

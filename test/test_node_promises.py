@@ -413,7 +413,8 @@ def test_identify_runs_the_experiment_from_where_the_arm_holds_and_refuses_other
     assert answers[-1].startswith('refused: the identification experiment runs until')
     again = g.call(Trigger, 'trajectory_server/identify', Trigger.Request())
     assert not again.success and 'moving' in again.message
-    seen = [_tick(g, clock, refs, j).position[0] for j in range(k + 251, k + 11600, 97)]
+    # (the ticks in time order: the server refuses a /clock that goes back)
+    seen = [_tick(g, clock, refs, j).position[0] for j in range(k + 251, k + 11400, 97)]
     assert max(abs(p - 0.3) for p in seen) <= 0.08 + 1e-12
     assert max(abs(p - 0.3) for p in seen) >= 0.04
     # 12 moves and their rests: 22.2 s after the first move the arm holds 0.3 again

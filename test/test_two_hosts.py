@@ -130,7 +130,7 @@ def test_the_graph_across_two_hosts_fails_to_0_v_when_the_link_is_cut_and_recove
             procs.append(_run(b, env_b, node, sc))
         procs.append(_run(b, env_b, 'trajectory_server', sc, 'play_scenario:=true'))
         procs.append(_run(b, env_b, 'recorder', f'bag_path:={tmp_path / "bag_b"}',
-                          'topics:=[joint_states, reference, motor_command, /diagnostics]'))
+                          'topics:=[joint_states, reference, motor_command/stamped, /diagnostics]'))
         watch = _Watch(a, env_a)
         plant = _run(a, env_a, 'plant_sim', sc, 'mode:=realtime', 'duration:=0.0',
                      f'watchdog_timeout:={WATCHDOG}', f'record_path:={record}',
@@ -159,7 +159,10 @@ def test_the_graph_across_two_hosts_fails_to_0_v_when_the_link_is_cut_and_recove
     cut = (wall > t_cut + WATCHDOG) & (wall < t_restore)
     assert np.count_nonzero(cut) > 0.8 * (2.0 - WATCHDOG) / 2e-3
     assert np.all(volts[cut] == 0.0)
-    assert int(rec['guard_watchdog']) >= 1
+    # no command could cross: the last one grew older than max_command_age (held that long,
+    # then 0 V, counted stale)
+    assert int(rec['commands_stale']) + int(rec['commands_missing']) >= 1
+    assert rec['age'].max() <= int(rec['max_command_age'])
     # recovery: controlled again after the link is back, and the arm on its reference
     after = wall > t_restore + 1.0
     assert np.count_nonzero(volts[after]) > 0.9 * np.count_nonzero(after)
@@ -167,7 +170,7 @@ def test_the_graph_across_two_hosts_fails_to_0_v_when_the_link_is_cut_and_recove
     # the fault diagnosed on host a while the link was down, cleared after
     diags = [(t * 1e-9, st) for t, arr in _bag(tmp_path / 'bag_a')['/diagnostics']
              for st in arr.status if st.name == 'plant_sim: motor command']
-    assert any(st.level != 0 and 'watchdog' in st.message for t, st in diags
+    assert any(st.level != 0 and 'without a fresh command' in st.message for t, st in diags
                if cut_wall <= t <= restore_wall + 1.0)
     assert any(st.level == 0 for t, st in diags if restore_wall + 1.0 < t < stop_wall)
     # host b recorded nothing out of order: the encoder samples it got, in sample order

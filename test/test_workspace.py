@@ -162,6 +162,7 @@ def test_colcon_build_with_symlink_install_reads_the_source_data(tmp_path):
 # they only double CI's time and its exposure to this VM's stalls
 
 
+@pytest.mark.timeout(2400)            # the default suite inside: 10-20 min on 2 cores
 def test_colcon_test_runs_the_suite_and_colcon_test_result_reports_it(workspace):
     # the suite but this file (it would build a workspace inside the workspace) and the
     # node-graph modules above: the lint tests, the core, the nodes built in-process

@@ -164,6 +164,7 @@ class TrajectoryServer(FlexarmNode):
         self.create_subscription(JointState, 'goal/stamped', self._on_goal_stamped, 10)
         self.create_service(Trigger, '~/identify', self._on_identify)
         self._now: float | None = None
+        self._jump: float | None = None       # a refused forward jump of /clock
         self.events = RunEvents(self, self._on_event)
         steady_timer(self, 1.0, self._diagnose)
 
@@ -211,14 +212,24 @@ class TrajectoryServer(FlexarmNode):
     def _on_clock(self, msg: Clock) -> None:
         t = stamp_ns(msg.clock) * NS
         if self._now is not None and (t < self._now or t - self._now > self.max_jump):
-            import time
-            self.counts['clock refused'] += 1
-            self._refused_at = time.monotonic()
-            self.get_logger().warn(f'/clock {t:.6g} s refused after {self._now:.6g} s (back '
-                                   f'in time or a jump over {self.max_jump:g} s)',
-                                   throttle_duration_sec=1.0)
-            self._diagnose()
-            return
+            # back in time: refused, always (a hand-made stamp 0, a stranger); a jump forward
+            # is refused unless the clock goes on from there (a link that was down): the
+            # next tick within max_clock_jump of the refused one is taken, the gap logged
+            gap = self._jump
+            self._jump = t if t > self._now else None
+            if gap is not None and t > self._now and 0 < t - gap <= self.max_jump:
+                self.get_logger().warn(f'/clock resumed at {t:.6g} s after a gap from '
+                                       f'{self._now:.6g} s')
+                self._jump = None
+            else:
+                import time
+                self.counts['clock refused'] += 1
+                self._refused_at = time.monotonic()
+                self.get_logger().warn(f'/clock {t:.6g} s refused after {self._now:.6g} s '
+                                       f'(back in time or a jump over {self.max_jump:g} s)',
+                                       throttle_duration_sec=1.0)
+                self._diagnose()
+                return
         self._now = t
         if self.reference is None:
             return
