@@ -130,7 +130,8 @@ def test_the_graph_across_two_hosts_fails_to_0_v_when_the_link_is_cut_and_recove
             procs.append(_run(b, env_b, node, sc))
         procs.append(_run(b, env_b, 'trajectory_server', sc, 'play_scenario:=true'))
         procs.append(_run(b, env_b, 'recorder', f'bag_path:={tmp_path / "bag_b"}',
-                          'topics:=[joint_states, reference, motor_command/stamped, /diagnostics]'))
+                          'topics:=[joint_states, reference, motor_command/stamped, '
+                          '/diagnostics]'))
         watch = _Watch(a, env_a)
         plant = _run(a, env_a, 'plant_sim', sc, 'mode:=realtime', 'duration:=0.0',
                      f'watchdog_timeout:={WATCHDOG}', f'record_path:={record}',
