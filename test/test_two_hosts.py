@@ -65,7 +65,7 @@ def _host_env(domain: int, peer: str) -> dict:
 def _run(ns: str, env: dict, node: str, *params: str) -> subprocess.Popen:
     cmd = ['ip', 'netns', 'exec', ns, sys.executable, '-m', 'flexarm_ros.cli', 'run', node,
            '--ros-args', '-r', '__ns:=/flexarm']
-    for p in params:
+    for p in (*params, *(() if node == 'recorder' else ('realtime_priority:=40',))):
         cmd += ['-p', p]
     return popen(cmd, env, f'{ns}-{node}')
 
@@ -155,6 +155,8 @@ def test_the_graph_across_two_hosts_fails_to_0_v_when_the_link_is_cut_and_recove
         stop_all(procs, timeout=20)
     rec = np.load(record)
     wall, volts = rec['wall'], rec['command']
+    print('ages after the restore:', dict(zip(*[x.tolist() for x in np.unique(
+        rec['age'][wall > t_restore + 1.0], return_counts=True)])))
     # 0 V within the watchdog time: every sample published later than WATCHDOG after the
     # cut and before the link was back got 0 V (no command can cross a link that is down)
     cut = (wall > t_cut + WATCHDOG) & (wall < t_restore)
