@@ -325,3 +325,28 @@ def test_an_int_where_a_double_is_declared_is_taken_as_the_double_it_means(env, 
     finally:
         stop_all(procs, timeout=20)
     assert len(np.load(out)['t']) == 501
+
+
+def test_max_command_age_above_the_controllers_tolerated_delay_is_refused_with_the_reason(
+        env, probe, procs):
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    from std_msgs.msg import Int32
+    from flexarm_ros.common import LATCHED
+    deadline = probe.collect(Int32, 'motor_command/deadline', LATCHED)
+    _ctrl, plant = _start_graph(env, procs, 'duration:=0.0')
+    assert probe.spin_until(lambda: bool(deadline), 90, [plant])
+    tolerated = deadline[-1]
+    assert tolerated == 6                               # adaptive_carbon: `flexarm deadline`
+    client = probe.node.create_client(SetParameters, 'plant_sim/set_parameters')
+    assert client.wait_for_service(30)
+
+    def set_age(n):
+        fut = client.call_async(SetParameters.Request(parameters=[
+            Parameter('max_command_age', value=n).to_parameter_msg()]))
+        assert probe.spin_until(fut.done, 30)
+        return fut.result().results[0]
+    too_old = set_age(tolerated + 1)
+    assert not too_old.successful
+    assert 'max_command_age 7' in too_old.reason and 'tolerates' in too_old.reason
+    assert set_age(tolerated).successful
