@@ -50,6 +50,20 @@ DEADLINE = 'motor_command/deadline'
 RUN_EVENTS = 'run_events'
 
 
+def sample_of(stamp: Any, dt_ns: int) -> int:
+    """The sample index of a stamp (the plant stamps sample k at k T, T = ``dt_ns``)."""
+    return (stamp_ns(stamp) + dt_ns // 2) // dt_ns
+
+
+def read_command(msg: Any, dt_ns: int) -> tuple[int, float, str]:
+    """``(sample answered, volts, '')`` of a ``motor_command/stamped`` message.
+
+    ``(-1, nan, cause)`` when it does not carry joint ``motor``'s effort readably.
+    """
+    volts, cause = read_joint(msg, 'motor', 'effort')
+    return (-1, volts, cause) if cause else (sample_of(msg.header.stamp, dt_ns), volts, '')
+
+
 def stamped_command(key: int, volts: float, event: str = '') -> Any:
     """The ``motor_command/stamped`` message answering the sample stamped ``key`` (ns).
 

@@ -36,9 +36,10 @@ from flexarm_core.rig import encode_command, FrameDecoder, MICROVOLT, Sample, Se
 from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
 from flexarm_ros.common import (applied_stamped, CommandDeadline, CommandPublisherCheck,
-                                declare_value, Diagnostics, EStop, FlexarmNode, read_joint,
-                                realtime_setup, RunEvents, SAMPLES_IN, SAMPLES_OUT, set_stamp,
-                                spin_node, stamp_ns, STAMPED_COMMAND, steady_timer, to_stamp)
+                                declare_value, Diagnostics, EStop, FlexarmNode, read_command,
+                                read_joint, realtime_setup, RunEvents, sample_of, SAMPLES_IN,
+                                SAMPLES_OUT, set_stamp, spin_node, STAMPED_COMMAND, steady_timer,
+                                to_stamp)
 
 
 def open_stream(port: str, baud: int) -> Any:
@@ -232,14 +233,13 @@ class HardwareBridge(FlexarmNode):
     def _on_ref(self, msg: JointState) -> None:
         r, cause = read_joint(msg, 'tip')
         if not cause:
-            self._ref = ((stamp_ns(msg.header.stamp) + self._dt_ns // 2) // self._dt_ns, r)
+            self._ref = (sample_of(msg.header.stamp, self._dt_ns), r)
 
     def _on_stamped(self, msg: JointState) -> None:
-        v, cause = read_joint(msg, 'motor', 'effort')
+        j, v, cause = read_command(msg, self._dt_ns)
         if cause:
             self.bad_commands['unreadable'] += 1
             return
-        j = (stamp_ns(msg.header.stamp) + self._dt_ns // 2) // self._dt_ns
         with self.lock:
             seq = self.seq
         if j > seq:

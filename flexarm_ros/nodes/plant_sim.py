@@ -43,9 +43,9 @@ from flexarm_core.scenario import load_scenario
 from flexarm_core.simulation import BatchPlant
 from flexarm_ros import intra
 from flexarm_ros.common import (applied_stamped, CommandDeadline, CommandPublisherCheck,
-                                declare_value, Diagnostics, EStop, FlexarmNode, read_joint,
-                                realtime_setup, RunEvents, SAMPLES_IN, SAMPLES_OUT, set_stamp,
-                                spin_node, stamp_ns, STAMPED_COMMAND, to_stamp)
+                                declare_value, Diagnostics, EStop, FlexarmNode, read_command,
+                                read_joint, realtime_setup, RunEvents, sample_of, SAMPLES_IN,
+                                SAMPLES_OUT, set_stamp, spin_node, STAMPED_COMMAND, to_stamp)
 
 MODES = ('lockstep', 'realtime')
 WARN_FRACTION = 0.01
@@ -188,11 +188,10 @@ class PlantSim(FlexarmNode):
 
     def _on_stamped(self, msg: JointState) -> None:
         """A controller's command, stamped with the sample it answers."""
-        v, cause = read_joint(msg, 'motor', 'effort')
+        j, v, cause = read_command(msg, self._dt_ns)
         if cause:
             self.bad_commands['unreadable'] += 1
             return
-        j = (stamp_ns(msg.header.stamp) + self._dt_ns // 2) // self._dt_ns
         if j > self.k:
             self.bad_commands['for a sample not published yet'] += 1
             return
@@ -210,7 +209,7 @@ class PlantSim(FlexarmNode):
     def _on_ref(self, msg: JointState) -> None:
         r, cause = read_joint(msg, 'tip')
         if not cause:
-            self._ref = ((stamp_ns(msg.header.stamp) + self._dt_ns // 2) // self._dt_ns, r)
+            self._ref = (sample_of(msg.header.stamp, self._dt_ns), r)
 
     def reference_now(self) -> float | None:
         """The tip reference of a recent sample (within 50), for the tracking trip."""
