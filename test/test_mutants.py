@@ -116,3 +116,39 @@ def test_the_hac_covariance_is_newey_west_with_bartlett_weights_1_minus_l_over_l
     var = s / float(x[:, 0] @ x[:, 0]) ** 2
     assert beta[0] == pytest.approx(b, rel=1e-12)
     assert cov[0, 0] == pytest.approx(var, rel=1e-9)
+
+
+def test_motor_energy_is_the_rectangle_rule_of_the_held_command_over_every_sample():
+    from flexarm_core.metrics import motor_energy
+    dt, n = 0.002, 500
+    t = np.arange(n) * dt
+    # |Km V w| constant: each of the n samples holds it for dt (the last one too)
+    assert motor_energy(t, np.full(n, 2.0), np.full(n, -3.0), 0.5) == pytest.approx(
+        0.5 * 2.0 * 3.0 * n * dt, rel=1e-12)
+    # a batch of two runs, signs that cancel in a plain integral count here
+    v = np.stack([np.full(n, -2.0), np.where(np.arange(n) < n // 2, 1.0, -1.0)])
+    np.testing.assert_allclose(motor_energy(t, v, np.ones((2, n)), 1.0),
+                               [2.0 * n * dt, 1.0 * n * dt], rtol=1e-12)
+    assert motor_energy(np.array([0.0]), np.array([5.0]), np.array([5.0]), 1.0) == 0.0
+
+
+def test_the_metric_edge_cases_have_their_defined_values():
+    t = np.arange(0, 1.0, 0.01)
+    y = np.sin(t)
+    # no move: no overshoot, for a run and a batch
+    assert overshoot(y, 0.3, 0.3) == 0.0
+    np.testing.assert_array_equal(overshoot(np.stack([y, y]), 0.3, 0.3), [0.0, 0.0])
+    # a run inside the band from the start settles at t[0]
+    assert settling_time(t, np.full_like(t, 1.005), 1.0, 0.0) == t[0]
+    # the band is a parameter: 0.92 t / 0.5 passes 0.9 (10 % of the move) at 0.489 s, the
+    # sample at 0.49 s; the last 8 % come after 0.9 s, inside the 2 % band from 0.91 s
+    z = np.minimum(t / 0.5, 1.0) * 0.92 + 0.08 * (t > 0.905)
+    assert settling_time(t, z, 1.0, 0.0, band=0.1) == t[49]
+    assert settling_time(t, z, 1.0, 0.0) == t[91]
+    # fewer than two samples after the reference ends: no residual vibration
+    assert residual_vibration(t, y, 0.995) == 0.0
+    np.testing.assert_array_equal(residual_vibration(t, np.stack([y, y]), 2.0), [0.0, 0.0])
+    assert residual_vibration(t, y, 0.98) == pytest.approx(0.5 * (y[-2:].max() - y[-2:].min()))
+    from flexarm_core.metrics import to_jsonable
+    assert to_jsonable({'a': np.array([1.0, np.inf]), 'b': np.float64(2.5)}) == \
+        {'a': [1.0, None], 'b': 2.5}
