@@ -182,7 +182,9 @@ def test_a_zero_stamped_flood_on_every_input_moves_nothing_and_is_counted(env, p
             pub.publish(msg)
         sent += 1
         nxt += 1e-3
-        rclpy.spin_once(probe.node, timeout_sec=max(0.0, nxt - time.monotonic()))
+        if sent % 20 == 0:
+            rclpy.spin_once(probe.node, timeout_sec=0.0)   # take what arrived meanwhile
+        time.sleep(max(0.0, nxt - time.monotonic()))
     probe.spin_for(3.0)                                # the 1 Hz reports with the counts
     # the arm did not move: motor and tip within what the gauge noise alone moves the
     # ideal loop at rest (the flood's 0.5 rad, 1.0 rad and 1 V would show as far more)
