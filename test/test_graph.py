@@ -171,7 +171,10 @@ def _realtime_robust_loop(graph, probe, applied, out):
     ctrl = graph.start('robust_controller', f'scenario:={SCENARIO}', 'realtime_priority:=40')
     plant = graph.start('plant_sim', f'scenario:={SCENARIO}', f'record_path:={out}',
                         'mode:=realtime', 'duration:=90.0', 'watchdog_timeout:=0.05',
-                        'realtime_priority:=40')
+                        'realtime_priority:=40',
+                        # a controller gap mid-move leaves the arm behind its reference:
+                        # the tracking trip (0.5 rad) would then stop the swap tests
+                        'limit_tracking_error:=10.0')
     assert probe.spin_until(lambda: nonzero_count(applied) >= 250, 60, [plant])
     return ctrl, plant
 
