@@ -185,7 +185,11 @@ def test_a_started_or_restarted_trajectory_server_holds_until_a_goal_without_gap
     again = start_node(env, 'trajectory_server', [sc, rt])
     procs.append(again)
     assert probe.spin_until(lambda: len(refs) >= n1 + 500, 60, [plant, again])
-    held = [m.position[0] for m in refs[n1:]]
+    # the new server's references: stamped after the old one stopped (on a loaded machine
+    # the old server's last ones may still arrive after n1)
+    stopped = stamp_s(encoder[e1].header.stamp)
+    held = [m.position[0] for m in refs[n1:] if stamp_s(m.header.stamp) > stopped]
+    assert len(held) > 400
     assert max(held) - min(held) == 0.0                    # one position, held
 
     # ... where the arm is: an encoder angle the plant published once the old server had
