@@ -17,13 +17,13 @@ payload (no estimator).  Its spectral radius rho is read from the free response 
 initial beam deflection, by the power method: over a run of N samples, the largest
 excursion e of the state (motor angle, deflection, motor speed times the sample time) in
 the last quarter against the second quarter gives rho = (e_4 / e_2)^(1 / (N/2)).  The loop
-is stable at d when e_4 < e_2; for a linear loop whose dominant modes are excited that is
-rho < 1 exactly, and the estimate's error is that of the power method (the ratio of the
-dominant to the next mode raised to N/2: nil over the 10 s default for any mode with a
-damping time under 2 s).  For linear controllers the result is checked against the
-eigenvalues of the exact loop matrix (:func:`flexarm_core.simulation.digital_loop_matrix`
-with the delay line appended) and against python-control's delay margin of the motor PD
-loop (``test/test_deadline.py``).
+is read as stable at d when e_4 / e_2 <= :data:`GROWTH_TOLERANCE` (1.01: an undamped beam
+mode, rho = 1 whatever the delay, is not destabilised by it); the estimate's error is that
+of the power method (the ratio of the dominant to the next mode raised to N/2: nil over
+the 10 s default for any mode with a damping time under 2 s).  Checked against the
+eigenvalues of the robust loop's exact matrix
+(:func:`flexarm_core.simulation.digital_loop_matrix` with a delay line appended,
+``test/test_deadline.py``).
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from flexarm_core.errors import ConfigError
+from flexarm_core.validate import non_negative_int
 
 
 @dataclass(frozen=True)
@@ -171,8 +171,7 @@ def delay_margin(scenario: Any, d_max: int = 40, horizon: float = 10.0) -> Delay
     -------
     DelayMargin
     """
-    if isinstance(d_max, bool) or not isinstance(d_max, int) or d_max < 0:
-        raise ConfigError(f'must be an integer >= 0, got {d_max!r}', key='d_max')
+    non_negative_int(d_max, 'd_max')
     ratio, rho = loop_growth(scenario, list(range(d_max + 1)), horizon)
     bad = np.nonzero(~(ratio <= GROWTH_TOLERANCE))[0]
     found = int(bad[0]) - 1 if len(bad) else d_max

@@ -14,8 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from flexarm_core.errors import ConfigError
-from flexarm_core.validate import positive
+from flexarm_core.validate import non_negative_int, positive
 
 
 def safe_command(v: ArrayLike, v_max: float) -> NDArray[np.float64]:
@@ -166,7 +165,7 @@ class DivergenceMonitor:
         self.tripped = ''
         self.trips = 0
         self._saturated_for = 0.0
-        self._hist: list[tuple[float, float]] = []
+        self._hist: deque[tuple[float, float]] = deque(maxlen=self.SPAN + 1)
         self._k = 0
         self._ref_lo: deque[tuple[int, float]] = deque()     # sliding min / max of the
         self._ref_hi: deque[tuple[int, float]] = deque()     # reference over the window
@@ -180,8 +179,6 @@ class DivergenceMonitor:
         self._saturated_for = self._saturated_for + self.dt if saturated else 0.0
         hist = self._hist
         hist.append((theta_m, deflection))
-        if len(hist) > self.SPAN + 1:
-            del hist[0]
         span = (len(hist) - 1) * self.dt
         speed = rate = 0.0
         if span > 0:
@@ -309,10 +306,3 @@ class CommandAge:
     def bad_fraction(self) -> float:
         """Share of the recent samples driven at 0 V by this rule."""
         return self._n_bad / len(self._recent) if self._recent else 0.0
-
-
-def non_negative_int(value: Any, key: str) -> int:
-    """``value`` as an int >= 0, or a ConfigError naming ``key``."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
-        raise ConfigError(f'must be an integer >= 0, got {value!r}', key=key)
-    return int(value)

@@ -27,6 +27,7 @@ age rule, or the command is saturated for more than :data:`SATURATION_STREAK` s.
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import replace
 import time
 from typing import Any
@@ -121,7 +122,7 @@ class PlantSim(FlexarmNode):
         self.bad_commands = {'unreadable': 0, 'older than the command held': 0,
                              'for a sample not published yet': 0, 'computed before the reset': 0}
         self._reset_key = ''
-        self._overrun_at: list[int] = []
+        self._overrun_at: deque[int] = deque()      # samples of the last second's overruns
         self._last_cmd_wall = time.monotonic()
         self.k = 0
         self.log: dict[str, list[float]] = {'t': [], 'theta_m': [], 'theta_t': [],
@@ -326,8 +327,9 @@ class PlantSim(FlexarmNode):
     def diagnose(self, force: bool = False) -> None:
         """The safety state on /diagnostics: on change, and once a second."""
         g, trip = self.guard, self.estop.monitor.tripped
-        recent = [k for k in self._overrun_at if k > self.k - int(round(1.0 / self.dt))]
-        self._overrun_at = recent
+        recent = self._overrun_at
+        while recent and recent[0] <= self.k - int(round(1.0 / self.dt)):
+            recent.popleft()
         overrun_share = len(recent) * self.dt
         level, message = ('error' if trip else g.level), (trip or g.fault)
         if level == 'ok':
