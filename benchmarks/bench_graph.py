@@ -30,6 +30,7 @@ import numpy as np
 
 from flexarm_ros.domains import localhost_env, reserved_domain
 from flexarm_ros.launch_file import launch_text
+from flexarm_ros.processes import busy_loops
 
 DOMAIN = 0     # set in main() from flexarm_ros.domains
 
@@ -151,9 +152,7 @@ def main() -> None:
             out['lockstep_processes_steps_per_s'] /
             out['reference_3hop_loop_processes_steps_per_s'])
         for load in ('quiet', 'busy'):
-            hogs = [subprocess.Popen([sys.executable, '-c', 'while True: pass'])
-                    for _ in range(2 if load == 'busy' else 0)]
-            try:
+            with busy_loops(2 if load == 'busy' else 0):
                 out[f'baseline_500hz_bare_loop_late_tick_fraction_{load}'] = \
                     tick_baseline(0.002, 10.0)
                 for launch, prio in (('processes', 0), ('processes', 40), ('single', 0)):
@@ -162,10 +161,6 @@ def main() -> None:
                     rec = _launch(tmp, 'realtime', 20.0, launch, prio)
                     for k, v in realtime_figures(rec, 0.002).items():
                         out[f'realtime_500hz_{launch}_fifo{prio}_{load}_{k}'] = v
-            finally:
-                for h in hogs:
-                    h.kill()
-                    h.wait()
     if args.json:
         print(json.dumps(out, indent=2))
     else:

@@ -23,6 +23,7 @@ import time
 import numpy as np
 
 from flexarm_ros.domains import localhost_env, reserved_domain
+from flexarm_ros.processes import busy_loops
 
 ROOT = Path(__file__).resolve().parent.parent
 SC = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')
@@ -81,17 +82,11 @@ def main() -> None:
     ap.add_argument('--busy', action='store_true')
     ap.add_argument('--json', action='store_true')
     args = ap.parse_args()
-    hogs = [subprocess.Popen([sys.executable, '-c', 'while True: pass'])
-            for _ in range(2 if args.busy else 0)]
     out = []
-    try:
-        with reserved_domain() as domain, tempfile.TemporaryDirectory() as d:
-            for k in range(args.runs):
-                out.append(one_run(Path(d), domain, k))
-    finally:
-        for h in hogs:
-            h.kill()
-            h.wait()
+    with busy_loops(2 if args.busy else 0), reserved_domain() as domain, \
+            tempfile.TemporaryDirectory() as d:
+        for k in range(args.runs):
+            out.append(one_run(Path(d), domain, k))
     if args.json:
         print(json.dumps(out, indent=2))
     else:

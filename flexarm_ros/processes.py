@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 import signal
 import subprocess
 import sys
-from typing import Any, Sequence
+from typing import Any, Iterator, Sequence
 
 # where quiet processes write their output (the tests set it: a failing test shows the
 # logs of the processes it started); None: discarded
@@ -51,5 +52,17 @@ def stop_all(procs: Sequence[subprocess.Popen], timeout: float = 15.0) -> None:
         try:
             p.wait(timeout)
         except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+@contextlib.contextmanager
+def busy_loops(n: int) -> Iterator[list[subprocess.Popen]]:
+    """``n`` busy-looping processes (a core's worth of other work each), ended on exit."""
+    loops = [subprocess.Popen([sys.executable, '-c', 'while True: pass']) for _ in range(n)]
+    try:
+        yield loops
+    finally:
+        for p in loops:
             p.kill()
             p.wait()

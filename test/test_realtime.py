@@ -19,7 +19,7 @@ import pytest
 
 rclpy = pytest.importorskip('rclpy')
 
-from flexarm_ros.processes import popen, start_node, stop_all  # noqa: E402
+from flexarm_ros.processes import busy_loops, popen, start_node, stop_all  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')
@@ -36,11 +36,8 @@ def procs():
 @pytest.fixture()
 def busy():
     """A busy loop on each core for the test's duration (ended by the test)."""
-    loops = [subprocess.Popen([sys.executable, '-c', 'while True: pass']) for _ in range(2)]
-    yield loops
-    for p in loops:
-        p.kill()
-        p.wait()
+    with busy_loops(2) as loops:
+        yield loops
 
 
 def _rest_bound(limit=3, duration=60.0):
