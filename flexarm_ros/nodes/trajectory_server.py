@@ -43,6 +43,7 @@ expired, and goes WARN for 2 s after a refused tick.
 
 from __future__ import annotations
 
+import time
 from typing import Any, NamedTuple
 
 from rosgraph_msgs.msg import Clock
@@ -174,7 +175,6 @@ class TrajectoryServer(FlexarmNode):
                 self.max_jump = float(p.value)
 
     def _diagnose(self) -> None:
-        import time
         recent = time.monotonic() - self._refused_at < 2.0
         self.diag.update('warn' if recent else 'ok',
                          '/clock refused (back in time or a jump)' if recent else '',
@@ -222,7 +222,6 @@ class TrajectoryServer(FlexarmNode):
                                        f'{self._now:.6g} s')
                 self._jump = None
             else:
-                import time
                 self.counts['clock refused'] += 1
                 self._refused_at = time.monotonic()
                 self.get_logger().warn(f'/clock {t:.6g} s refused after {self._now:.6g} s '
