@@ -1,12 +1,16 @@
-"""A planner process: :func:`flexarm_core.trajectory.design_move` off the sample path.
+"""A planner process: designs and delay margins off the sample path.
 
-The trajectory server must not stop publishing its reference while a goal is designed
-(0.2-2 s of Python, by rule): a thread would hold the GIL that the node's executor needs
-every sample, so the design runs in a child interpreter, started (and warmed up) when the
-server starts, fed requests and read for replies through pipes::
+A node must not stop answering its samples while it computes: the trajectory server while
+a goal is designed (:func:`flexarm_core.trajectory.design_move`, 0.2-2 s of Python, by
+rule), a controller while the delay margin of new gains is found
+(:func:`flexarm_core.deadline.delay_margin`, 0.5-1.5 s).  A thread would hold the GIL that
+the node's executor needs every sample, so the work runs in a child interpreter, fed
+requests and read for replies through pipes::
 
-    request  (id, platform, payload, vt, theta_f, t_f, rule)
+    request  (id, 'design', platform, payload, vt, theta_f, t_f, rule)
     reply    (id, 'ok', alphaM, deltaM, seconds) | (id, 'refused', reason, 0.0, seconds)
+    request  (id, 'margin', scenario, d_max)
+    reply    (id, 'ok', DelayMargin, 0.0, seconds) | (id, 'refused', reason, 0.0, seconds)
 
 one pickle each (the child is ours: nothing else writes to those pipes).  The child exits
 when its input closes (its parent ended, however it ended).
@@ -29,9 +33,14 @@ class Reply(NamedTuple):
 
     id: int
     kind: str          # 'ok' | 'refused' | 'died'
-    alpha: Any         # alphaM (rad/s^2), or the reason when refused
-    delta: float       # deltaM (rad/s^4)
-    seconds: float     # design time in the child (s)
+    alpha: Any         # alphaM (rad/s^2) or the DelayMargin; the reason when refused
+    delta: float       # deltaM (rad/s^4); 0 for a margin
+    seconds: float     # time of the work in the child (s)
+
+    @property
+    def value(self) -> Any:
+        """The result of a job other than a design (a margin), or the reason."""
+        return self.alpha
 
 
 class PlannerProcess:
@@ -42,12 +51,13 @@ class PlannerProcess:
     ``Reply(id, 'died', reason, 0, 0)`` and the next ``submit`` starts a new child.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, start: bool = True) -> None:
         self._replies: queue.SimpleQueue[Reply] = queue.SimpleQueue()
         self._in_flight: set[int] = set()
         self._lock = threading.Lock()
         self._proc: subprocess.Popen | None = None
-        self._start()
+        if start:                     # warm before the first request (else at the first)
+            self._start()
 
     def _start(self) -> None:
         env = dict(os.environ)
@@ -81,14 +91,20 @@ class PlannerProcess:
     def submit(self, request_id: int, platform: Any, payload: float, vt: float,
                theta_f: float, t_f: float, rule: str) -> None:
         """Queue the design of a move of ``theta_f`` (rad) in ``t_f`` (s) by ``rule``."""
+        self._send(request_id, 'design', (platform, payload, vt, theta_f, t_f, rule))
+
+    def submit_margin(self, request_id: int, scenario: Any, d_max: int) -> None:
+        """Queue the delay margin of ``scenario``'s loop, delays 0 ... ``d_max`` samples."""
+        self._send(request_id, 'margin', (scenario, d_max))
+
+    def _send(self, request_id: int, job: str, args: tuple[Any, ...]) -> None:
         if not self.alive:
             self._start()
         assert self._proc is not None and self._proc.stdin is not None
         with self._lock:
             self._in_flight.add(request_id)
         try:
-            pickle.dump((request_id, platform, payload, vt, theta_f, t_f, rule),
-                        self._proc.stdin)
+            pickle.dump((request_id, job, *args), self._proc.stdin)
             self._proc.stdin.flush()
         except OSError as exc:            # died between the check and the write
             with self._lock:
@@ -131,10 +147,14 @@ def _serve() -> int:
         except (EOFError, OSError):
             return 0
         t = time.perf_counter()
-        request_id, *args = req
+        request_id, job, *args = req
         try:
-            kind, a, d = design_move(*args)
-        except Exception as exc:         # a bug must reach the server as a refusal
+            if job == 'design':
+                kind, a, d = design_move(*args)
+            else:
+                from flexarm_core.deadline import delay_margin
+                kind, a, d = 'ok', delay_margin(args[0], d_max=args[1]), 0.0
+        except Exception as exc:         # a bug must reach the node as a refusal
             kind, a, d = 'refused', f'planner error: {exc!r}', 0.0
         try:
             pickle.dump((request_id, kind, a, d, time.perf_counter() - t), out)

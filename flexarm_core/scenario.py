@@ -137,8 +137,12 @@ class Scenario:
         """``digital`` or ``analog``."""
         return str(self.data['controller'].get('inner_loop', 'digital'))
 
-    def run(self) -> tuple[SimulationResult, dict[str, Any]]:
-        """Simulate; return the result and the metrics (arrays of shape (B,))."""
+    def run(self, command_age: Any = None) -> tuple[SimulationResult, dict[str, Any]]:
+        """Simulate; return the result and the metrics (arrays of shape (B,)).
+
+        ``command_age`` (shape (N,)): the age of the command applied at each sample, -1 for
+        0 V (a realtime record replayed, see :func:`~flexarm_core.simulation.simulate`).
+        """
         plant = self.build_plant()
         ref = self.build_reference()
         ctrl = self.build_controller(plant, ref)
@@ -152,7 +156,8 @@ class Scenario:
                        coulomb_torque=act.coulomb * act.nr, x0=x0,
                        log=getattr(ctrl, 'log_values', None),
                        hold=str(self.data.get('hold', 'zoh')),
-                       command_delay=self.data.get('command_delay', 0))
+                       command_delay=self.data.get('command_delay', 0),
+                       command_age=command_age)
         res.info.update({'platform': self.platform.name, 'payload': self.payload,
                          'scenario': self.name})
         metrics = compute_metrics(res.t, res.theta_t, res.reference[:, 0], res.command,

@@ -319,7 +319,8 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
              coulomb_torque: float = 0.0, x0: Array | None = None,
              log: Callable[[Controller], dict[str, Array]] | None = None,
              hold: str = 'zoh', record: Sequence[str] | None = None,
-             command_delay: int | Sequence[int] = 0) -> SimulationResult:
+             command_delay: int | Sequence[int] = 0,
+             command_age: Array | None = None) -> SimulationResult:
     """Run ``batch`` closed loops for ``duration`` seconds at sample time ``dt``.
 
     Parameters
@@ -361,6 +362,10 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
         command for sample k arrives during sample k and the plant applies it from k + 1).
         ``command`` holds what the plant applied, ``requested`` what the controller asked.
         A sequence of B integers gives each run its own delay.
+    command_age : ndarray of int, shape (N,) or (B, N), optional
+        A delay per sample instead (a realtime record replayed: plant_sim's ``age``): at
+        sample k the plant applies the command that answered sample k - age[k]; -1 means
+        none in force (0 V, the age rule's fail-safe).  Excludes ``command_delay``.
     """
     plist = [plants] if not isinstance(plants, (list, tuple)) else list(plants)
     if len(plist) > 1:
@@ -394,13 +399,26 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
         raise ConfigError(f'must be an integer >= 0, got {command_delay!r}',
                           key='command_delay')
     delayed = bool(np.any(per_run)) if per_run is not None else bool(command_delay)
+    n = int(round(duration / dt)) + 1
+    ages = None
+    if command_age is not None:
+        ages = np.asarray(command_age)
+        if delayed:
+            raise ConfigError('give command_delay or command_age, not both', key='command_age')
+        if ages.dtype.kind not in 'iu' or ages.shape not in ((n,), (batch, n)) or \
+                np.any(ages < -1):
+            raise ConfigError(f'must be integers >= -1 of shape ({n},) or ({batch}, {n}), got '
+                              f'{ages.dtype} of shape {ages.shape}', key='command_age')
+        ages = np.broadcast_to(ages.astype(int), (batch, n))
+        ring = np.zeros((int(max(ages.max(), 0)) + 1, batch))
+        runs = np.arange(batch)
+        delayed = True
     if delayed and inner_loop != 'digital':
         raise ConfigError('a command delay needs the digital inner loop', key='command_delay')
     pending = [np.zeros(batch) for _ in range(command_delay)] if per_run is None else []
     if per_run is not None:
         ring = np.zeros((int(per_run.max()) + 1, batch))     # the commands of the last samples
         runs = np.arange(batch)
-    n = int(round(duration / dt)) + 1
     # sample times from integer nanoseconds, exactly as the ROS graph stamps them
     t = (np.arange(n) * int(round(dt * 1e9))) * 1e-9
     bp = BatchPlant(plist, batch, dt)
@@ -464,7 +482,12 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
             v_req = controller.command(meas, ref_k)
             theta_rm = getattr(controller, 'last_theta_rm', None)
             v = safe_command(v_req, v_max)
-            if per_run is not None:
+            if ages is not None:
+                ring[k % len(ring)] = v
+                src = k - ages[:, k]
+                v = np.where((ages[:, k] >= 0) & (src >= 0),
+                             ring[np.maximum(src, 0) % len(ring), runs], 0.0)
+            elif per_run is not None:
                 ring[k % len(ring)] = v
                 src = k - per_run
                 v = np.where(src >= 0, ring[src % len(ring), runs], 0.0)

@@ -643,6 +643,11 @@ class CommandDeadline:
         """The age limit in force (samples)."""
         return self.rule.max_age
 
+    @property
+    def tolerated_text(self) -> str:
+        """The controller's deadline as known here (samples), 'unknown' before it arrives."""
+        return 'unknown' if self.tolerated is None else str(self.tolerated)
+
     def check(self, params: list[Any]) -> str | None:
         """The reason to refuse a new ``max_command_age``, or None."""
         for p in params:

@@ -62,6 +62,24 @@ def test_a_command_delay_of_one_sample_applies_each_command_one_sample_later():
         load_scenario('adaptive_carbon', ['command_delay=-1'])
 
 
+def test_a_per_sample_command_age_applies_the_command_of_that_many_samples_before_or_0_v():
+    from flexarm_core.scenario import load_scenario
+    sc = load_scenario('adaptive_carbon', ['duration=0.4'])
+    n = 201
+    rng = np.random.default_rng(5)
+    age = rng.integers(-1, 4, n)                        # a realtime record's mix, -1 = 0 V
+    res, _ = sc.run(command_age=age)
+    want = np.zeros(n)
+    for k in range(n):
+        if age[k] >= 0 and k - age[k] >= 0:
+            want[k] = np.clip(res.requested[0, k - age[k]], -2, 2)
+    np.testing.assert_array_equal(res.command[0], want)
+    with pytest.raises(ConfigError, match='command_age: must be integers >= -1'):
+        sc.run(command_age=np.full(n, -2))
+    with pytest.raises(ConfigError, match=r'command_age: must be .* of shape \(201,\)'):
+        sc.run(command_age=np.zeros(n - 1, dtype=int))
+
+
 def test_the_study_of_the_glass_arm_designs_every_controller_at_its_own_nominal_payload():
     from flexarm_core.platforms import load_platform
     from flexarm_core.study import GLASS_CONTROLLERS, GLASS_NOMINAL, GLASS_PAYLOADS

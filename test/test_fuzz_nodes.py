@@ -231,3 +231,45 @@ def test_generated_messages_never_kill_a_node_nor_reach_an_output_unfinite(nodes
             got = _by_topic(node.inputs_bad.counts)
             got.pop('motor_command/stamped', None)    # a non-finite command computed: none
             assert got == expect[name].counts, name
+
+
+@pytest.fixture(scope='module')
+def plant(nodes):
+    from rclpy.parameter import Parameter
+    from flexarm_ros.nodes.plant_sim import PlantSim
+    node = PlantSim(parameter_overrides=[Parameter('mode', value='realtime')])
+    yield node
+    node.destroy_node()
+
+
+# per sample: commands (offset of the answered sample from the present one, volts,
+# well-formed) arriving before the plant applies its next voltage
+commands = st.lists(st.tuples(st.integers(-6, 2), values, st.booleans()), max_size=3)
+
+
+@settings(max_examples=80, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(st.lists(commands, min_size=1, max_size=30))
+def test_generated_commands_reach_the_motor_only_finite_in_range_and_within_the_age(
+        plant, steps):
+    plant._on_reset()                  # this example's commands only (tagged with its key)
+    limit, v_max = plant.deadline.limit, plant.guard.v_max
+    sent = []                          # (sample answered, volts) of the readable commands
+    for cmds in steps:
+        plant.publish_sample()
+        k = plant.k
+        for offset, volts, readable in cmds:
+            j = max(k + offset, 0)
+            msg = JointState(name=['motor'] if readable else ['x'], effort=[volts])
+            msg.header.frame_id = plant._reset_key
+            stamp = divmod(j * 2_000_000, 1_000_000_000)
+            msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
+            plant._on_stamped(msg)
+            if readable:
+                sent.append((j, volts))
+        v = plant.advance(plant.drive())
+        # what reaches the motor: finite, within +-v_max, and either 0 V or a command sent
+        # in this example answering a sample at most `limit` before this one (clipped)
+        assert math.isfinite(v) and abs(v) <= v_max
+        assert v == 0.0 or any(0 <= k - j <= limit and math.isfinite(e) and
+                               max(-v_max, min(v_max, e)) == v for j, e in sent), (v, sent)

@@ -409,6 +409,9 @@ def test_an_unanswered_sample_0_is_published_again_and_answered_once(graph, prob
         m.data = 0.1
         pub.publish(m)
     probe.node.create_subscription(JointState, 'joint_states', answer, 50)
+    # the estimator discovered before the plant starts (the plant waits for the matching of
+    # every subscriber the graph knows of; one a loaded machine starts late it cannot know)
+    assert probe.spin_until(lambda: probe.node.count_subscribers('strain_gauge/raw') >= 1, 90)
     plant = graph.start('plant_sim', f'scenario:={SCENARIO}', f'record_path:={out}',
                         'duration:=0.2', 'wait_for_subscribers:=2')
     assert probe.spin_until(lambda: plant.poll() is not None, 90)

@@ -208,14 +208,72 @@ def test_goals_that_cannot_be_met_are_refused_naming_the_constraint(graph):
     # 1 rad in 50 ms: the bang-bang acceleration 4 theta_f / t_f^2 = 1600 rad/s^2 is beyond
     # the carbon arm's material limit (3.26), 10.65 rad/s^2
     goal.publish(Float64(data=2.0))
-    k = 1
-    while len(status) < 2 and k < 5000:
+    # the design runs in the planner process beside the node: ticks go on until it answers
+    # (a bound in time, not in ticks: a loaded machine answers fewer ticks a second)
+    k, end = 1, time.monotonic() + 120
+    while len(status) < 2 and time.monotonic() < end:
         _tick(g, clock, refs, k)
         k += 1
     assert status[1].startswith('refused:') and 'material limit' in status[1], status
     assert '1600 rad/s^2' in status[1]
-    # nothing started: the scenario's move ends on its 1 rad
-    assert _tick(g, clock, refs, max(k + 1, 1000)).position[0] == 1.0
+    assert k > 5              # ticks answered while the planner designed (not in the callback)
+    # nothing started: the scenario's move ends on its 1 rad (at 1.1 s); the clock goes on
+    # in steps of 0.4 s (the server refuses a forward jump over max_clock_jump, 1 s)
+    last = None
+    for j in range(k, max(k + 1, 1000), 200):
+        last = _tick(g, clock, refs, j)
+    assert last.position[0] == 1.0
+
+
+def test_a_gain_change_leaves_the_loop_answering_until_its_margin_and_deadline_take_over(
+        graph):
+    import functools
+    import json
+    from rclpy.parameter import Parameter
+    from std_msgs.msg import Int32
+    from flexarm_core.deadline import delay_margin
+    from flexarm_core.scenario import load_scenario
+    from flexarm_ros.common import LATCHED
+    from flexarm_ros.nodes.controller import ControllerNode
+    g = graph(functools.partial(ControllerNode, 'robust'))
+    cmds = g.collect(JointState, 'motor_command/stamped')
+    status = g.collect(String, 'robust_controller/status', LATCHED)
+    deadline = g.collect(Int32, 'motor_command/deadline', LATCHED)
+    pubs = [g.probe.create_publisher(t, n, REL) for t, n in
+            ((JointState, 'joint_states'), (WrenchStamped, 'coupling_torque'),
+             (JointState, 'reference'))]
+
+    def sample(k):
+        sec, ns = divmod(k * 2_000_000, 1_000_000_000)
+        js = JointState(name=['motor'], position=[0.0], velocity=[0.0], effort=[0.0])
+        ref = JointState(name=['tip'], position=[0.0], velocity=[0.0], effort=[0.0])
+        w = WrenchStamped()
+        for m in (js, ref, w):
+            m.header.stamp.sec, m.header.stamp.nanosec = sec, ns
+        n = len(cmds)
+        for pub, m in zip(pubs, (js, w, ref)):
+            pub.publish(m)
+        assert g.spin_until(lambda: len(cmds) > n), f'sample {k} not answered'
+    assert g.spin_until(lambda: all(p.get_subscription_count() >= 1 for p in pubs) and
+                        deadline)
+    g.spin_until(lambda: False, 0.5)                     # the command publisher, matched
+    assert deadline[-1].data == 6                        # robust_carbon's gains (mu 0.6)
+    sample(0)
+    # mu 0.85 tolerates 4 samples of delay (the core's margin of those gains, found by the
+    # loop matrix test in test_deadline): its 0.5-1.5 s search runs beside the loop
+    res = g.node.set_parameters([Parameter('mu', value=0.85)])[0]
+    assert res.successful, res.reason
+    k = 1
+    end = time.monotonic() + 120
+    while not status and time.monotonic() < end:     # published with the new gains
+        sample(k)                     # every sample answered meanwhile, by the gains in force
+        k += 1
+    assert json.loads(status[-1].data)['mu'] == 0.85
+    assert k > 5, k                   # the loop went on while the margin was computed
+    assert g.spin_until(lambda: deadline[-1].data == 4)
+    want = delay_margin(load_scenario(SCENARIO, ['controller.mu=0.85']), d_max=20).samples
+    assert deadline[-1].data == want
+    assert json.loads(status[-1].data)['tolerated_delay'] == 4
 
 
 def test_physical_and_start_parameters_are_read_only_and_a_refusal_says_so(graph):

@@ -6,14 +6,17 @@ trajectory_server), ``run_events`` and, for the adaptive controller, ``payload``
 the sample it answers) once per sample, when the three stamped inputs of that sample have
 arrived (lockstep-safe), and ``motor_command/deadline`` (latched std_msgs/Int32): the
 command delay its loop tolerates on the scenario's plant
-(:func:`flexarm_core.deadline.delay_margin`, recomputed on a gain change, also in
-``~/status``), which bounds the plant's and the bridge's ``max_command_age``.  An input
+(:func:`flexarm_core.deadline.delay_margin`, also in ``~/status``), which bounds the
+plant's and the bridge's ``max_command_age``.  An input
 stamped before the last sample answered is refused and counted (``<node>: inputs``); a new
 run or a ``~/reset`` of the plant (``run_events``) restarts the join and the controller's
 state, primed at the arm's present position.  Every key of the scenario's ``controller``
-mapping is a parameter; a change is validated by building the core configuration and takes
-effect at the next sample, or is refused with the core's reason (e.g. ``controller.mu: must
-be in (0, 1)``).
+mapping is a parameter; a change is validated by building the core configuration, or is
+refused with the core's reason (e.g. ``controller.mu: must be in (0, 1)``).  The delay
+margin of the new gains is computed in a planner process beside the node
+(:class:`flexarm_core.planner.PlannerProcess`: 0.5-1.5 s, during which the loop goes on
+with the gains in force and answers every sample); the new gains take effect with it, the
+new deadline published first.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import time
 from typing import Any
 
 from geometry_msgs.msg import WrenchStamped
@@ -30,14 +34,20 @@ from std_msgs.msg import Float64, Int32, String
 
 from flexarm_core.control import build_controller
 from flexarm_core.control.base import Measurement
+from flexarm_core.control.gaps import GapBridge
 from flexarm_core.errors import FlexarmError
+from flexarm_core.planner import PlannerProcess, Reply
 from flexarm_core.scenario import ControllerContext, load_scenario
 from flexarm_ros import intra
-from flexarm_ros.common import (DEADLINE, declare_value, FlexarmNode, InputMonitor, LATCHED,
+from flexarm_ros.common import (DEADLINE, declare_value, Diagnostics, FlexarmNode,
+                                InputMonitor, LATCHED,
                                 read_joint, realtime_setup, RunEvents, SAMPLES_IN, SAMPLES_OUT,
                                 spin_node, stamp_ns, STAMPED_COMMAND, stamped_command,
                                 StampJoin, steady_timer)
 from flexarm_ros.nodes.trajectory_server import derivatives_from_message
+
+MARGIN_D_MAX = 20
+"""Largest command delay (samples) tried for a controller's deadline."""
 
 MAX_PAYLOAD = 100.0
 """kg: a payload estimate beyond it is refused (counted); the gains keep the last one."""
@@ -107,6 +117,12 @@ class ControllerNode(FlexarmNode):
         self.ctrl = self._build(cfg)
         self._pending: tuple[dict[str, Any], Any] | None = None
         self.margin = self._margin(cfg)
+        # a gain change: (request, config, controller) waiting for its margin, computed in
+        # a planner process started at the first change
+        self._switch: tuple[int, dict[str, Any], Any] | None = None
+        self._requests = 0
+        self._planner: PlannerProcess | None = None
+        steady_timer(self, 0.02, self._poll_margin)
         realtime_setup(self)
         self.declared()
         rel = SAMPLES_IN
@@ -128,6 +144,12 @@ class ControllerNode(FlexarmNode):
             self.create_subscription(Float64, 'payload', self._on_payload, LATCHED)
         self.join = StampJoin(('m', 'g', 'r'))
         self.inputs_bad = InputMonitor(self)
+        # samples this node never read (keep-last: it fell behind) are bridged, so that its
+        # filters never take a gap for one sample (a kick of the command)
+        self.gaps = GapBridge(self.scenario.sample_time)
+        self._restarted = (0, -math.inf)
+        self.diag_samples = Diagnostics(self, 'samples', self.get_name())
+        steady_timer(self, 1.0, self._report_samples)
         self._answer: Any = None   # the command sent for join.last
         self.samples = 0
         self.events = RunEvents(self, self._on_event)
@@ -149,19 +171,23 @@ class ControllerNode(FlexarmNode):
         ctrl.reset(1)
         return ctrl
 
+    def _with(self, cfg: dict[str, Any]) -> Any:
+        """The scenario with the controller mapping ``cfg``."""
+        from dataclasses import replace
+        data = dict(self.scenario.data)
+        data['controller'] = {k: v for k, v in cfg.items() if k != 'estimator'}
+        return replace(self.scenario, data=data)
+
     def _margin(self, cfg: dict[str, Any]) -> Any:
         """The command delay the loop of ``cfg`` tolerates on the scenario's plant."""
-        from dataclasses import replace
         from flexarm_core.deadline import delay_margin
-        sc = self.scenario
-        data = dict(sc.data)
-        data['controller'] = {k: v for k, v in cfg.items() if k != 'estimator'}
-        return delay_margin(replace(sc, data=data), d_max=20)
+        return delay_margin(self._with(cfg), d_max=MARGIN_D_MAX)
 
     def _on_event(self, event: dict[str, Any]) -> None:
         """A new run or a reset of the plant: start over at the arm's present position."""
         self.join.restart()
         self.ctrl.reset(1)
+        self.gaps.reset()
         if self.payload is not None:
             self.ctrl.set_payload(self.payload)     # the estimate outlives a reset
         self._answer = None
@@ -169,12 +195,14 @@ class ControllerNode(FlexarmNode):
                                'state reset')
 
     def check(self, params: list[Any]) -> str | None:
-        new = dict(self.cfg)
+        # on top of a change still waiting for its margin, if any (not to lose it)
+        base = self._switch[1] if self._switch is not None else self.cfg
+        new = dict(base)
         for p in params:
             if p.name in new:
                 new[p.name] = p.value
         self._pending = None
-        if new == self.cfg:
+        if new == base:
             return None
         try:
             self._pending = (new, self._build(new))
@@ -183,11 +211,38 @@ class ControllerNode(FlexarmNode):
         return None
 
     def apply(self, params: list[Any]) -> None:
+        """Send the checked change's margin to the planner process; it takes effect later."""
         if self._pending is None:
             return
         new, fresh = self._pending
         self._pending = None
-        margin = self._margin(new)
+        if self._planner is None:
+            self._planner = PlannerProcess()
+        self._requests += 1
+        self._switch = (self._requests, new, fresh)
+        self._planner.submit_margin(self._requests, self._with(new), MARGIN_D_MAX)
+        self.get_logger().info('new gains: in force once their delay margin is known '
+                               '(computed beside the loop, which goes on meanwhile)')
+
+    def _poll_margin(self) -> None:
+        if self._planner is None:
+            return
+        for reply in self._planner.poll():
+            self._on_margin(reply)
+
+    def _on_margin(self, reply: Reply) -> None:
+        if self._switch is None or reply.id != self._switch[0]:
+            return                                   # superseded by a later change
+        _, new, fresh = self._switch
+        self._switch = None
+        if reply.kind == 'ok':
+            margin = reply.value
+        else:                                        # the process died: found here, late
+            self.get_logger().error(f'delay margin of the new gains not found beside the '
+                                    f'loop ({reply.value}): computing it here')
+            margin = self._margin(new)
+        # the deadline first: a plant told of a shorter one lowers its limit before the
+        # gains that need it drive
         if margin.samples != self.margin.samples:
             self.pub_deadline.publish(Int32(data=margin.samples))
             self.get_logger().info(margin.describe())
@@ -200,8 +255,27 @@ class ControllerNode(FlexarmNode):
             if self.payload is not None and hasattr(fresh, 'set_payload'):
                 fresh.set_payload(self.payload)     # keep the estimate across a rebuild
             self.ctrl = fresh
+            self.gaps.reset()                       # a fresh state: no history to bridge
         self.cfg = new
+        self.get_logger().info('new gains in force')
         self._publish_status()
+
+    def destroy_node(self) -> None:
+        """End the planner process, if one was started, with the node."""
+        if self._planner is not None:
+            self._planner.close()
+        super().destroy_node()
+
+    def _report_samples(self) -> None:
+        """``<node>: samples`` on /diagnostics: answered, bridged, restarts (WARN 2 s after)."""
+        if self.gaps.restarts != self._restarted[0]:
+            self._restarted = (self.gaps.restarts, time.monotonic())
+            self.get_logger().warn(f'a gap of over {self.gaps.max_gap} samples without input: '
+                                   'controller state restarted at the new sample')
+        recent = time.monotonic() - self._restarted[1] < 2.0
+        self.diag_samples.update('warn' if recent else 'ok',
+                                 'controller state restarted after a gap' if recent else '',
+                                 lambda: {'answered': self.samples, **self.gaps.counts()})
 
     def _publish_status(self) -> None:
         st = String()
@@ -264,13 +338,14 @@ class ControllerNode(FlexarmNode):
             return
         meas = Measurement(t=key * 1e-9, theta_m=np.array([sample['m']]),
                            g_coup=np.array([sample['g']]))
-        volts = float(self.ctrl.command(meas, np.asarray(sample['r']))[0])
+        volts = float(self.gaps.command(self.ctrl, meas, np.asarray(sample['r']))[0])
         if not math.isfinite(volts):
             # finite inputs gave a non-finite command (an overflowing loop): start the
             # controller afresh rather than keep a poisoned state, and send 0 V
             self.inputs_bad.bad(STAMPED_COMMAND, 'non-finite command computed: controller '
                                 'state reset, 0 V sent')
             self.ctrl.reset(1)
+            self.gaps.reset()
             volts = 0.0
         out = stamped_command(key, volts, self.events.key)
         self.pub.publish(out)

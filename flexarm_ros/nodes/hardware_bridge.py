@@ -308,6 +308,7 @@ class HardwareBridge(FlexarmNode):
                     'samples_out_of_order': self.seqs.out_of_order,
                     'divergence_trips': self.estop.monitor.trips,
                     'trip_sample': self.trip_sample, 'max_command_age': self.deadline.limit,
+                    'command delay tolerated': self.deadline.tolerated_text,
                     **{f'commands {c}': n for c, n in age.counts.items()},
                     **{f'commands {c}': n for c, n in self.bad_commands.items()}}
         if self.diag.update(level, message, values):

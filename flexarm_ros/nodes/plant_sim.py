@@ -346,6 +346,7 @@ class PlantSim(FlexarmNode):
             return {**g.counters(), 'overruns': self.overruns, 'sample': self.k,
                     'divergence_trips': self.estop.monitor.trips,
                     'max_command_age': self.deadline.limit,
+                    'command delay tolerated': self.deadline.tolerated_text,
                     **{f'commands {c}': n for c, n in self.deadline.rule.counts.items()},
                     **{f'commands {c}': n for c, n in self.bad_commands.items()},
                     'oldest command applied': self.deadline.rule.oldest_applied}
