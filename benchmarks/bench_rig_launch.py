@@ -14,6 +14,7 @@ command lag.  ``--busy`` adds a busy loop on each core.
 import argparse
 import json
 from pathlib import Path
+import re
 import signal
 import subprocess
 import sys
@@ -61,17 +62,21 @@ def one_run(tmp: Path, domain: int, k: int) -> dict:
     r = np.load(rec)
     t, th_m, th_t, cmd, lag = r['t'], r['theta_m'], r['theta_t'], r['command'], r['lag']
     dt = t[1] - t[0]
-    moving = np.nonzero(np.abs(th_m) > 0.01)[0]
-    k_move = int(moving[0]) if len(moving) else len(t)
-    rest = slice(int(2.0 / dt), max(int(2.0 / dt) + 1, k_move - 1))
+    # at rest: from 2 s of rig time to the sample the goal's move starts at (its answer
+    # names it in ROS time, the rig's clock); the first version ended the window where the
+    # motor passed 0.01 rad, i.e. inside the move, and read ~9 mrad of it as drift at rest
+    found = re.search(r'starting at ([0-9.]+) s', goal.stdout)
+    k_move = int(round(float(found.group(1)) / dt)) if found else len(t)
+    rest = slice(int(2.0 / dt), max(int(2.0 / dt) + 1, k_move))
     last = slice(len(t) - int(0.5 / dt), len(t))
-    tripped = bool(np.all(cmd[last] == 0.0)) and abs(th_t[-1] - 0.5) > 0.02
+    tripped = bool(np.all(cmd[last] == 0.0) and abs(th_t[-1] - 0.5) > 0.02)
     return {'answer': goal.stdout.strip() or goal.stderr.strip(),
             'rest_s': float((k_move - int(2.0 / dt)) * dt),
             'rest_max_motor_excursion_rad': float(np.max(np.abs(th_m[rest] - th_m[rest][0]))),
             'final_tip_error_rad': float(abs(np.mean(th_t[last]) - 0.5)),
             'tripped': tripped,
             'lag_over_3_samples_fraction': float(np.mean(lag > 3)),
+            'rig_0v_by_age_fraction': float(r['stale']) / len(t) if 'stale' in r.files else -1.0,
             'lag_max_samples': float(np.max(lag))}
 
 

@@ -9,13 +9,17 @@ The CRC covers type, length and payload.  Types:
 ``SAMPLE`` (0x01, rig -> host, 17 bytes)
     seq u32 (sample index k, time k T), encoder i32 (counts of ``encoder_resolution`` rad,
     link side), gauge i32 (strain amplifier output, microvolts), flags u8
-    (bit 0: the rig's own watchdog has zeroed the motor, bit 1: command saturated),
+    (bit 0: the rig's own watchdog has zeroed the motor, bit 1: command saturated, bit 2:
+    the command in force answered a sample more than ``max_command_age`` before this one,
+    or one not sent yet, so the firmware held 0 V),
     applied f32 (the volts the motor driver held over the interval [(k-1) T, k T) that
     ends at this sample, after the firmware's saturation and watchdog; 0 at k = 0).  The
     rig's own record of what drove it: a host cannot know it from what it sent, since a
     command that reaches the rig late is applied a sample later.
 ``COMMAND`` (0x02, host -> rig, 8 bytes)
-    seq u32 (the sample this command answers), volts f32.
+    seq u32 (the sample this command answers), volts f32.  The firmware applies it over
+    sample k only while 0 <= k - seq <= ``max_command_age`` (by its own sample counter: the
+    last word on a command's age, whatever the link and the host's lag did to it), else 0 V.
 
 :class:`FrameDecoder` is a streaming parser: it accepts arbitrary chunks, resynchronises on
 the sync word after garbage, and counts CRC errors, dropped bytes and unknown types instead
@@ -39,7 +43,7 @@ import numpy as np
 
 from flexarm_core.errors import ConfigError
 from flexarm_core.safety import CommandGuard
-from flexarm_core.validate import positive
+from flexarm_core.validate import non_negative_int, positive
 
 SYNC = b'\xf1\xa5'
 SAMPLE = 0x01
@@ -49,6 +53,7 @@ _COMMAND = struct.Struct('<If')
 _LENGTHS = {SAMPLE: _SAMPLE.size, COMMAND: _COMMAND.size}
 FLAG_WATCHDOG = 0x01
 FLAG_SATURATED = 0x02
+FLAG_STALE = 0x04
 MICROVOLT = 1e-6
 
 
@@ -192,13 +197,19 @@ class RigEmulator:
         Platform, model, payload, sample time, noise and seed.
     watchdog : float
         Firmware watchdog (s): no valid command for this long -> 0 V (flag bit 0).
+    max_command_age : int
+        Oldest command applied (samples between the one it answers and the present one);
+        an older one, or one answering a sample not sent yet, gives 0 V (flag bit 2,
+        counted in ``stale``).
     """
 
-    def __init__(self, scenario: Any, watchdog: float = 0.05) -> None:
+    def __init__(self, scenario: Any, watchdog: float = 0.05, max_command_age: int = 3) -> None:
         from flexarm_core.simulation import BatchPlant
         self.scenario = scenario
         self.dt = float(scenario.sample_time)
         self.watchdog = positive(watchdog, 'watchdog')
+        self.max_command_age = non_negative_int(max_command_age, 'max_command_age')
+        self.stale = 0                   # samples at 0 V because the command was too old
         self.plant = scenario.build_plant()
         self.stepper = BatchPlant([self.plant], 1, self.dt)
         self.sensors = scenario.sensors()
@@ -225,6 +236,8 @@ class RigEmulator:
         theta_m, raw, _ = self.sensors.sample(y, 2, self.rng)
         counts = int(round(float(theta_m[0]) / self.resolution))
         flags = FLAG_WATCHDOG if self._stale(now) else 0
+        if self._too_old:
+            flags |= FLAG_STALE
         return encode_sample(Sample(self.k, counts, int(round(float(raw[0]) / MICROVOLT)),
                                     flags, self.applied))
 
@@ -240,11 +253,19 @@ class RigEmulator:
         now = time.monotonic() if now is None else now
         return now - self.last_command_wall > self.watchdog
 
+    _too_old = False                     # the last step refused the command by its age
+
     def step(self, now: float | None = None) -> float:
         """Advance one sample with the command in force; returns the applied volts."""
+        age = self.k - self.command_seq
+        self._too_old = False
         if self._stale(now):
             if self.command is not None:
                 self.guard.watchdog_fault(self.watchdog)
+            v = 0.0
+        elif not 0 <= age <= self.max_command_age:
+            self._too_old = True         # the host's answer came too late (or too early)
+            self.stale += 1
             v = 0.0
         else:
             v = self.guard.apply(self.command)
@@ -263,7 +284,8 @@ class RigEmulator:
     def save(self, path: str) -> None:
         """Write the emulator's ground truth (npz) and its safety counters."""
         np.savez(path, **{k: np.asarray(v) for k, v in self.log.items()},
-                 **{f'guard_{k}': v for k, v in self.guard.counters().items()})
+                 **{f'guard_{k}': v for k, v in self.guard.counters().items()},
+                 stale=self.stale, max_command_age=self.max_command_age)
 
 
 def serve(emulator: RigEmulator, conn: Any, duration: float,

@@ -20,7 +20,7 @@ from flexarm_core.scenario import load_scenario
 
 def _run(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario, args.set)
-    emu = RigEmulator(sc, watchdog=args.watchdog)
+    emu = RigEmulator(sc, watchdog=args.watchdog, max_command_age=args.max_command_age)
     stop = {'flag': False}
 
     def on_signal(_sig: int, _frm: Any) -> None:
@@ -86,5 +86,8 @@ def register(sub: Any) -> None:
                    help='samples to run, in s (0 = until the host disconnects or SIGINT)')
     p.add_argument('--watchdog', type=float, default=0.05,
                    help='firmware watchdog (s): no command for this long -> 0 V')
+    p.add_argument('--max-command-age', type=int, default=3,
+                   help='firmware age rule: a command answering a sample more than this many '
+                   'samples before the present one is not applied (0 V, flag bit 2)')
     p.add_argument('--record', help='write the ground truth (npz) here at the end')
     p.set_defaults(func=_run)

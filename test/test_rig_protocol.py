@@ -4,8 +4,8 @@ from pathlib import Path
 
 import pytest
 
-from flexarm_core.rig import (Command, crc16, encode_command, encode_sample, FLAG_WATCHDOG,
-                              FrameDecoder, RigEmulator, Sample, SeqTracker)
+from flexarm_core.rig import (Command, crc16, encode_command, encode_sample, FLAG_STALE,
+                              FLAG_WATCHDOG, FrameDecoder, RigEmulator, Sample, SeqTracker)
 from flexarm_core.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -60,8 +60,9 @@ def test_the_emulator_is_the_scenario_plant_and_its_firmware_watchdog_zeroes_the
     dec = FrameDecoder()
     t = 100.0
     emu.receive([Command(0, 1.0)], t)
-    for k in range(10):                                # 1 V held: the motor turns
+    for k in range(10):                                # 1 V each sample: the motor turns
         assert dec.feed(emu.sample_frame(t + k * 0.002))[0].flags == 0
+        emu.receive([Command(k, 1.0)], t + k * 0.002)
         assert emu.step(t + k * 0.002) == 1.0
     frame = dec.feed(emu.sample_frame(t + 1.0))[0]
     assert frame.flags & FLAG_WATCHDOG                  # 1 s without a command: flagged ...
@@ -71,9 +72,34 @@ def test_the_emulator_is_the_scenario_plant_and_its_firmware_watchdog_zeroes_the
     res = sc.platform.sensors.encoder_resolution
     assert abs(frame.encoder * res - emu.log['theta_m'][-1]) <= res / 2 + 1e-12
     assert emu.log['theta_m'][-1] > 0
-    emu.receive([Command(12, float('inf'))], t + 1.0)
+    emu.receive([Command(10, float('inf'))], t + 1.0)
     emu.sample_frame(t + 1.001)
     assert emu.step(t + 1.001) == 0.0 and emu.guard.non_finite == 1
+
+
+def test_the_firmware_applies_a_command_only_while_it_answers_a_recent_enough_sample():
+    # the rig's own age rule, by its own sample counter: a command answering sample j
+    # drives sample k while 0 <= k - j <= max_command_age (3 here), then 0 V, flagged; the
+    # host's lag (a bridge reading a backlog) cannot make an older one drive the arm
+    sc = load_scenario(SCENARIO)
+    emu = RigEmulator(sc, watchdog=1.0, max_command_age=3)
+    dec = FrameDecoder()
+    t = 100.0
+    emu.sample_frame(t)
+    emu.receive([Command(0, 1.5)], t)
+    got, flags = [], []
+    for k in range(7):
+        got.append(emu.step(t + k * 0.002))
+        flags.append(dec.feed(emu.sample_frame(t + (k + 1) * 0.002))[0].flags)
+    assert got == [1.5, 1.5, 1.5, 1.5, 0.0, 0.0, 0.0]          # ages 0 1 2 3 | 4 5 6
+    assert [bool(f & FLAG_STALE) for f in flags] == [False] * 4 + [True] * 3
+    assert emu.stale == 3 and emu.guard.watchdog == 0            # the age, not the watchdog
+    emu.receive([Command(20, 1.0)], t + 0.014)                   # a sample not sent yet
+    assert emu.step(t + 0.014) == 0.0 and emu.stale == 4
+    emu.receive([Command(6, -1.0)], t + 0.014)                   # answers sample 6 at k = 8
+    assert emu.step(t + 0.016) == -1.0
+    with pytest.raises(ValueError, match='max_command_age'):
+        RigEmulator(sc, max_command_age=-1)
 
 
 def test_each_sample_frame_reports_the_volts_the_rig_held_over_the_interval_it_ends():

@@ -124,6 +124,7 @@ class HardwareBridge(FlexarmNode):
         self.lock = threading.Lock()
         self.seq = 0
         self.samples = 0
+        self.backlog_skipped = 0         # samples read in a backlog: checked, not published
         self.trip_sample = -1        # the rig's sample counter at the last divergence trip
         self.link_fault = ''
         self.last_cmd_wall = time.monotonic()
@@ -163,12 +164,23 @@ class HardwareBridge(FlexarmNode):
                 break
             if not chunk:
                 continue
-            for frame in self.decoder.feed(chunk):
-                if isinstance(frame, Sample):
-                    self._publish(frame)
+            samples = [f for f in self.decoder.feed(chunk) if isinstance(f, Sample)]
+            try:
+                # a backlog (this process was slow to read): every sample goes through the
+                # safety checks, only the newest to the graph, which then answers the rig's
+                # present and not its past (the commands would arrive too old to apply)
+                for frame in samples[:-1]:
+                    self._publish(frame, to_graph=False)
+                    self.backlog_skipped += 1
+                if samples:
+                    self._publish(samples[-1])
+            except Exception:
+                if self.context.ok():
+                    raise
+                break                        # shut down meanwhile: the topics are gone
         self.running = False
 
-    def _publish(self, s: Sample) -> None:
+    def _publish(self, s: Sample, to_graph: bool = True) -> None:
         t = s.seq * self.dt
         with self.lock:
             self.seq = s.seq
@@ -193,6 +205,8 @@ class HardwareBridge(FlexarmNode):
         if self.seqs.update(s.seq):
             self.get_logger().warn(f'{self.seqs.lost} rig samples lost so far',
                                    throttle_duration_sec=1.0)
+        if not to_graph:
+            return
         w = WrenchStamped()
         set_stamp(w.header, t)
         w.header.frame_id = 'strain_gauge'
@@ -211,9 +225,14 @@ class HardwareBridge(FlexarmNode):
             self.pub_applied_st.publish(applied_stamped((s.seq - 1) * self.dt, s.applied))
 
     # --- topics -> rig ----------------------------------------------------------------
-    def _send(self, volts: float) -> None:
+    def _send(self, volts: float, answers: int | None = None) -> None:
+        """A COMMAND frame: ``volts`` answering sample ``answers`` (default the newest).
+
+        The rig applies it only while it answers a sample at most its own age limit before
+        the present one (the firmware's rule, by the rig's own counter).
+        """
         with self.lock:
-            frame = encode_command(self.seq, volts)
+            frame = encode_command(self.seq if answers is None else answers, volts)
             try:
                 self.stream.write(frame)
             except Exception as exc:        # SerialException, OSError, a closed port
@@ -263,7 +282,7 @@ class HardwareBridge(FlexarmNode):
             return
         self._saturated = abs(v) > self.v_max      # NaN: False (refused: 0 V)
         self._sent_v = self.guard.apply(v)
-        self._send(self._sent_v)
+        self._send(self._sent_v, answers=j)
 
     def _on_cmd(self, msg: Float64) -> None:
         self._sent_j = None
@@ -305,6 +324,7 @@ class HardwareBridge(FlexarmNode):
         def values() -> dict[str, Any]:
             return {**g.counters(), **self.decoder.counters(), 'samples': self.samples,
                     'samples_lost': self.seqs.lost,
+                    'samples read late, not published (backlog)': self.backlog_skipped,
                     'samples_out_of_order': self.seqs.out_of_order,
                     'divergence_trips': self.estop.monitor.trips,
                     'trip_sample': self.trip_sample, 'max_command_age': self.deadline.limit,
