@@ -367,3 +367,32 @@ def test_bad_experiment_data_is_refused_naming_the_field():
     data = ExperimentData(t, ok, ok, ok)
     with pytest.raises(ConfigError, match='damping_mode'):
         identify(data, load_platform('carbon_fibre'), damping_mode='viscous')
+
+
+def test_reported_standard_errors_are_never_below_the_spread_of_repeated_noisy_fits():
+    # 16 runs of the experiment, the thesis' gauge noise drawn anew for each (one batch):
+    # the spread of the 16 estimates is the noise's share of their error, known to 18 %
+    # (the sample std of 16 values: relative standard error 1/sqrt(2 x 15)).  A reported
+    # standard error may be larger (the HAC residual also carries what the noise does not
+    # vary: encoder quantisation, the model's mismatch, the same in every run), never
+    # smaller beyond that sampling error: bound 0.6 (2.2 sampling errors).  Measured: 1.0
+    # (gauge_per_rad) to 5.4 (coulomb) times the spread; w0 2.2 times, so its upper bound
+    # 3.5 still tells a doubled standard error (4.4) apart
+    n = 16
+    sc = load_scenario(SCENARIO, ['noise.strain_variance=1e-5', f'batch={n}'])
+    res, _ = sc.run()
+    cal = sc.sensors().calibration
+    found = {}
+    for b in range(n):
+        data = ExperimentData(res.t, res.measured_theta_m[b],
+                              res.measured_g_coup[b] * cal.gain + cal.offset, res.command[b])
+        for key, est in identify(data, sc.platform).values.items():
+            if not est.given:
+                found.setdefault(key, []).append((est.value, est.std))
+    ratios = {}
+    for key, pairs in found.items():
+        v = np.array(pairs)
+        ratios[key] = float(np.mean(v[:, 1]) / np.std(v[:, 0], ddof=1))
+    assert len(ratios) >= 8
+    assert all(r >= 0.6 for r in ratios.values()), ratios
+    assert 0.6 <= ratios['natural_frequency'] <= 3.5, ratios
