@@ -78,3 +78,19 @@ def test_the_flexarm_console_script_runs():
     out = subprocess.run([sys.executable, '-m', 'flexarm_ros.cli', 'simulate', '--json'],
                          capture_output=True, text=True, check=True)
     assert json.loads(out.stdout)['controller'] == 'motor_pd'
+
+
+def test_the_lazy_verb_table_matches_what_each_module_registers():
+    # `flexarm --help` lists the verbs from cli.VERBS without importing their modules; each
+    # module registers exactly the verbs the table maps to it, under the same help text
+    import argparse
+    import importlib
+    from flexarm_ros.cli import VERBS
+    for module in dict.fromkeys(m for m, _ in VERBS.values()):
+        parser = argparse.ArgumentParser()
+        sub = parser.add_subparsers()
+        importlib.import_module(f'flexarm_ros.{module}').register(sub)
+        helps = {a.dest: a.help for a in sub._choices_actions}
+        assert set(helps) == {v for v, (m, _) in VERBS.items() if m == module}, module
+        for verb, text in helps.items():
+            assert VERBS[verb][1] == text, verb
