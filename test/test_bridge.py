@@ -23,14 +23,14 @@ from flexarm_ros.processes import popen, start_node, stop_all  # noqa: E402
 from rosprobe import nonzero_count  # noqa: E402
 
 
-def _emulator(env, tmp_path, *extra, scenario=SCENARIO, max_command_age=10 ** 6):
+def _emulator(env, tmp_path, *extra, scenario=SCENARIO, max_command_age=3):
     """The emulated rig on a port; its firmware's age rule at ``max_command_age`` samples.
 
     The firmware refuses a command answering a sample more than that before its own
-    (test_rig_protocol; bench_rig_launch on the launched graph).  Here the bridge's own
-    rules are under test, and a loaded machine delays the bridge's reading of the rig's
-    frames by tens of samples (median 38, 76 ms, with the suite running beside: every
-    command would be refused), so the firmware's rule is off unless a test is about it.
+    (test_rig_protocol): the default, 3, as a rig runs.  Off (a huge limit) only where a
+    test needs the arm driven whatever the machine's load (an unstable loop to trip, an
+    experiment to record): with the suite running beside, the host answers the rig tens of
+    samples late, and without the rule a loop that tolerates 6 went unstable at rest.
     """
     port_file = tmp_path / 'port'
     proc = popen([sys.executable, '-m', 'flexarm_ros.cli', 'rig-emulator', scenario,
@@ -185,11 +185,13 @@ def test_two_controllers_on_the_bridge_get_0_v_sent(env, probe, tmp_path):
         applied = probe.collect(Float64, 'motor_command/applied')
         samples = probe.collect(JointState, 'joint_states', field=None)
         sc = f'scenario:={LOOP}'
+        # no move (the server holds the arm until a goal): while the second controller is
+        # not yet discovered the first drives, and a move would saturate it or leave the
+        # arm behind once both are refused: those trips (correctly) would take the
+        # diagnostic message first
         for node in ('strain_torque_estimator', 'trajectory_server', 'adaptive_controller',
                      'pid_controller'):
-            procs.append(start_node(env, node, [sc, 'play_scenario:=true']))
-        # the tracking trip off: with both refused the arm cannot follow the scenario's move,
-        # and that trip (correctly) would take the diagnostic message first
+            procs.append(start_node(env, node, [sc]))
         bridge = start_node(env, 'hardware_bridge', [sc, f'port:={port}',
                                                      'limit_tracking_error:=10.0'])
         procs.append(bridge)
@@ -220,11 +222,13 @@ def test_an_unstable_loop_trips_the_bridge_to_0_v_on_the_rig_latched_until_reset
                 if st.name == 'hardware_bridge: rig link']
     procs = []
     try:
-        emu, port = _emulator(env, tmp_path, '--duration', '0')
+        emu, port = _emulator(env, tmp_path, '--duration', '0', max_command_age=10 ** 6)
         procs.append(emu)
         sc = f'scenario:={SCENARIO}'
+        # no move: the arm held where it is; the loop diverges from the noise alone (its
+        # deadline -1: the bridge applies only commands answering its newest sample)
         for node in ('strain_torque_estimator', 'trajectory_server'):
-            procs.append(start_node(env, node, [sc, 'play_scenario:=true']))
+            procs.append(start_node(env, node, [sc]))
         # the chapter 4 PD on the tip with the wrong sign of gain: kp = +3 diverges
         procs.append(start_node(env, 'pid_controller', [sc, 'kp:=3.0']))
         bridge = start_node(env, 'hardware_bridge', [sc, f'port:={port}'])
@@ -251,21 +255,19 @@ def test_an_unstable_loop_trips_the_bridge_to_0_v_on_the_rig_latched_until_reset
     # The report names the rig's sample (its counter) at which the bridge tripped.  The rig
     # runs ahead of the bridge by the frames in flight (more under load: 70 samples seen
     # with a busy loop per core and a report run beside), and the commands the bridge sent
-    # before the trip, for the samples before it, still arrive and apply until the 0 V frame
-    # does.  What the bridge promises: no command sent after the trip drives the rig (a
-    # command frame carries the bridge's latest sample counter, and the rig records each
-    # sample's lag behind it: at most the trip's own sample, a command racing the trip in
-    # the other thread), the 0 V frame takes effect no later than the first command sent
-    # after the trip, and 0 V is held after.
+    # before the trip still arrive and apply until the trip's 0 V frame does.  A COMMAND
+    # frame carries the sample it answers (a 0 V frame the bridge's newest), and the rig
+    # records each sample's lag behind that: ``k - lag`` is the frame's sample.  What the
+    # bridge promises: no nonzero command answering a sample after the trip drives the rig
+    # (the trip check and the frame it decides go out together), and from the first 0 V
+    # frame the bridge sent at or after the trip, 0 V is held.
     k = np.arange(len(cmd))
-    sent_at = k - rec['lag']
-    zero = trip + int(np.argmax(cmd[trip:] == 0.0))
-    after = np.nonzero((k >= trip) & (sent_at > trip))[0]
-    assert cmd[zero] == 0.0 and (len(after) == 0 or zero <= after[0]), (
-        f'0 V at rig sample {zero}, {zero - trip} after the trip', cmd[trip:trip + 60])
-    assert np.all(sent_at[trip:zero] <= trip), (trip, sent_at[trip:zero])
+    frame_of = k - rec['lag']
+    late = np.nonzero((k >= trip) & (frame_of > trip) & (cmd != 0.0))[0]
+    assert len(late) == 0, (trip, late[:5], cmd[late[:5]])
+    zero = int(np.nonzero((k >= trip) & (frame_of >= trip) & (cmd == 0.0))[0][0])
     held = cmd[zero:zero + 500]                            # 1 s of the 1.5 s latched trip
-    assert len(held) == 500 and np.all(held == 0.0), (zero, len(cmd))
+    assert len(held) == 500 and np.all(held == 0.0), (zero, len(cmd), held[held != 0][:5])
 
 
 IDENTIFY = str(ROOT / 'config' / 'scenarios' / 'identify_carbon.yaml')
@@ -287,7 +289,7 @@ def test_the_arm_is_identified_from_a_bag_recorded_through_the_bridge(env, probe
     applied = probe.collect(Float64, 'motor_command/applied')
     procs = []
     try:
-        emu, port = _emulator(env, tmp_path, scenario=IDENTIFY)
+        emu, port = _emulator(env, tmp_path, scenario=IDENTIFY, max_command_age=10 ** 6)
         procs.append(emu)
         sc = f'scenario:={IDENTIFY}'
         procs.append(start_node(env, 'recorder', [f'bag_path:={bag}', sc, 'topics:=['

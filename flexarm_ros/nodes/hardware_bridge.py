@@ -121,7 +121,8 @@ class HardwareBridge(FlexarmNode):
                              'computed before the reset': 0}
         self._reset_key = ''
         self._started = False
-        self.lock = threading.Lock()
+        # RLock: the trip check and the frame it decides go out together (_send locks too)
+        self.lock = threading.RLock()
         self.seq = 0
         self.samples = 0
         self.backlog_skipped = 0         # samples read in a backlog: checked, not published
@@ -191,11 +192,13 @@ class HardwareBridge(FlexarmNode):
         deflection = (s.gauge_uv * MICROVOLT - self._offset) / self._gain / self._stiffness
         ref = self._ref[1] if self._ref is not None and abs(self._ref[0] - s.seq) <= 50 \
             else None
-        if self.estop.update(s.encoder * self.resolution, deflection, self._saturated,
-                             ref) and not was:
-            self.trip_sample = s.seq
-            self._send(0.0)
-        elif self._sent_j is not None:
+        with self.lock:               # no command checked before the trip goes out after it
+            tripped_now = self.estop.update(s.encoder * self.resolution, deflection,
+                                            self._saturated, ref) and not was
+            if tripped_now:
+                self.trip_sample = s.seq
+                self._send(0.0)
+        if not tripped_now and self._sent_j is not None:
             # the stamped command in force drove the interval before this sample: past the
             # age limit it is replaced by 0 V now
             if not self.deadline.rule.decide(s.seq - 1, self._sent_j) and self._sent_v != 0.0:
@@ -275,14 +278,15 @@ class HardwareBridge(FlexarmNode):
             return
         self._sent_j = j
         self.last_cmd_wall = time.monotonic()
-        if self.estop.monitor.tripped or self._pub_check.refused():
-            self._saturated = False
-            self._sent_v = 0.0
-            self._send(0.0)
-            return
-        self._saturated = abs(v) > self.v_max      # NaN: False (refused: 0 V)
-        self._sent_v = self.guard.apply(v)
-        self._send(self._sent_v, answers=j)
+        with self.lock:               # the trip check and the frame together (see _publish)
+            if self.estop.monitor.tripped or self._pub_check.refused():
+                self._saturated = False
+                self._sent_v = 0.0
+                self._send(0.0)
+                return
+            self._saturated = abs(v) > self.v_max      # NaN: False (refused: 0 V)
+            self._sent_v = self.guard.apply(v)
+            self._send(self._sent_v, answers=j)
 
     def _on_cmd(self, msg: Float64) -> None:
         self._sent_j = None
