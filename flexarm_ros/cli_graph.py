@@ -103,7 +103,9 @@ def _node_list(args: argparse.Namespace) -> int:
                            s.node.get_node_names_and_namespaces() if n != own})
         # discovery of a busy graph can take longer than the spin time: go on (up to 10 s
         # more) until the list has stayed the same for 2 s (on a loaded machine a
-        # participant's answer to our announcement came more than a second after the others)
+        # participant's answer to our announcement came more than a second after the others).
+        # An empty graph is printed once nothing has answered for the spin time plus 2 s (it
+        # waited the full 10 s more, 14 s in all, before)
         start = time.monotonic()
         names, since = current(), start
         while True:
@@ -111,8 +113,8 @@ def _node_list(args: argparse.Namespace) -> int:
             now, latest = time.monotonic(), current()
             if latest != names:
                 names, since = latest, now
-            if now - start >= args.spin_time and (names and now - since >= 2.0 or
-                                                  now - start >= args.spin_time + 10.0):
+            quiet = now - since >= (2.0 if names else args.spin_time + 2.0)
+            if now - start >= args.spin_time and (quiet or now - start >= args.spin_time + 10.0):
                 break
         for n in names:
             print(n)

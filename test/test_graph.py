@@ -287,6 +287,20 @@ def test_params_files_in_the_ros2_form_are_applied(graph, ros_env):
     assert got.stdout.strip() == 'Double value is: 0.07447'
 
 
+def test_node_list_prints_the_running_nodes_by_full_name_but_not_itself(graph, ros_env):
+    graph.start('trajectory_server', f'scenario:={SCENARIO}', ns='/arm3')
+    deadline = time.monotonic() + 120
+    while True:                       # the node may still be starting on a loaded machine
+        got = subprocess.run([sys.executable, '-m', 'flexarm_ros.cli', 'node', 'list'],
+                             env=ros_env, capture_output=True, text=True, timeout=60)
+        assert got.returncode == 0, got.stderr
+        names = got.stdout.split()
+        if '/arm3/trajectory_server' in names or time.monotonic() > deadline:
+            break
+    assert '/arm3/trajectory_server' in names
+    assert not any('flexarm_node_list' in n for n in names)
+
+
 def test_every_refused_parameter_change_says_which_parameter_and_why(graph, ros_env):
     for node in ('robust_controller', 'trajectory_server', 'plant_sim'):
         graph.start(node, f'scenario:={SCENARIO}')
