@@ -62,9 +62,8 @@ def grid_points(grid: dict[str, list[str]]) -> list[dict[str, str]]:
     return [dict(zip(keys, combo)) for combo in itertools.product(*(grid[k] for k in keys))]
 
 
-def run_point(scenario: str, point: dict[str, str], payloads: list[float] | None = None,
-              seeds: int = 1) -> list[Row]:
-    """One grid point: one batched run, one row per (payload, seed)."""
+def _point_scenario(scenario: str, point: dict[str, str], payloads: list[float] | None,
+                    seeds: int) -> Any:
     from flexarm_core.scenario import load_scenario, scenario_from_dict
     base = load_scenario(scenario)                     # resolves names, validates the file
     data = dict(base.data)
@@ -72,7 +71,31 @@ def run_point(scenario: str, point: dict[str, str], payloads: list[float] | None
         data['payloads'] = [float(m) for m in payloads]
     data['batch'] = int(seeds)
     overrides = [f'{k}={v}' for k, v in point.items()]
-    sc = scenario_from_dict(data, base.source, overrides)
+    return scenario_from_dict(data, base.source, overrides)
+
+
+def check_points(scenario: str, grid: dict[str, list[str]], payloads: list[float] | None = None,
+                 seeds: int = 1) -> None:
+    """Build every grid point's scenario and controller before anything runs.
+
+    Raises
+    ------
+    ConfigError
+        Naming the point (``KEY=VALUE, ...``) and why it cannot run: a value of the wrong
+        type (``controller.mu=abc``), out of its bound, or a design that fails.
+    """
+    for point in grid_points(grid) if grid else [{}]:
+        try:
+            _point_scenario(scenario, point, payloads, seeds).build_controller()
+        except (ValueError, TypeError, KeyError, ArithmeticError) as exc:
+            where = ', '.join(f'{k}={v}' for k, v in point.items()) or 'the scenario'
+            raise ConfigError(f'{where}: {exc}', key='--grid') from None
+
+
+def run_point(scenario: str, point: dict[str, str], payloads: list[float] | None = None,
+              seeds: int = 1) -> list[Row]:
+    """One grid point: one batched run, one row per (payload, seed)."""
+    sc = _point_scenario(scenario, point, payloads, seeds)
     _res, met = sc.run()
     pl = sc.run_payloads()
     rows = []
@@ -84,6 +107,29 @@ def run_point(scenario: str, point: dict[str, str], payloads: list[float] | None
             row[key] = float(np.asarray(met[key], dtype=float).reshape(-1)[i])
         rows.append(row)
     return rows
+
+
+@contextlib.contextmanager
+def connect(scheduler: str, timeout: float = 10.0) -> Iterator[Any]:
+    """A dask.distributed ``Client`` of the scheduler at ``scheduler``.
+
+    Raises
+    ------
+    ConfigError
+        (key ``--scheduler``) when dask.distributed is missing, the address is malformed or
+        no scheduler answers there within ``timeout`` seconds.
+    """
+    distributed = require_distributed()
+    try:
+        client = distributed.Client(scheduler, timeout=timeout)
+    except ValueError as exc:
+        raise ConfigError(f'{scheduler!r} is not a scheduler address ({exc}); expected '
+                          'e.g. tcp://127.0.0.1:8786', key='--scheduler') from None
+    except (OSError, TimeoutError) as exc:
+        raise ConfigError(f'no dask scheduler answered at {scheduler} within {timeout:g} s '
+                          f'({exc})', key='--scheduler') from None
+    with client:
+        yield client
 
 
 def sweep(scenario: str, grid: dict[str, list[str]], payloads: list[float] | None = None,
@@ -99,9 +145,8 @@ def sweep(scenario: str, grid: dict[str, list[str]], payloads: list[float] | Non
             if progress:
                 progress(i + 1, n)
     else:
-        distributed = require_distributed()
-        as_completed, Client = distributed.as_completed, distributed.Client
-        with Client(scheduler, timeout=30) as client:
+        as_completed = require_distributed().as_completed
+        with connect(scheduler) as client:
             futures = [client.submit(run_point, str(Path(scenario).resolve())
                                      if Path(scenario).exists() else scenario, p, payloads,
                                      seeds, key=f'flexarm-sweep-{i}-{id(points)}', pure=False)
@@ -114,11 +159,19 @@ def sweep(scenario: str, grid: dict[str, list[str]], payloads: list[float] | Non
     return [row for rows in results for row in (rows or [])]
 
 
-def write_table(rows: list[Row], path: str | Path) -> Path:
-    """The rows as CSV (``.csv``), one column per key."""
+def check_table_path(path: str | Path) -> Path:
+    """``path`` if a table can be written there (``.csv``, not a directory), else ConfigError."""
     p = Path(path)
     if p.suffix != '.csv':
         raise ConfigError(f'only .csv tables are written, got {p.name!r}', key='--out')
+    if p.is_dir():
+        raise ConfigError(f'{p} is a directory', key='--out')
+    return p
+
+
+def write_table(rows: list[Row], path: str | Path) -> Path:
+    """The rows as CSV (``.csv``), one column per key."""
+    p = check_table_path(path)
     if not rows:
         raise ConfigError('the sweep produced no rows', key='--out')
     p.parent.mkdir(parents=True, exist_ok=True)
@@ -130,7 +183,8 @@ def write_table(rows: list[Row], path: str | Path) -> Path:
     return p
 
 
-__all__ = ['grid_points', 'parse_grid', 'run_point', 'sweep', 'write_table']
+__all__ = ['check_points', 'check_table_path', 'connect', 'grid_points', 'parse_grid', 'run_point',
+           'sweep', 'write_table']
 
 
 @contextlib.contextmanager
@@ -157,19 +211,22 @@ def local_cluster(workers: int = 2, timeout: float = 120.0) -> Iterator[str]:
     addr = f'tcp://127.0.0.1:{port}'
     quiet = {'stdout': subprocess.DEVNULL, 'stderr': subprocess.DEVNULL}
     procs = [subprocess.Popen([sys.executable, '-m', 'distributed.cli.dask_scheduler',
-                               '--host', '127.0.0.1', '--port', str(port), '--no-dashboard'],
-                              **quiet)]
+                               '--host', '127.0.0.1', '--port', str(port), '--no-dashboard',
+                               '--dashboard-address', '127.0.0.1:0'], **quiet)]
     try:
         procs.append(subprocess.Popen([sys.executable, '-m', 'distributed.cli.dask_worker',
                                        addr, '--nworkers', str(workers), '--nthreads', '1',
-                                       '--no-dashboard'], **quiet))
+                                       '--host', '127.0.0.1', '--no-dashboard',
+                                       '--dashboard-address', '127.0.0.1:0'], **quiet))
         deadline = time.monotonic() + timeout
         while True:
             try:
                 with Client(addr, timeout=10) as c:
                     if len(c.scheduler_info()['workers']) >= workers:
                         break
-            except OSError:
+            except (OSError, AssertionError):
+                # AssertionError: distributed's client IO loop did not start within its
+                # 10 s on a stalled machine (seen once with the suite running beside)
                 pass
             if time.monotonic() > deadline:
                 raise RuntimeError(f'the {workers} dask workers did not register within '

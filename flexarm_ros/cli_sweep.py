@@ -6,12 +6,22 @@ import argparse
 import sys
 from typing import Any
 
-from flexarm_core.sweep import parse_grid, sweep, write_table
+from flexarm_core.errors import ConfigError
+from flexarm_core.sweep import (check_points, check_table_path, connect, parse_grid, sweep,
+                                write_table)
 
 
 def _sweep(args: argparse.Namespace) -> int:
     grid = parse_grid(args.grid)
-    payloads = [float(v) for v in args.payloads.split(',')] if args.payloads else None
+    check_table_path(args.out)                     # refused before the sweep runs
+    try:
+        payloads = [float(v) for v in args.payloads.split(',')] if args.payloads else None
+    except ValueError as exc:
+        raise ConfigError(f'{args.payloads!r}: {exc}', key='--payloads') from None
+    check_points(args.scenario, grid, payloads, args.seeds)
+    if args.scheduler is not None:
+        with connect(args.scheduler):              # reachable before the sweep runs
+            pass
 
     def progress(done: int, total: int) -> None:
         print(f'\rsweep: {done}/{total} points', end='' if done < total else '\n',
