@@ -481,6 +481,12 @@ FIT_WARN = 80.0
 """A regression explaining less than this percentage of its output flags its values."""
 REL_STD_WARN = 0.10
 """A value whose standard error exceeds this fraction of it is reported as not identified."""
+MAX_DELAY_S = 0.5
+"""s: the longest command delay identification looks for (the plant's and bridge's default
+watchdog: a command older than that never drives the arm)."""
+COULOMB_SIGMAS = 3.0
+"""Coulomb friction goes into a platform file only above this many standard errors (a
+frictionless arm gets 0 there but for 0.27 % of records; at 2 it was about 5 %)."""
 
 
 def identify(data: ExperimentData, base: Platform, payload: float | None = None,
@@ -508,7 +514,10 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
     max_delay : int
         Largest command delay (samples) to look for: a rig driven in realtime applies a
         command some samples after the one it was computed for; the delay that explains the
-        motor equation best (highest fit) is used and reported (``fit.motor.delay``).
+        motor equation best (highest fit) is used and reported (``fit.motor.delay``).  At
+        most :data:`MAX_DELAY_S` in samples; when the best is the limit and the fit still
+        improves one sample further, ``fit.motor.delay_beyond_limit`` is set and a warning
+        says so.
 
     Returns
     -------
@@ -520,6 +529,17 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
     dt = data.dt
     fs = 1.0 / dt
     nyq = 0.5 * fs
+    limit = int(round(MAX_DELAY_S / dt))
+    if isinstance(max_delay, bool) or not isinstance(max_delay, int) or not \
+            0 <= max_delay <= limit:
+        raise ConfigError(f'must be an integer in [0, {limit}] samples ({MAX_DELAY_S:g} s at '
+                          f'{dt:g} s: a command older than the watchdog never drives the arm), '
+                          f'got {max_delay!r}', key='max_delay')
+    span = float(np.ptp(data.theta_m))
+    if not span > 10.0 * max(base.sensors.encoder_resolution, 1e-9):
+        raise InfeasibleError('identification motor fit',
+                              f'the motor did not move (its angle spans {span:.3g} rad, under '
+                              '10 encoder counts): the experiment must include motor moves')
     ell = base.link.length
     nr = base.actuator.nr
     warnings: list[str] = []
@@ -537,6 +557,12 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
                             f'variance even at {motor_cutoff:g} Hz: jm, nu and coulomb may be '
                             'biased by about that fraction and more (move faster or farther)')
     positive(motor_cutoff, 'motor_cutoff')
+    if cutoff is None and fc >= 0.8 * nyq:
+        raise InfeasibleError('identification link fit',
+                              f'no beam vibration in the record: the gauge signal peaks at '
+                              f'{f_peak:.3g} Hz, so the link fit would low-pass at {fc:.3g} Hz, '
+                              f'above 0.8 of the Nyquist frequency {nyq:g} Hz; the experiment '
+                              'must include rests in which the beam rings')
     if fc >= 0.8 * nyq or motor_cutoff >= 0.8 * nyq:
         raise ConfigError(f'must be below 0.8 of the Nyquist frequency {nyq:g} Hz, got '
                           f'{max(fc, motor_cutoff):g} Hz', key='cutoff')
@@ -581,8 +607,6 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
     s_zeta = math.hypot(s_xi / (2.0 * w0), zeta * s_w0 / w0)       # first order
 
     # motor regression: Km nr V = J theta_m'' + nu theta_m' + tau_c sgn(theta_m') + c delta
-    if not isinstance(max_delay, int) or max_delay < 0:
-        raise ConfigError(f'must be an integer >= 0, got {max_delay!r}', key='max_delay')
     thm = _lowpass(data.theta_m, motor_cutoff, dt)
     gv = _lowpass(data.gauge, motor_cutoff, dt) - offset       # volts, G_coup = b gv
     thm1 = _d(thm, dt)
@@ -605,6 +629,8 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
         cmd = np.concatenate([np.full(delay, data.command[0]), data.command])[:len(data.command)]
         return _lowpass(zoh_at_samples(cmd), motor_cutoff, dt)
 
+    beyond = [False]
+
     def best_delay(fit_one: Any) -> tuple[int, Any]:
         best: tuple[int, Any] | None = None
         for delay in range(max_delay + 1):
@@ -612,6 +638,10 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
             if best is None or out[2] > best[1][2]:
                 best = (delay, out)
         assert best is not None
+        # best at the limit: a peak there, or a longer delay than was searched (the fit
+        # still improving one sample further)
+        if 0 < max_delay == best[0] and fit_one(shifted(max_delay + 1))[2] > best[1][2]:
+            beyond[0] = True
         return best
     if payload is None:
         # Km nr V = J theta_m'' + nu theta_m' + tau_c sgn + b gv, b = c / k_g (N m per V)
@@ -670,10 +700,15 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
     if values['jm'].value <= 0 or values['nu'].value < 0 or c <= 0 or m <= 0:
         warnings.append('a physical parameter came out non-positive (jm, nu, stiffness or '
                         'payload): the fit does not describe this record')
+    if beyond[0]:
+        warnings.append(f'the command delay is longer than max_delay ({max_delay} samples): '
+                        f'the motor fit still improves at {max_delay + 1}; jm, nu, km and the '
+                        'payload are biased (raise max_delay)')
     fit = {'link': {'fit_percent': fit_link, 'samples': int(xl.shape[0]), 'cutoff': fc,
                     'quantisation_ratio': eiv_link},
            'motor': {'fit_percent': fit_motor, 'samples': n_moving, 'cutoff': motor_cutoff,
-                     'quantisation_ratio': eiv, 'delay': delay}}
+                     'quantisation_ratio': eiv, 'delay': delay,
+                     'delay_beyond_limit': beyond[0]}}
     for name, d in fit.items():
         d['independent_samples'] = d['samples'] * 2.0 * d['cutoff'] * dt
     names = {'link': 'natural_frequency, damping_ratio, gauge_per_rad, stiffness, payload',
@@ -698,6 +733,7 @@ def identified_platform(result: IdentificationResult, name: str, source: str = '
     becomes ``E = c l / (3 Iz)`` (2.38).  The amplifier gain is set so that the gauge
     constant the file implies, ``G_amp V_exc GF d / (4 E Iz)``, equals the identified volts
     per N m.  The payload range is the base's, widened to hold the identified payload.
+    Coulomb friction is written only above :data:`COULOMB_SIGMAS` standard errors, else 0.
     ``identification`` keeps every value with its standard error and the warnings.
     """
     base = result.base
@@ -708,12 +744,15 @@ def identified_platform(result: IdentificationResult, name: str, source: str = '
     amp = (v['gauge_gain'] * 4.0 * ei
            / (sens.bridge_excitation * sens.gauge_factor * link.diameter))
     m = v['payload']
+    fc = result.values['coulomb']
+    # friction only where the record shows it (COULOMB_SIGMAS standard errors above 0)
+    coulomb = fc.value if fc.value > COULOMB_SIGMAS * fc.std else 0.0
     out: dict[str, Any] = {
         'name': name,
         'description': f'identified by flexarm identify on base platform {base.name}',
         'source': source or 'flexarm identify',
         'actuator': {'jm': v['jm'], 'nu': max(v['nu'], 0.0), 'km': v['km'], 'nr': act.nr,
-                     'v_max': act.v_max, 'coulomb': max(v['coulomb'], 0.0)},
+                     'v_max': act.v_max, 'coulomb': coulomb},
         'link': {'youngs_modulus': e_mod, 'iz': link.iz, 'length': link.length,
                  'mass': link.mass, 'diameter': link.diameter},
         'payload': {'nominal': m, 'min': min(base.payload.min, m),

@@ -112,6 +112,14 @@ def _base_platform(args: argparse.Namespace, custom: dict[str, str]) -> Any:
 def _identify(args: argparse.Namespace) -> int:
     from flexarm_core.identification import identified_platform, identify
     from flexarm_ros.cli_bag import BagError
+    if args.out:                                   # refused before the bag is read
+        out = Path(args.out)
+        if out.suffix not in ('.yaml', '.yml'):
+            raise ConfigError(f'a platform file ends in .yaml, got {out.name!r}', key='--out')
+        if not out.parent.is_dir():
+            raise ConfigError(f'directory {out.parent} does not exist', key='--out')
+        if out.exists() and not args.force:
+            raise ConfigError(f'{out} exists (give --force to overwrite it)', key='--out')
     try:
         exp, custom, notes = experiment_from_bag(args.bag)
     except BagError as exc:
@@ -127,6 +135,10 @@ def _identify(args: argparse.Namespace) -> int:
             raise ConfigError(f'{", ".join(bad)} came out non-positive: the fit does not '
                               'describe this record (see the warnings); no platform file '
                               'written', args.bag, '--out')
+        if res.fit['motor'].get('delay_beyond_limit'):
+            raise ConfigError(f'the command delay is longer than {args.max_delay} samples (the '
+                              'motor fit still improves one sample further): raise it; no '
+                              'platform file written', key='--max-delay')
         out = Path(args.out)
         name = args.name or out.stem
         doc = identified_platform(res, name, f'flexarm identify {Path(args.bag).name}')
@@ -173,8 +185,10 @@ def register(sub: Any) -> None:
     p.add_argument('--damping-mode', choices=('absolute', 'relative'), default='absolute',
                    help='damping term of (2.63)')
     p.add_argument('--max-delay', type=int, default=10, metavar='SAMPLES',
-                   help='largest command delay to look for (default 10)')
+                   help='largest command delay to look for (default 10, at most 0.5 s in '
+                   'samples)')
     p.add_argument('--out', metavar='FILE.yaml', help='write the identified platform file')
+    p.add_argument('--force', action='store_true', help='overwrite an existing --out file')
     p.add_argument('--name', help='platform name in --out (default: the file stem)')
     p.add_argument('--json', action='store_true', help='print one JSON object')
     p.set_defaults(func=_identify)

@@ -237,7 +237,8 @@ def test_a_record_without_motor_moves_is_refused_naming_what_is_missing(tmp_path
     capsys.readouterr()
     assert flexarm(['identify', str(bag)]) == 2
     err = capsys.readouterr().err
-    assert 'identification' in err and ('motor moves' in err or 'rests' in err)
+    assert 'identification motor fit: the motor did not move' in err, err
+    assert 'Nyquist' not in err                    # not an option the user never set
 
 
 def test_a_bag_missing_a_topic_is_refused_naming_it(tmp_path, capsys):
@@ -396,3 +397,81 @@ def test_reported_standard_errors_are_never_below_the_spread_of_repeated_noisy_f
     assert len(ratios) >= 8
     assert all(r >= 0.6 for r in ratios.values()), ratios
     assert 0.6 <= ratios['natural_frequency'] <= 3.5, ratios
+
+
+def _late_record(tmp_path, delay):
+    # a record whose commands reached the arm ``delay`` samples after the sample they are
+    # stamped with: the bag holds at sample k what the plant applied at k + delay (the
+    # request as the amplifier clipped it)
+    import dataclasses
+    from flexarm_ros.sim_bag import write_bag
+    sc = load_scenario(SCENARIO, [f'command_delay={delay}'])
+    run, _ = sc.run()
+    ahead = np.concatenate([run.command[:, delay:],
+                            np.repeat(run.command[:, -1:], delay, axis=1)], axis=1)
+    asked = dataclasses.replace(run, command=ahead)
+    bag = tmp_path / f'late{delay}'
+    write_bag(asked, sc, bag, overrides=[f'command_delay={delay}'])
+    return bag
+
+
+@pytest.mark.parametrize('true_delay', [12, 10])
+def test_a_delay_past_max_delay_is_warned_and_writes_no_file_but_one_at_it_is_found(
+        true_delay, tmp_path, capsys):
+    # the search goes up to 10 samples.  Past it (12) the fit still improves at 11: warned,
+    # flagged, no platform file (pinned at 10, nu comes out 79 % low); at it (10)
+    # the fit is best at 10 and worse at 11: found, nothing said, the file written
+    bag = _late_record(tmp_path, true_delay)
+    res = _identify(capsys, bag, '--max-delay', '10')
+    said = [w for w in res['warnings'] if 'longer than max_delay (10 samples)' in w]
+    out = tmp_path / 'arm.yaml'
+    code = flexarm(['identify', str(bag), '--max-delay', '10', '--out', str(out)])
+    err = capsys.readouterr().err
+    motor = res['fit']['motor']
+    if true_delay > 10:
+        assert motor['delay'] == 10 and motor['delay_beyond_limit'] and said
+        assert code == 2 and not out.exists()
+        assert 'error: --max-delay: the command delay is longer than 10 samples' in err
+        again = _identify(capsys, bag, '--max-delay', '14')
+        assert again['fit']['motor']['delay'] == true_delay
+        assert not again['fit']['motor']['delay_beyond_limit']
+        assert not any('longer than max_delay' in w for w in again['warnings'])
+    else:
+        assert motor['delay'] == 10 and not motor['delay_beyond_limit'] and not said
+        assert code == 0 and out.exists()
+
+
+def test_the_out_file_and_max_delay_are_checked_before_the_bag_is_read(tmp_path, capsys):
+    missing = tmp_path / 'no_bag'                 # never read: each refusal comes first
+    there = tmp_path / 'there.yaml'
+    there.write_text('keep me\n')
+    for extra, said in ((['--out', str(tmp_path / 'nodir' / 'a.yaml')],
+                         f'--out: directory {tmp_path / "nodir"} does not exist'),
+                        (['--out', str(there)], f'--out: {there} exists (give --force'),
+                        (['--out', str(tmp_path / 'a.txt')],
+                         "--out: a platform file ends in .yaml, got 'a.txt'")):
+        capsys.readouterr()
+        assert flexarm(['identify', str(missing), *extra]) == 2
+        err = capsys.readouterr().err
+        assert f'flexarm identify: error: {said}' in err, err
+    assert there.read_text() == 'keep me\n'
+    # the search is bounded by the watchdog's 0.5 s: 250 samples at 2 ms
+    bag = _bag(tmp_path, ['duration=8'])
+    capsys.readouterr()
+    assert flexarm(['identify', str(bag), '--max-delay', '100000']) == 2
+    assert 'max_delay: must be an integer in [0, 250] samples' in capsys.readouterr().err
+
+
+def test_coulomb_friction_goes_into_the_file_only_above_three_standard_errors():
+    # the rule, at points either side of it: a frictionless arm's estimate is N(0, std), so
+    # at 3 standard errors 0.27 % of such records would still write friction (2: 4.6 %)
+    from flexarm_core.identification import Estimate, identified_platform
+    sc = load_scenario(SCENARIO)
+    run, _ = sc.run()
+    cal = sc.sensors().calibration
+    res = identify(ExperimentData(run.t, run.measured_theta_m[0],
+                                  run.measured_g_coup[0] * cal.gain + cal.offset,
+                                  run.command[0]), sc.platform)
+    for value, written in ((2.9e-4, 0.0), (3.1e-4, 3.1e-4), (-5e-4, 0.0)):
+        res.values['coulomb'] = Estimate(value, 1e-4)
+        assert identified_platform(res, 'x')['actuator']['coulomb'] == written, value
