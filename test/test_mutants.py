@@ -152,3 +152,65 @@ def test_the_metric_edge_cases_have_their_defined_values():
     from flexarm_core.metrics import to_jsonable
     assert to_jsonable({'a': np.array([1.0, np.inf]), 'b': np.float64(2.5)}) == \
         {'a': [1.0, None], 'b': 2.5}
+
+
+def test_each_metric_gives_a_scalar_for_a_run_and_one_value_per_run_for_a_batch():
+    # shapes checked as shapes: [0, 0] == 0.0 broadcasts, so a batch that came back as one
+    # scalar passed the value checks (mutants of the ndim tests and the zero-move branch)
+    from flexarm_core.metrics import motor_energy, peak_voltage
+    t = np.arange(0, 1.0, 0.01)
+    y = np.sin(3 * t)
+    batch = np.stack([y, 0.5 * y, -y])
+    cases = {
+        'overshoot': lambda th: overshoot(th, 0.8, 0.0),
+        'overshoot, no move': lambda th: overshoot(th, 0.3, 0.3),
+        'settling_time': lambda th: settling_time(t, th, 0.8, 0.0),
+        'steady_state_error': lambda th: steady_state_error(th, 0.8),
+        'residual_vibration': lambda th: residual_vibration(t, th, 0.5),
+        'residual_vibration, none after': lambda th: residual_vibration(t, th, 2.0),
+        'max_tracking_error': lambda th: max_tracking_error(np.zeros_like(th), th),
+        'peak_voltage': peak_voltage,
+        'energy': lambda th: motor_energy(t, th, np.ones_like(th), 1.0),
+    }
+    for name, f in cases.items():
+        assert np.shape(f(y)) == (), name
+        assert np.shape(f(batch)) == (3,), name
+    assert residual_vibration(t, y, 2.0) == 0.0
+    np.testing.assert_array_equal(overshoot(batch, 0.3, 0.3), np.zeros(3))
+    np.testing.assert_array_equal(peak_voltage(batch), np.max(np.abs(y)) * np.array(
+        [1.0, 0.5, 1.0]))
+    assert max_tracking_error(np.zeros_like(y), y) == np.max(np.abs(y))
+
+
+def test_the_settling_band_is_a_fraction_of_the_move_from_wherever_it_starts():
+    t = np.arange(7.0)
+    # from 2 to 0.5 (a move of -1.5): the 2 % band is 0.03 wide; 0.54 is outside, 0.52 in
+    y = np.array([2.0, 1.0, 0.6, 0.54, 0.52, 0.5, 0.5])
+    assert settling_time(t, y, 0.5, 2.0) == t[4]
+    # a sample exactly on the band's edge is inside (|e| <= band x move); 0.25 is exact
+    z = np.array([0.0, 1.25, 1.0, 1.0])
+    assert settling_time(t[:4], z, 1.0, 0.0, band=0.25) == t[1]
+    # no move: the band is (numerically) zero wide: 0.01 off is outside, 1e-14 is inside
+    w = np.array([0.0, 0.01, 0.0, 1e-14, 0.0])
+    assert settling_time(t[:5], w, 0.0, 0.0) == t[2]
+
+
+def test_an_undershooting_run_has_no_overshoot():
+    y = np.linspace(0.0, 5.0, 50)                   # stops half way to 10
+    assert overshoot(y, 10.0, 0.0) == 0.0
+    assert overshoot(-y, -10.0, 0.0) == 0.0
+
+
+def test_the_steady_state_error_of_a_short_run_is_its_last_sample():
+    # 5 % of 5 samples rounds to none: the last sample alone (at least one)
+    assert steady_state_error(np.array([0.0, 1.0, 2.0, 3.0, 4.5]), 4.0) == -0.5
+
+
+def test_the_last_sample_of_the_energy_holds_for_the_interval_before_it():
+    from flexarm_core.metrics import motor_energy, to_jsonable
+    t = np.array([0.0, 0.5, 1.0])                   # three samples of 0.5 s each
+    assert motor_energy(t, np.ones(3), np.ones(3), 1.0) == 1.5
+    assert motor_energy(t + 7.0, np.ones(3), np.ones(3), 1.0) == 1.5
+    assert motor_energy(t[:2], np.ones(2), np.ones(2), 1.0) == 1.0     # two samples: 2 x 0.5
+    assert to_jsonable({'a': np.array([]), 'b': np.array([1.0, 2.0]), 'c': np.array([3.0])}) \
+        == {'a': [], 'b': [1.0, 2.0], 'c': 3.0}
