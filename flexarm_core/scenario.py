@@ -176,6 +176,9 @@ def build_reference(cfg: dict[str, Any], scenario: Scenario, source: str | None)
     if not isinstance(cfg, dict):
         raise ConfigError('expected a mapping', source, 'reference')
     kind = cfg.get('type', 'step')
+    # registered here too: a Scenario unpickled in another process (the planner's delay
+    # margin) never ran scenario_from_dict there
+    _register_references()
     if kind in REFERENCE_BUILDERS:
         return REFERENCE_BUILDERS[kind](cfg, scenario, source)
     return reference_from_config(cfg, source)

@@ -1,5 +1,6 @@
 """The planner process and joining a goal to a motion in progress (no ROS)."""
 
+from pathlib import Path
 import time
 
 import numpy as np
@@ -9,6 +10,8 @@ from flexarm_core.planner import PlannerProcess
 from flexarm_core.reference import Step, Superposition
 from flexarm_core.trajectory import (ArmLimits, feasibility, join_move, PolynomialTrajectory,
                                      voltage)
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def _wait(planner, n, timeout=60.0):
@@ -90,3 +93,22 @@ def test_a_move_after_the_motion_is_a_plain_move_from_its_end(lim226):
     ref, why = join_move(Step(0.5, 0.0, 1.0), 9.0, 1500.0, 1.0, 1.0, 2.0, lim226)
     assert why == '' and isinstance(ref, PolynomialTrajectory)
     assert (ref.start, ref.target, ref.t0) == (0.5, 1.5, 2.0)
+
+
+def test_the_planner_process_finds_the_delay_margin_of_a_scenario_with_a_polynomial_reference():
+    # robust_carbon's reference is a polynomial, registered by importing trajectory_scenario:
+    # the scenario unpickled in the planner's own process must still build it (it did not:
+    # the node computed the margin in its loop instead)
+    from flexarm_core.deadline import delay_margin
+    from flexarm_core.scenario import load_scenario
+    sc = load_scenario(str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml'))
+    assert sc.data['reference']['type'] == 'polynomial'
+    planner = PlannerProcess()
+    try:
+        planner.submit_margin(3, sc, 12)
+        (reply,) = _wait(planner, 1)
+    finally:
+        planner.close()
+    assert reply.kind == 'ok', reply
+    here = delay_margin(sc, d_max=12)
+    assert reply.value.samples == here.samples and 0 < here.samples <= 12
