@@ -133,10 +133,24 @@ class PlannerProcess:
             proc.wait()
 
 
+def drop_realtime() -> None:
+    """Leave a realtime policy inherited from the parent (SCHED_FIFO/RR) for SCHED_OTHER.
+
+    A planner started by a node whose threads run at SCHED_FIFO without
+    SCHED_RESET_ON_FORK would otherwise compete at the loop's priority for seconds.
+    """
+    try:
+        if os.sched_getscheduler(0) in (os.SCHED_FIFO, os.SCHED_RR):
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    except (AttributeError, OSError):   # not Linux, or not allowed: nothing to drop
+        pass
+
+
 def _serve() -> int:
     """The child: read requests from stdin, write replies to the original stdout."""
     out = os.fdopen(os.dup(1), 'wb')
     os.dup2(2, 1)                     # a stray print must not corrupt the reply stream
+    drop_realtime()
     os.nice(5)                        # the sample path of the graph goes first
     from flexarm_core.trajectory import design_move   # the imports before the first goal
     import scipy.optimize  # noqa: F401

@@ -277,6 +277,43 @@ def test_a_mu_change_is_used_from_the_next_samples_of_a_running_loop(
     assert diff[changed[0]:].max() > 1e-6
 
 
+def _children(pid):
+    kids = []
+    for d in os.listdir('/proc'):
+        if d.isdigit():
+            try:
+                stat = open(f'/proc/{d}/stat').read()
+            except OSError:
+                continue
+            if int(stat.rsplit(')', 1)[1].split()[1]) == pid:
+                kids.append(int(d))
+    return kids
+
+
+def test_a_realtime_node_starts_its_planner_at_the_normal_policy_not_the_loops(graph, ros_env):
+    # the controller's threads at SCHED_FIFO 40 with SCHED_RESET_ON_FORK; the planner it
+    # starts for a gain change's delay margin (seconds of CPU) at SCHED_OTHER: at FIFO 40 on
+    # 2 cores it kept the controller from its samples for over 0.2 s at every gain change
+    reset = getattr(os, 'SCHED_RESET_ON_FORK', 0x40000000)
+    ctrl = graph.start('robust_controller', f'scenario:={SCENARIO}', 'realtime_priority:=40')
+    # the parameter services answer once the node is up (its policy set before them)
+    cli = subprocess.run([sys.executable, '-m', 'flexarm_ros.cli', 'param', 'set',
+                          '/flexarm/robust_controller', 'mu', '0.85', '--timeout', '60'],
+                         env=ros_env, capture_output=True, text=True, timeout=120)
+    assert cli.returncode == 0, cli.stderr
+    policies = {os.sched_getscheduler(int(t)) for t in os.listdir(f'/proc/{ctrl.pid}/task')}
+    if policies == {os.SCHED_OTHER}:
+        pytest.skip('SCHED_FIFO refused on this machine (the node warned and ran on)')
+    # every thread but those the planner's reader started after the policy was set
+    assert os.SCHED_FIFO | reset in policies and os.SCHED_FIFO not in policies, policies
+    deadline = time.monotonic() + 60
+    while not _children(ctrl.pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    kids = _children(ctrl.pid)
+    assert kids, 'no planner process'
+    assert all(os.sched_getscheduler(k) == os.SCHED_OTHER for k in kids)
+
+
 def test_params_files_in_the_ros2_form_are_applied(graph, ros_env):
     pf = ROOT / 'config' / 'params' / 'pid_controller.yaml'
     graph.start('pid_controller', params_file=pf, ns='/arm2')

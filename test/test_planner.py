@@ -112,3 +112,21 @@ def test_the_planner_process_finds_the_delay_margin_of_a_scenario_with_a_polynom
     assert reply.kind == 'ok', reply
     here = delay_margin(sc, d_max=12)
     assert reply.value.samples == here.samples and 0 < here.samples <= 12
+
+
+def test_a_planner_started_from_a_realtime_thread_runs_at_the_normal_policy(carbon):
+    import os
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))   # no reset on fork
+    except (AttributeError, PermissionError):
+        pytest.skip('SCHED_FIFO not permitted here')
+    try:
+        planner = PlannerProcess()
+    finally:
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    try:
+        planner.submit(1, carbon, 0.06082, 0.0, 1.0, 1.0, 'min-snap')
+        assert [r.kind for r in _wait(planner, 1)] == ['ok']     # its loop has started
+        assert os.sched_getscheduler(planner._proc.pid) == os.SCHED_OTHER
+    finally:
+        planner.close()
