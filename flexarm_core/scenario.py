@@ -60,6 +60,8 @@ class ControllerContext:
     plant: PlantModel
     reference: Reference
     source: str | None = None
+    gauge_noise: float = 0.0
+    """N m: the standard deviation of the gauge noise the scenario simulates (0: none)."""
 
 
 @dataclass(frozen=True)
@@ -123,8 +125,12 @@ class Scenario:
         plant = self.build_plant() if plant is None else plant
         ref = self.build_reference() if reference is None else reference
         ctx = ControllerContext(self.platform, self.payload, self.sample_time, plant, ref,
-                                self.source)
+                                self.source, self.gauge_noise())
         return build_controller(dict(self.data['controller']), ctx, self.source)
+
+    def gauge_noise(self) -> float:
+        """N m: the standard deviation of the gauge noise of the runs (``noise``)."""
+        return float(self.noise_std)
 
     def sensors(self) -> SensorSetup:
         """Encoder, gauge and the controller's calibration (exact, tared)."""

@@ -6,11 +6,14 @@ payloads from 21.34 to 199.92 g, with the thesis' gauge noise (strain variance 1
 chapter 5) and several noise seeds, through the rig's +-2 V command range, as 2 ms digital
 loops on the single-mass model (2.35)-(2.42).  One batched simulation per controller.
 
-Metrics per run (SI units; :mod:`flexarm_core.metrics`): 2 % settling time, overshoot,
-residual vibration (half peak-to-peak of the tip after the reference ends, and after the
-reference ends plus 1 s), peak |V|, motor energy, and the command noise: the RMS of the
-command's part above 20 Hz (a 2nd-order Butterworth high-pass run forwards and backwards,
-scipy.signal), what the gauge noise puts on the motor.
+Metrics per run (SI units; :mod:`flexarm_core.metrics`, :data:`DEFINITIONS`): 2 % settling
+time, overshoot, residual vibration (half peak-to-peak of the tip after the controller's own
+move ends, and from 1 s after it: the reference's end, plus the shaper's duration for an
+input-shaped reference, :meth:`Controller.reference_delay`), peak |V|, motor energy, and the
+command noise: the RMS of the command's part above 20 Hz (a 2nd-order Butterworth high-pass
+run forwards and backwards, scipy.signal), what the gauge noise puts on the motor.  A
+controller whose peak command reaches the rig's limit at the nominal payload is run once
+more without gauge noise, so the page can say whether the noise or the move saturates it.
 """
 
 from __future__ import annotations
@@ -24,6 +27,9 @@ from flexarm_core.metrics import residual_vibration
 
 NOMINAL = 0.06082
 """kg: the design payload of every controller."""
+
+STRAIN_VARIANCE = 1e-5
+"""N^2 m^2: the gauge noise of the runs (chapter 5, Table 5.7), white, one draw per sample."""
 
 PAYLOADS = (0.02134, 0.04, 0.06082, 0.08, 0.09982, 0.125, 0.15023, 0.19992)
 """kg: the payloads of the study (Table 5.1's five and three between)."""
@@ -74,6 +80,22 @@ GLASS_CONTROLLERS = designed_at(GLASS_NOMINAL, (
 """The glass arm's controllers: those whose design follows from the platform (the PD of
 Table 5.6, the adaptive PD's table and the robust gains are the carbon rig's)."""
 
+DEFINITIONS = {
+    'settling_time': 'the first time after which the tip stays within 2 % of the move of its '
+                     'target to the end of the run ("never" if it leaves the band in the last '
+                     'sample)',
+    'overshoot': 'the largest excursion of the tip past the target, in % of the move',
+    'residual_vibration': "half the peak-to-peak tip angle from the end of the controller's "
+                          "own move to the end of the run: the reference's end, plus the "
+                          "shaper's duration for an input-shaped reference",
+    'residual_after_1s': 'the same from 1 s after the end of its own move',
+    'peak_voltage': 'the largest |V| applied (the rig clips at ±2 V)',
+    'energy': 'the motor energy, the integral of |Km nr V dtheta_m/dt| over the run',
+    'command_noise': 'the RMS of the command above 20 Hz (a 2nd-order Butterworth high-pass, '
+                     'run forwards and backwards): what the gauge noise puts on the motor',
+}
+"""The metrics as the page states them (:mod:`flexarm_core.metrics`, :func:`command_noise`)."""
+
 UNITS = {'settling_time': 's', 'overshoot': '%', 'residual_vibration': 'rad',
          'residual_after_1s': 'rad', 'peak_voltage': 'V', 'energy': 'J',
          'command_noise': 'V'}
@@ -106,6 +128,11 @@ class StudyResult:
     responses: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     reference: np.ndarray | None = None
     families: dict[str, str] = field(default_factory=dict)
+    move_delay: dict[str, float] = field(default_factory=dict)
+    """controller name -> s its own move ends after the reference's end."""
+    noise_free: dict[str, dict[str, float]] = field(default_factory=dict)
+    """controller name -> metric -> value at the nominal payload without gauge noise, for
+    each controller whose nominal peak command reaches the rig's limit."""
 
     def worst(self, name: str, metric: str) -> float:
         """Worst (largest) over the payloads of the mean over the seeds."""
@@ -129,8 +156,13 @@ def command_noise(t: np.ndarray, command: np.ndarray, cutoff: float = 20.0) -> n
 def scenario_for(controller: dict[str, Any], payloads: tuple[float, ...] = PAYLOADS,
                  seeds: int = 3, seed: int = 11, platform: str = 'carbon_fibre',
                  nominal: float = NOMINAL, duration: float = 4.0,
-                 command_delay: int = 0) -> dict[str, Any]:
-    """The study's scenario mapping for one controller (a payload x seed batch)."""
+                 command_delay: int = 0,
+                 strain_variance: float = STRAIN_VARIANCE) -> dict[str, Any]:
+    """The study's scenario mapping for one controller (a payload x seed batch).
+
+    ``strain_variance``: the gauge noise (N^2 m^2); the LQR's Kalman filter is matched to it
+    (its ``gauge_std`` 0: the scenario's noise).
+    """
     return dict(
         name='compare', platform=platform, km='thesis', payload=nominal,
         payloads=list(payloads), batch=seeds, model={'type': 'single_mass'},
@@ -138,16 +170,17 @@ def scenario_for(controller: dict[str, Any], payloads: tuple[float, ...] = PAYLO
         reference={'type': 'polynomial', 'target': 1.0, 'tf': 1.0, 'alpha': 9.0,
                    'delta': 1600.0, 't0': 0.1},
         controller={**MOTOR, **controller},
-        noise={'strain_variance': 1e-5, 'seed': seed}, command_delay=command_delay)
+        noise={'strain_variance': strain_variance, 'seed': seed}, command_delay=command_delay)
 
 
 def run_controller(name: str, cfg: dict[str, Any], payloads: tuple[float, ...] = PAYLOADS,
                    seeds: int = 3, **setup: Any) -> tuple[dict[str, np.ndarray], np.ndarray,
-                                                          np.ndarray, np.ndarray]:
-    """One controller's batched run: (metrics (P, seeds) each, t, nominal tip, reference).
+                                                          np.ndarray, np.ndarray, float]:
+    """One controller's batched run.
 
-    ``setup``: ``platform``, ``nominal``, ``duration``, ``command_delay`` of
-    :func:`scenario_for`.
+    Returns (metrics (P, seeds) each, t (N,), nominal tip (N,), reference (N,), the s its
+    own move ends after the reference's end).  ``setup``: ``platform``, ``nominal``,
+    ``duration``, ``command_delay``, ``strain_variance`` of :func:`scenario_for`.
     """
     from flexarm_core.scenario import scenario_from_dict
     sc = scenario_from_dict(scenario_for(cfg, payloads, seeds, **setup))
@@ -155,15 +188,17 @@ def run_controller(name: str, cfg: dict[str, Any], payloads: tuple[float, ...] =
     res, met = sc.run()
     pl = np.asarray(sc.run_payloads())
     t = res.t
-    t_end = sc.build_reference().end_time
-    extra = {'residual_after_1s': residual_vibration(t, res.theta_t, t_end + 1.0),
+    lag = sc.build_controller().reference_delay()
+    t_move = sc.build_reference().end_time + lag
+    extra = {'residual_vibration': residual_vibration(t, res.theta_t, t_move),
+             'residual_after_1s': residual_vibration(t, res.theta_t, t_move + 1.0),
              'command_noise': command_noise(t, res.command)}
     table = {}
     for key in METRICS:
         values = np.asarray(extra[key] if key in extra else met[key], dtype=float)
         table[key] = np.array([values[pl == m] for m in payloads])
     first = int(np.flatnonzero(pl == nominal)[0]) if nominal in payloads else 0
-    return table, t, res.theta_t[first], res.reference[:, 0]
+    return table, t, res.theta_t[first], res.reference[:, 0], lag
 
 
 def run_study(controllers: dict[str, tuple[str, dict[str, Any]]] | None = None,
@@ -192,14 +227,24 @@ def run_study(controllers: dict[str, tuple[str, dict[str, Any]]] | None = None,
                                      pure=False, **setup)
                        for n, (_f, cfg) in chosen.items()]
             runs = client.gather(futures)
-    for (name, (family, _cfg)), (table, t, tip, ref) in zip(chosen.items(), runs):
+    for (name, (family, _cfg)), (table, t, tip, ref, lag) in zip(chosen.items(), runs):
         out.metrics[name] = table
         out.responses[name] = (t, tip)
         out.reference = ref
         out.families[name] = family
+        out.move_delay[name] = lag
+    if nominal in payloads:
+        from flexarm_core.platforms import load_platform
+        v_max = load_platform(platform).actuator.v_max
+        for name, (_f, cfg) in chosen.items():
+            if out.at(name, 'peak_voltage') >= 0.99 * v_max:
+                table = run_controller(name, cfg, (nominal,), 1,
+                                       **{**setup, 'strain_variance': 0.0})[0]
+                out.noise_free[name] = {k: float(v[0, 0]) for k, v in table.items()}
     return out
 
 
-__all__ = ['CONTROLLERS', 'DESIGN_KEYS', 'designed_at', 'GLASS_CONTROLLERS', 'GLASS_NOMINAL',
-           'GLASS_PAYLOADS', 'METRICS', 'NOMINAL', 'PAYLOADS', 'StudyResult', 'command_noise',
-           'run_controller', 'run_study', 'scenario_for']
+__all__ = ['CONTROLLERS', 'DEFINITIONS', 'DESIGN_KEYS', 'designed_at', 'GLASS_CONTROLLERS',
+           'GLASS_NOMINAL', 'GLASS_PAYLOADS', 'METRICS', 'NOMINAL', 'PAYLOADS',
+           'STRAIN_VARIANCE', 'StudyResult', 'command_noise', 'run_controller', 'run_study',
+           'scenario_for']

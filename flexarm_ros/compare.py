@@ -13,15 +13,16 @@ from typing import Any
 
 import numpy as np
 
-from flexarm_core.study import (GLASS_CONTROLLERS, GLASS_NOMINAL, GLASS_PAYLOADS, METRICS,
-                                NOMINAL, run_study, StudyResult, UNITS)
+from flexarm_core.study import (DEFINITIONS, GLASS_CONTROLLERS, GLASS_NOMINAL, GLASS_PAYLOADS,
+                                METRICS, NOMINAL, run_study, STRAIN_VARIANCE, StudyResult,
+                                UNITS)
 
 GLASS_DURATION = 6.0
 """s: the glass arm's runs (its mode, 3.3 rad/s, is half the carbon arm's)."""
 
 LABELS = {'settling_time': 'settling (2 %)', 'overshoot': 'overshoot',
-          'residual_vibration': 'residual after the reference',
-          'residual_after_1s': 'residual 1 s after', 'peak_voltage': 'peak command',
+          'residual_vibration': 'residual after its move',
+          'residual_after_1s': 'residual 1 s after its move', 'peak_voltage': 'peak command',
           'energy': 'energy', 'command_noise': 'command noise (> 20 Hz)'}
 
 
@@ -73,8 +74,44 @@ def _verdicts(r: StudyResult) -> list[str]:
     return out
 
 
+def _durations(r: StudyResult) -> list[str]:
+    """The shapers' durations: how long after the reference's end their moves end."""
+    shaped = [f'{n} {d:.3g} s' for n, d in r.move_delay.items() if d > 0]
+    return ["* The shapers' durations (their moves end this long after the reference's): "
+            f"{', '.join(shaped)}."] if shaped else []
+
+
+def _definitions(r: StudyResult) -> list[str]:
+    """How each column is measured, the noise model, and each shaper's own move."""
+    std = np.sqrt(STRAIN_VARIANCE)
+    lines = [f'* **{LABELS[k]}** ({UNITS[k]}): {DEFINITIONS[k]}.' for k in METRICS]
+    lines += _durations(r)
+    lines.append(
+        f'* Noise: the gauge reads the coupling torque plus white noise of variance '
+        f'{STRAIN_VARIANCE:g} N² m² (std {std:.3g} N m, one draw per 2 ms sample, '
+        "Table 5.7's), the encoder quantises the motor angle at the platform's resolution; "
+        "the LQR's Kalman filter is matched to that gauge noise (`gauge_std` "
+        f'{std:.3g} N m).')
+    return lines
+
+
+def _saturation(r: StudyResult) -> list[str]:
+    """What saturates the controllers at the rig's limit: the move or the gauge noise."""
+    out = []
+    for name, quiet in r.noise_free.items():
+        noisy_peak, noise = r.at(name, 'peak_voltage'), r.at(name, 'command_noise')
+        cause = ('the gauge noise, not the move, drives it into the limit'
+                 if quiet['peak_voltage'] < 0.99 * noisy_peak else
+                 'the move itself reaches the limit')
+        out.append(f'* **{name}** reaches {noisy_peak:.3g} V at {r.nominal * 1e3:.2f} g with '
+                   f'{noise:.3g} V RMS of command noise above 20 Hz; the same run without '
+                   f"gauge noise peaks at {quiet['peak_voltage']:.3g} V with "
+                   f"{quiet['command_noise']:.3g} V of it: {cause}.")
+    return out
+
+
 DELAY_SLACK = 1.1
-"""A controller tolerates the delay when its residual 1 s after the reference stays under
+"""A controller tolerates the delay when its residual 1 s after its move stays under
 1 % of the move or within this factor of its residual without the delay."""
 
 
@@ -128,7 +165,7 @@ def write_report(r: StudyResult, out: Path, delayed: StudyResult | None = None,
     ax.axvline(NOMINAL * 1e3, color='k', lw=0.8, ls=':')
     ax.axhline(0.01, color='k', lw=0.8, ls='--')
     ax.set_xlabel('payload (g); designed at 60.82 g (dotted)')
-    ax.set_ylabel('residual vibration 1 s after the reference (rad)')
+    ax.set_ylabel('residual vibration 1 s after its move (rad)')
     ax.set_title('Sensitivity to the payload: every controller (dashed: 1 % of the move)',
                  fontsize=9)
     ax.grid(True, which='both', alpha=0.3)
@@ -148,8 +185,12 @@ def write_report(r: StudyResult, out: Path, delayed: StudyResult | None = None,
         'gains), adaptive PD (chapter 5), force waves (chapter 6); the peers: ZV/ZVD/EI input '
         'shaping of the reference on the motor PD, and LQR on a Kalman estimate.  Means '
         'over the seeds; "never": not within 2 % by the end of the 4 s run.', '',
+        '## How each column is measured', '',
+        *_definitions(r), '',
         '## At the nominal payload (60.82 g)', '',
         *_table(r, r.at), '',
+        *(['Saturation at the nominal payload:', '', *_saturation(r), '']
+          if r.noise_free else []),
         f'## Worst case over {_range(r)}', '',
         *_table(r, r.worst), '',
         '## Stated plainly', '',
@@ -169,7 +210,7 @@ def write_report(r: StudyResult, out: Path, delayed: StudyResult | None = None,
             'lockstep graph and the tables above.  The same runs at '
             f'{delayed.nominal * 1e3:.2f} g with `command_delay: 1` (deterministic, so this '
             "page regenerates; a realtime run adds the machine's own jitter on top).  "
-            '"Tolerates it": residual 1 s after the reference under 1 % of the move, or '
+            '"Tolerates it": residual 1 s after its move under 1 % of the move, or '
             f'within {DELAY_SLACK:g}x of the figure without the delay.', '',
             *_delay_table(r, delayed), '',
             f'{len(tol)} of {len(delayed.metrics)} controllers tolerate it'
@@ -185,8 +226,10 @@ def write_report(r: StudyResult, out: Path, delayed: StudyResult | None = None,
             f'{glass.nominal * 1e3:.2f} g: the ones whose design follows from the platform '
             "(the PD of Table 5.6, the adaptive PD's table and the robust gains are the "
             "carbon rig's).", '',
+            *_durations(glass), '',
             '### At the nominal payload', '',
             *_table(glass, glass.at), '',
+            *([*_saturation(glass), ''] if glass.noise_free else []),
             f'### Worst case over {_range(glass)}', '',
             *_table(glass, glass.worst), '',
             '### Stated plainly', '',

@@ -37,7 +37,7 @@ CHOICES = {
 }
 """Demo controller -> the study's controller (the same design, the same manoeuvre)."""
 RESIDUAL_BOUND = 0.01
-"""rad: 1 % of the 1 rad move, 1 s after the reference ends."""
+"""rad: 1 % of the 1 rad move, 1 s after the controller's own move ends."""
 NOISE_SHARE = 0.1
 """Largest command noise (RMS above 20 Hz) as a fraction of the peak command."""
 
@@ -67,7 +67,7 @@ def _tidy(value: Any) -> Any:
 
 
 def _measured(record: Path, t_end: float) -> dict[str, float]:
-    """Residual 1 s after the reference and the command noise of the plant's record."""
+    """Residual 1 s after the move ends (``t_end``) and the command noise of the record."""
     from flexarm_core.metrics import residual_vibration
     from flexarm_core.study import command_noise
     rec = np.load(record)
@@ -88,7 +88,7 @@ def _why(kind: str, payload: float) -> dict[str, Any]:
           and fig['command_noise'] < NOISE_SHARE * fig['peak_voltage'])
     side = 'under' if fig['residual_after_1s'] < RESIDUAL_BOUND else 'over'
     text = (f'{name} ({res.families[name]}): the study measures '
-            f"{fig['residual_after_1s']:.2g} rad of residual vibration 1 s after the reference "
+            f"{fig['residual_after_1s']:.2g} rad of residual vibration 1 s after its move "
             f'at {payload * 1e3:.2f} g ({side} 1 % of the move) and '
             f"{fig['command_noise']:.2g} V of command noise on a {fig['peak_voltage']:.2g} V "
             'peak')
@@ -158,14 +158,16 @@ def _run_demo(args: argparse.Namespace, env: dict[str, str]) -> int:
         sc = load_scenario(scenario)
         res, sim = sc.run()
         metrics['flexarm_simulate'] = to_jsonable(sim)
-        metrics.update(_measured(out / f'{name}.npz', sc.build_reference().end_time))
+        # from the end of the controller's own move (a shaper's lasts longer than the reference)
+        t_move = sc.build_reference().end_time + sc.build_controller().reference_delay()
+        metrics.update(_measured(out / f'{name}.npz', t_move))
         metrics['why'] = why
         metrics['plots'] = plot_bag(bag, out)
         metrics['bag'] = str(bag)
         report[name] = _tidy(metrics)
         settle = metrics.get('settling_time')
-        print(f'  {name}: residual {metrics["residual_after_1s"]:.2g} rad 1 s after the '
-              f'reference, settling {"never" if settle is None else f"{settle:.3g} s"}, '
+        print(f'  {name}: residual {metrics["residual_after_1s"]:.2g} rad 1 s after its '
+              f'move, settling {"never" if settle is None else f"{settle:.3g} s"}, '
               f'overshoot {metrics.get("overshoot", 0.0) * 100:.2f} %, peak '
               f'{metrics["peak_voltage"]:.3g} V, command noise {metrics["command_noise"]:.2g} '
               f'V, payload estimate {metrics.get("payload_estimate", float("nan")) * 1e3:.2f} '

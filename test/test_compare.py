@@ -110,3 +110,44 @@ def test_a_golden_page_allows_a_flip_of_the_last_printed_digit_and_nothing_more(
             compare_pages(bad, old, 'page')
     with pytest.raises(AssertionError, match='2 lines, committed 1'):
         compare_pages(old + '\nmore', old, 'page')
+
+
+def test_a_shaped_controllers_residual_is_measured_after_its_own_move_not_the_references():
+    # ZVD leaves no vibration of the mode it is designed for: V(w) = cos^2(pi w / (2 w0))
+    # (undamped), under 0.6 % of the unshaped vibration for a mode 5 % off (the digital
+    # loop's and the sample-rounded impulses' shift).  On the glass arm the ZVD lasts 1.93 s,
+    # longer than the 1 s move: from the reference's end the shaped move is still going on
+    from flexarm_core.metrics import residual_vibration
+    from flexarm_core.scenario import scenario_from_dict
+    from flexarm_core.study import (GLASS_CONTROLLERS, GLASS_NOMINAL, run_controller,
+                                    scenario_for)
+    setup = dict(platform='glass_fibre', nominal=GLASS_NOMINAL, duration=6.0,
+                 strain_variance=0.0)
+    plain = scenario_from_dict(scenario_for({'type': 'motor_pd', 'a': 0.02},
+                                            (GLASS_NOMINAL,), 1, **setup))
+    res, _ = plain.run()
+    t_ref = plain.build_reference().end_time
+    unshaped = float(residual_vibration(res.t, res.theta_t, t_ref)[0])
+    assert unshaped > 0.1                              # the mode rings without a shaper
+    table, t, tip, _ref, lag = run_controller('shaped zvd', GLASS_CONTROLLERS['shaped zvd'][1],
+                                              (GLASS_NOMINAL,), 1, **setup)
+    shaper_cos = np.cos(np.pi / 2 * 1.05) ** 2
+    assert lag == pytest.approx(1.93, abs=0.01)        # two half periods of the 0.26 Hz mode
+    assert table['residual_vibration'][0, 0] < shaper_cos * unshaped
+    assert table['residual_after_1s'][0, 0] <= table['residual_vibration'][0, 0]
+    # the reference's end would have caught the shaped move in progress
+    assert residual_vibration(t, tip, t_ref) > 10 * table['residual_vibration'][0, 0]
+
+
+def test_a_controller_at_the_limit_is_run_without_noise_to_say_what_saturates_it():
+    # the robust loop's lead amplifies the gauge noise into the +-2 V limit; the move itself
+    # needs far less: the rigid arm on the (9, 1600) trajectory, 1 rad in 1 s (peak 9 rad/s^2,
+    # 1.45 rad/s), asks (J theta'' + nu nr^2 theta') / (Km nr) <= 0.40 V, J = Jm nr^2 +
+    # m l^2 + m_b l^2 / 3 = 0.203 kg m^2; a loop that follows it with its 2 % error and a
+    # beam to damp stays within 2.5x of that
+    r = run_study({'robust': CONTROLLERS['robust'],
+                   'shaped zv': CONTROLLERS['shaped zv']}, payloads=(0.06082,), seeds=1)
+    assert r.at('robust', 'peak_voltage') == pytest.approx(2.0)
+    assert set(r.noise_free) == {'robust'}             # the shaped PD stays far from 2 V
+    assert r.noise_free['robust']['peak_voltage'] < 1.0
+    assert r.noise_free['robust']['command_noise'] < 0.1 * r.at('robust', 'command_noise')

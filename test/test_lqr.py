@@ -134,3 +134,29 @@ def test_the_kalman_estimate_error_is_within_its_predicted_covariance(carbon):
         x = a @ x + b * u + w
     e = np.array(errs[1000:])
     np.testing.assert_allclose(e.var(axis=0), np.diag(post), rtol=0.15)
+
+
+def test_the_kalman_filter_is_matched_to_the_gauge_noise_the_scenario_simulates(carbon):
+    # gauge_std 0 (the default): the scenario's gauge noise.  The filter gain from the DARE
+    # of the study's noise (strain variance 1e-5 N^2 m^2, Table 5.7), solved here
+    from flexarm_core.study import scenario_for, STRAIN_VARIANCE
+
+    def built(**extra):
+        data = scenario_for({'type': 'lqr', 'design_payload': 0.06082, **extra},
+                            (0.06082,), 1)
+        return scenario_from_dict(data).build_controller()
+    ctrl = built()
+    assert ctrl.settings['gauge_std'] == pytest.approx(np.sqrt(STRAIN_VARIANCE), rel=1e-12)
+    g = ctrl.gains
+    rn = np.diag([carbon.sensors.encoder_resolution ** 2 / 12, STRAIN_VARIANCE])
+    qn = 1e-2 * np.outer(g['bd'], g['bd']) + 1e-4 * np.diag([0.0, 0.0, 0.0, 1.0])
+    p = solve_discrete_are(g['ad'].T, g['c'].T, qn, rn)
+    m = p @ g['c'].T @ np.linalg.inv(g['c'] @ p @ g['c'].T + rn)
+    np.testing.assert_allclose(g['m'], m, rtol=1e-6, atol=1e-12)
+    # a value in the mapping is used as given; a noise-free scenario gets the 1e-3 N m floor
+    assert built(gauge_std=2e-3).settings['gauge_std'] == 2e-3
+    quiet = scenario_from_dict({**scenario_for({'type': 'lqr'}, (0.06082,), 1),
+                                'noise': {'strain_std': 0.0}})
+    assert quiet.build_controller().settings['gauge_std'] == 1e-3
+    with pytest.raises(ConfigError, match=r'controller\.gauge_std: must be >= 0'):
+        built(gauge_std=-1e-3)

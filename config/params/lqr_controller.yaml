@@ -7,6 +7,6 @@
     r: 1.0                    # weight of V (1/V^2)
     process_noise: 0.01       # Kalman: V^2 on the input
     tip_noise: 0.0001         # Kalman: (m/s)^2 on the tip velocity per sample
-    gauge_std: 0.001          # Kalman: N m
+    gauge_std: 0.0            # Kalman: N m; 0: the scenario's gauge noise
     design_payload: 0.0       # kg; 0: the scenario's payload
     km: thesis

@@ -80,6 +80,15 @@ class Controller(ABC):
         """Values worth publishing (gains in use, estimates); JSON-serialisable."""
         return {}
 
+    def reference_delay(self) -> float:
+        """How long after the reference's end the controller's own move ends (s).
+
+        0 for a controller that follows the reference as given; an input shaper stretches
+        it by its last impulse's time (:class:`flexarm_core.control.shaped.ShapedController`),
+        so a residual vibration is measured from the end of the move it actually makes.
+        """
+        return 0.0
+
 
 C = TypeVar('C', bound=type)
 CONTROLLERS: dict[str, type[Controller]] = {}

@@ -15,7 +15,8 @@ hold at the sample time (python-control ``c2d``), and
 * the current-estimate Kalman filter on the encoder and the gauge torque, gain
   M = P C^T (C P C^T + R)^-1 from ``control.dlqe`` (process noise on V of variance
   ``process_noise`` V^2 and on the tip velocity of variance ``tip_noise`` (m/s)^2 per sample,
-  measurement noise encoder_resolution^2/12 rad^2 and ``gauge_std``^2 N^2 m^2).
+  measurement noise encoder_resolution^2/12 rad^2 and ``gauge_std``^2 N^2 m^2, by default
+  the gauge noise the scenario simulates).
 
 Digital only (``inner_loop: analog`` is refused): the command is the state feedback, no
 motor-angle loop.
@@ -31,6 +32,9 @@ from flexarm_core.control.base import Array, Controller, Measurement, register
 from flexarm_core.control.motor import MOTOR_KEYS, motor_pd_from_config, MotorPD
 from flexarm_core.errors import ConfigError
 from flexarm_core.validate import check_keys, non_negative, positive
+
+GAUGE_STD_FLOOR = 1e-3
+"""N m: the Kalman filter's gauge noise when neither the mapping nor the scenario gives one."""
 
 LQR_KEYS = MOTOR_KEYS | {'type', 'q_tip', 'q_deflection', 'q_velocity', 'r', 'process_noise',
                          'tip_noise', 'gauge_std', 'design_payload'}
@@ -158,7 +162,9 @@ class LqrController(Controller):
         """Build from a scenario controller mapping.
 
         Keys: motor keys (km, a), q_tip, q_deflection, q_velocity, r, process_noise (V^2),
-        tip_noise ((m/s)^2), gauge_std (N m), design_payload (kg; 0: the scenario's payload).
+        tip_noise ((m/s)^2), gauge_std (N m; 0: the scenario's gauge noise,
+        ``context.gauge_noise``, else :data:`GAUGE_STD_FLOOR`), design_payload (kg; 0: the
+        scenario's payload).
         """
         check_keys(cfg, LQR_KEYS, set(), 'controller', context.source)
         if cfg.get('inner_loop', 'digital') != 'digital':
@@ -176,12 +182,16 @@ class LqrController(Controller):
                  'r': positive(cfg.get('r', 1.0), 'controller.r'),
                  'process_noise': positive(cfg.get('process_noise', 1e-2),
                                            'controller.process_noise'),
-                 'gauge_std': positive(cfg.get('gauge_std', 1e-3), 'controller.gauge_std'),
+                 'gauge_std': non_negative(cfg.get('gauge_std', 0.0), 'controller.gauge_std'),
                  'tip_noise': non_negative(cfg.get('tip_noise', 1e-4), 'controller.tip_noise')}
             m = non_negative(cfg.get('design_payload', 0.0), 'controller.design_payload')
         except ConfigError as exc:
             raise ConfigError(str(exc), context.source) from None
         s['design_payload'] = m or context.payload
+        # 0: the gauge noise the scenario simulates (the filter matched to its sensor), or
+        # GAUGE_STD_FLOOR for a noise-free run (the gauge channel of R must not be 0)
+        s['gauge_std'] = s['gauge_std'] or (getattr(context, 'gauge_noise', 0.0)
+                                            or GAUGE_STD_FLOOR)
         gains = design_lqr(context.platform, s['design_payload'], context.dt, s['q_tip'],
                            s['q_deflection'], s['q_velocity'], s['r'], s['process_noise'],
                            s['gauge_std'], s['tip_noise'], pd.km)

@@ -67,6 +67,10 @@ class ShapedController(Controller):
         r = self._shaped(ref)[..., 0]
         return np.broadcast_to(r, meas.theta_m.shape).astype(float)
 
+    def reference_delay(self) -> float:
+        """The shaper's duration as applied: its last impulse, in whole samples (s)."""
+        return float(self.delays[-1] * self.dt)
+
     def status(self) -> dict[str, Any]:
         """The shaper in use."""
         return self.shaper.as_dict()

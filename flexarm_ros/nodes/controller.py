@@ -63,7 +63,7 @@ DEFAULTS = {
     'wave': {'type': 'wave', 'mode': 'force', 'a': 0.02, 'compensate_coupling': True,
              'km': 'thesis'},
     'lqr': {'type': 'lqr', 'q_tip': 1e3, 'q_deflection': 1e3, 'q_velocity': 1.0, 'r': 1.0,
-            'process_noise': 1e-2, 'tip_noise': 1e-4, 'gauge_std': 1e-3, 'design_payload': 0.0,
+            'process_noise': 1e-2, 'tip_noise': 1e-4, 'gauge_std': 0.0, 'design_payload': 0.0,
             'km': 'thesis'},
     'shaped': {'type': 'shaped', 'shaper': 'zvd', 'frequency': 0.0, 'damping': 0.0,
                'vtol': 0.05, 'design_payload': 0.0, 'a': 0.02, 'compensate_coupling': True,
@@ -166,7 +166,7 @@ class ControllerNode(FlexarmNode):
         sc = self.scenario
         plant = sc.build_plant()
         ctx = ControllerContext(sc.platform, sc.payload, sc.sample_time, plant,
-                                sc.build_reference(), sc.source)
+                                sc.build_reference(), sc.source, sc.gauge_noise())
         ctrl = build_controller(copy.deepcopy(cfg), ctx, sc.source)
         ctrl.reset(1)
         return ctrl
