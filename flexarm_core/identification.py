@@ -734,6 +734,7 @@ def identified_platform(result: IdentificationResult, name: str, source: str = '
     constant the file implies, ``G_amp V_exc GF d / (4 E Iz)``, equals the identified volts
     per N m.  The payload range is the base's, widened to hold the identified payload.
     Coulomb friction is written only above :data:`COULOMB_SIGMAS` standard errors, else 0.
+    ``km_thesis`` (the controllers' design constant of ``km: thesis``) is the base's.
     ``identification`` keeps every value with its standard error and the warnings.
     """
     base = result.base
@@ -751,8 +752,10 @@ def identified_platform(result: IdentificationResult, name: str, source: str = '
         'name': name,
         'description': f'identified by flexarm identify on base platform {base.name}',
         'source': source or 'flexarm identify',
-        'actuator': {'jm': v['jm'], 'nu': max(v['nu'], 0.0), 'km': v['km'], 'nr': act.nr,
-                     'v_max': act.v_max, 'coulomb': coulomb},
+        # km_thesis: the base's design constant, what ``km: thesis`` scenarios read
+        'actuator': {'jm': v['jm'], 'nu': max(v['nu'], 0.0), 'km': v['km'],
+                     'km_thesis': act.km_thesis, 'nr': act.nr, 'v_max': act.v_max,
+                     'coulomb': coulomb},
         'link': {'youngs_modulus': e_mod, 'iz': link.iz, 'length': link.length,
                  'mass': link.mass, 'diameter': link.diameter},
         'payload': {'nominal': m, 'min': min(base.payload.min, m),

@@ -5,7 +5,7 @@ Keys (all SI)::
     platform: carbon_fibre          # name in config/platforms or a path
     km: platform                    # plant motor constant: platform | thesis | N m/V
     v_max: 2.0                      # optional override of the command range (V)
-    payload: 0.06082                # kg, default the platform's nominal
+    payload: 0.06082                # kg, or nominal (the default): the platform's nominal
     model: {type: single_mass}      # see flexarm_core.models.MODEL_TYPES
     sample_time: 0.002              # s
     duration: 3.0                   # s
@@ -251,7 +251,11 @@ def scenario_from_dict(data: dict[str, Any], source: str | None = None,
     if not isinstance(delay, int) or isinstance(delay, bool) or delay < 0:
         raise ConfigError(f'must be an integer >= 0 (samples), got {delay!r}', source,
                           'command_delay')
-    payload = positive(data.get('payload', platform.payload.nominal), 'payload', source)
+    payload = data.get('payload', 'nominal')
+    # 'nominal' (or no key): the platform's nominal payload (an identified file's: the
+    # identified one)
+    payload = positive(platform.payload.nominal if payload == 'nominal' else payload,
+                       'payload', source)
     dt = positive(data.get('sample_time', 0.002), 'sample_time', source)
     duration = positive(data.get('duration'), 'duration', source)
     if duration < dt:

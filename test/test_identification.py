@@ -130,6 +130,13 @@ def test_the_chapter_5_design_from_the_identified_file_matches_the_true_one(tmp_
     outer_true = design_pd(a, true.omega0(m))       # Table 5.6's rule, Mp = 0, ts = 1 s
     outer_mine = design_pd(a, mine.omega0(mine.payload.nominal))
     np.testing.assert_allclose(outer_mine, outer_true, rtol=0.01)
+    # README step 6 as written: a shipped scenario on the file, at the identified payload
+    # (payload=nominal), its `km: thesis` controllers reading the base's Table 2.3 km 0.226
+    assert mine.actuator.km_thesis == true.actuator.km_thesis == 0.226
+    from flexarm_core.scenario import load_scenario
+    sc = load_scenario('adaptive_carbon', [f'platform={tmp_path / "mine.yaml"}',
+                                           'payload=nominal'])
+    assert sc.payload == mine.payload.nominal == pytest.approx(m, rel=0.01)
 
 
 def test_a_bag_with_too_little_excitation_gets_warnings_not_confident_numbers(
