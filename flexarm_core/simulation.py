@@ -320,7 +320,8 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
              log: Callable[[Controller], dict[str, Array]] | None = None,
              hold: str = 'zoh', record: Sequence[str] | None = None,
              command_delay: int | Sequence[int] = 0,
-             command_age: Array | None = None) -> SimulationResult:
+             command_age: Array | None = None,
+             disturbance_torque: float = 0.0) -> SimulationResult:
     """Run ``batch`` closed loops for ``duration`` seconds at sample time ``dt``.
 
     Parameters
@@ -366,6 +367,9 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
         A delay per sample instead (a realtime record replayed: plant_sim's ``age``): at
         sample k the plant applies the command that answered sample k - age[k]; -1 means
         none in force (0 V, the age rule's fail-safe).  Excludes ``command_delay``.
+    disturbance_torque : float
+        A constant torque on the motor shaft, link side (N m), from t = 0 (a load the
+        controllers do not model: what integral action is for).
     """
     plist = [plants] if not isinstance(plants, (list, tuple)) else list(plants)
     if len(plist) > 1:
@@ -383,9 +387,9 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
         raise ConfigError(f"must be 'zoh' or 'exact', got {hold!r}", key='hold')
     exact = hold == 'exact'
     if exact and (inner_loop != 'analog' or not hasattr(controller, 'reference_taylor')
-                  or coulomb_torque or sensors.gauge.noise_std > 0):
+                  or coulomb_torque or disturbance_torque or sensors.gauge.noise_std > 0):
         raise ConfigError('the exact hold needs the analog inner loop, a linear controller, '
-                          'no Coulomb friction and no gauge noise', key='hold')
+                          'no Coulomb friction, no disturbance and no gauge noise', key='hold')
     per_run = None
     if isinstance(command_delay, (list, tuple, np.ndarray)):
         per_run = np.asarray(command_delay)
@@ -461,10 +465,15 @@ def simulate(plants: PlantModel | Sequence[PlantModel], controller: Controller,
     controller.reset(batch)
     u = np.zeros((batch, 3 if inner_loop == 'analog' else 2))
     i_g, i_w = names.index('g_coup'), names.index('omega_m')
+    disturbance = float(disturbance_torque)
+    if not np.isfinite(disturbance):
+        raise ConfigError(f'must be finite, got {disturbance_torque!r}',
+                          key='disturbance_torque')
     for k in range(n):
         u[:, 0] = 0.0
+        u[:, 1] = disturbance
         if coulomb_torque:
-            u[:, 1] = -coulomb_torque * np.sign(x_omega(bp, x, u, i_w))
+            u[:, 1] = disturbance - coulomb_torque * np.sign(x_omega(bp, x, u, i_w))
         y = bp.output(x, u)
         theta_m, raw, noise = sensors.sample(y, i_g, rng)
         meas = Measurement(t=float(t[k]), theta_m=theta_m,

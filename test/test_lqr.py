@@ -8,7 +8,7 @@ from flexarm_core.control.lqr import design_lqr
 from flexarm_core.errors import ConfigError
 from flexarm_core.models.lumped import single_mass_model
 from flexarm_core.platforms import load_platform
-from flexarm_core.scenario import scenario_from_dict
+from flexarm_core.scenario import load_scenario, scenario_from_dict
 from flexarm_core.trajectory import PolynomialTrajectory
 
 PAYLOADS = (0.02134, 0.06082, 0.09982, 0.15023, 0.19992)
@@ -160,3 +160,26 @@ def test_the_kalman_filter_is_matched_to_the_gauge_noise_the_scenario_simulates(
     assert quiet.build_controller().settings['gauge_std'] == 1e-3
     with pytest.raises(ConfigError, match=r'controller\.gauge_std: must be >= 0'):
         built(gauge_std=-1e-3)
+
+
+def test_integral_action_leaves_no_steady_tip_error_under_a_constant_shaft_torque():
+    # a constant 0.2 N m on the motor shaft, the arm held at 0: the servo LQR integrates the
+    # measured tip error (encoder - gauge / c) to zero, so the true tip settles within the
+    # encoder's quantisation (res / 2: the static tip is the quantised motor angle's) of the
+    # target; without it the regulator leaves an offset.  Every 2 ms sample of the last 1 s
+    from flexarm_core.simulation import simulate
+
+    def settled(q_integral):
+        sc = load_scenario('lqr_carbon', ['reference={type: step, start: 0.0, target: 0.0}',
+                                          'duration=8.0', 'noise={strain_std: 0.0}',
+                                          f'controller.q_integral={q_integral}'])
+        res = simulate(sc.build_plant(), sc.build_controller(), sc.build_reference(), 8.0,
+                       sc.sample_time, sc.sensors(), sc.platform.actuator.v_max,
+                       disturbance_torque=0.2)
+        return res.theta_t[0, -500:], sc.platform.sensors.encoder_resolution
+    with_i, res = settled(1e3)
+    without, _ = settled(0.0)
+    assert np.max(np.abs(with_i)) <= res / 2
+    assert abs(np.mean(without)) > 10 * res / 2
+    with pytest.raises(ConfigError, match=r'controller\.q_integral: must be >= 0'):
+        load_scenario('lqr_carbon', ['controller.q_integral=-1.0']).build_controller()

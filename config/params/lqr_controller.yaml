@@ -9,4 +9,5 @@
     tip_noise: 0.0001         # Kalman: (m/s)^2 on the tip velocity per sample
     gauge_std: 0.0            # Kalman: N m; 0: the scenario's gauge noise
     design_payload: 0.0       # kg; 0: the scenario's payload
+    q_integral: 0.0           # weight of the integral of the tip error (1/(rad^2 s^2)); 0: none
     km: thesis

@@ -8,6 +8,12 @@ hold at the sample time (python-control ``c2d``), and
 * the regulator u = u_ff - K (x_hat - x_ref), K from ``control.dlqr`` for the cost
   sum q_tip (theta_t - theta_rt)^2 + q_deflection (theta_m - theta_t)^2 +
   q_velocity theta_m'^2 + r V^2 (SI units);
+* with ``q_integral`` > 0, integral action (the servo LQR): the state is augmented with
+  w_k, the sum of dt (theta_r - theta_t,meas), and the cost with q_integral w^2; u gets
+  - k_w w.  The tip is measured, not estimated: theta_t,meas = theta_m - G_coup / c (the
+  encoder and the gauge, c = 3 E Iz / l (2.38)), so a constant torque on the shaft (that
+  the Kalman model does not have, and so biases its estimate) leaves no steady-state tip
+  error;
 * the reference state and feedforward of the model's exact inversion for the tip to follow
   theta_r (3.6)-(3.8): theta_m = theta_r + theta_r''/w0^2, G_coup = m l^2 theta_r'',
   u_ff = (J theta_m'' + nu theta_m' + m l^2 theta_r'')/(Km nr) (link side; derivatives of
@@ -37,14 +43,18 @@ GAUGE_STD_FLOOR = 1e-3
 """N m: the Kalman filter's gauge noise when neither the mapping nor the scenario gives one."""
 
 LQR_KEYS = MOTOR_KEYS | {'type', 'q_tip', 'q_deflection', 'q_velocity', 'r', 'process_noise',
-                         'tip_noise', 'gauge_std', 'design_payload'}
+                         'tip_noise', 'gauge_std', 'design_payload', 'q_integral'}
 
 
 def design_lqr(platform: Any, payload: float, dt: float, q_tip: float = 1e3,
                q_deflection: float = 1e3, q_velocity: float = 1.0, r: float = 1.0,
                process_noise: float = 1e-2, gauge_std: float = 1e-3, tip_noise: float = 1e-4,
-               km: float | None = None) -> dict[str, Array]:
+               km: float | None = None, q_integral: float = 0.0) -> dict[str, Array]:
     """Regulator and Kalman gains for the single-mass model at ``payload`` (kg).
+
+    ``q_integral`` (1/(rad^2 s^2)) > 0 adds integral action: ``k`` is then the state part
+    of the gain of the augmented system [x; w], w_{k+1} = w_k - dt theta_t (about the
+    reference), and ``k_w`` its integral part (0 without).
 
     Returns
     -------
@@ -70,7 +80,17 @@ def design_lqr(platform: Any, payload: float, dt: float, q_tip: float = 1e3,
     cw, cg = c_all[names.index('omega_m')], c_all[names.index('g_coup')]
     q = (q_tip * np.outer(ct, ct) + q_deflection * np.outer(cm - ct, cm - ct)
          + q_velocity * np.outer(cw, cw))
-    k, _s, poles = control.dlqr(ad, bd, q, np.array([[r]]))
+    k_w = 0.0
+    if q_integral > 0:
+        # the servo LQR: w_{k+1} = w_k + dt (theta_r - theta_t) appended to the state
+        aa = np.block([[ad, np.zeros((4, 1))], [-dt * ct[None, :], np.ones((1, 1))]])
+        ba = np.vstack([bd, np.zeros((1, 1))])
+        qa = np.zeros((5, 5))
+        qa[:4, :4], qa[4, 4] = q, q_integral
+        ka, _s, poles = control.dlqr(aa, ba, qa, np.array([[r]]))
+        k, k_w = np.asarray(ka)[:, :4], -float(np.asarray(ka)[0, 4])
+    else:
+        k, _s, poles = control.dlqr(ad, bd, q, np.array([[r]]))
     c = np.vstack([cm, cg])
     res = platform.sensors.encoder_resolution
     rn = np.diag([res ** 2 / 12, gauge_std ** 2])
@@ -95,7 +115,8 @@ def design_lqr(platform: Any, payload: float, dt: float, q_tip: float = 1e3,
     ff = np.array([0.0, act.nu_link, act.j_link + payload * ell ** 2, act.nu_link / w2,
                    act.j_link / w2]) / kt
     return {'ad': ad, 'bd': bd[:, 0], 'c': c, 'k': np.asarray(k)[0], 'm': m, 'refmap': refmap,
-            'ff': ff, 'poles': np.asarray(poles), 'observer_poles': np.asarray(obs)}
+            'ff': ff, 'poles': np.asarray(poles), 'observer_poles': np.asarray(obs),
+            'k_w': k_w, 'stiffness': float(platform.link.stiffness)}
 
 
 def _with_km(model: Any, act: Any, km: float) -> Any:
@@ -117,12 +138,15 @@ class LqrController(Controller):
         self.settings = settings
         self._x: Array | None = None
         self._u: Array | None = None
+        self._w: Array | None = None
+        self.dt = float(settings.get('dt', 0.0))
 
     def reset(self, batch: int = 1) -> None:
         """Forget the estimate."""
         super().reset(batch)
         self._x = None
         self._u = None
+        self._w = None
 
     def motor_reference(self, meas: Measurement, ref: Array) -> Array:
         """The reference position (what theta_m should follow), shape (B,)."""
@@ -147,6 +171,13 @@ class LqrController(Controller):
         self._x = self._x + (y - self._x @ g['c'].T) @ g['m'].T
         x_ref = r @ g['refmap'].T
         u = r @ g['ff'] - (self._x - x_ref) @ g['k']
+        if g['k_w']:
+            # integral of the measured tip error (encoder and gauge), up to this sample
+            tip = meas.theta_m - meas.g_coup / g['stiffness']
+            if self._w is None:
+                self._w = np.zeros(meas.theta_m.shape)
+            u = u + g['k_w'] * self._w
+            self._w = self._w + self.dt * (r[:, 0] - tip)
         self._u = u
         self.last_theta_rm = r[:, 0].copy()
         return u
@@ -162,7 +193,8 @@ class LqrController(Controller):
         """Build from a scenario controller mapping.
 
         Keys: motor keys (km, a), q_tip, q_deflection, q_velocity, r, process_noise (V^2),
-        tip_noise ((m/s)^2), gauge_std (N m; 0: the scenario's gauge noise,
+        tip_noise ((m/s)^2), q_integral (1/(rad^2 s^2); 0: no integral action), gauge_std
+        (N m; 0: the scenario's gauge noise,
         ``context.gauge_noise``, else :data:`GAUGE_STD_FLOOR`), design_payload (kg; 0: the
         scenario's payload).
         """
@@ -183,7 +215,9 @@ class LqrController(Controller):
                  'process_noise': positive(cfg.get('process_noise', 1e-2),
                                            'controller.process_noise'),
                  'gauge_std': non_negative(cfg.get('gauge_std', 0.0), 'controller.gauge_std'),
-                 'tip_noise': non_negative(cfg.get('tip_noise', 1e-4), 'controller.tip_noise')}
+                 'tip_noise': non_negative(cfg.get('tip_noise', 1e-4), 'controller.tip_noise'),
+                 'q_integral': non_negative(cfg.get('q_integral', 0.0),
+                                            'controller.q_integral')}
             m = non_negative(cfg.get('design_payload', 0.0), 'controller.design_payload')
         except ConfigError as exc:
             raise ConfigError(str(exc), context.source) from None
@@ -194,5 +228,6 @@ class LqrController(Controller):
                                             or GAUGE_STD_FLOOR)
         gains = design_lqr(context.platform, s['design_payload'], context.dt, s['q_tip'],
                            s['q_deflection'], s['q_velocity'], s['r'], s['process_noise'],
-                           s['gauge_std'], s['tip_noise'], pd.km)
+                           s['gauge_std'], s['tip_noise'], pd.km, s['q_integral'])
+        s['dt'] = context.dt
         return cls(MotorPD(pd), gains, s)

@@ -64,7 +64,7 @@ DEFAULTS = {
              'km': 'thesis'},
     'lqr': {'type': 'lqr', 'q_tip': 1e3, 'q_deflection': 1e3, 'q_velocity': 1.0, 'r': 1.0,
             'process_noise': 1e-2, 'tip_noise': 1e-4, 'gauge_std': 0.0, 'design_payload': 0.0,
-            'km': 'thesis'},
+            'q_integral': 0.0, 'km': 'thesis'},
     'shaped': {'type': 'shaped', 'shaper': 'zvd', 'frequency': 0.0, 'damping': 0.0,
                'vtol': 0.05, 'design_payload': 0.0, 'a': 0.02, 'compensate_coupling': True,
                'km': 'thesis'},
@@ -74,7 +74,7 @@ DEFAULTS = {
 TUNABLE = {
     'shaped': ('shaper', 'frequency', 'damping', 'vtol', 'design_payload'),
     'lqr': ('q_tip', 'q_deflection', 'q_velocity', 'r', 'process_noise', 'tip_noise',
-            'gauge_std', 'design_payload'),
+            'gauge_std', 'design_payload', 'q_integral'),
 }
 """Keys declared as parameters whether or not the scenario's mapping gives them."""
 
