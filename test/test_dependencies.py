@@ -100,13 +100,14 @@ def test_each_executable_imports_with_the_optional_extras_blocked(module):
     assert done.returncode == 0, done.stderr
 
 
-def test_a_scheduler_without_dask_distributed_is_refused_naming_the_extra():
+def test_a_scheduler_without_dask_distributed_is_refused_naming_the_extra(tmp_path):
+    # (--out a .csv in an existing directory: the table path is checked first)
     code = ('import sys\n'
             "sys.modules['distributed'] = None\n"
             'from flexarm_ros.cli import main\n'
             "sys.exit(main(['sweep', 'robust_carbon', '--grid', 'controller.mu=0.5', "
             "'--payloads', '0.06082', '--scheduler', 'tcp://127.0.0.1:1', '--out', "
-            "'/dev/null']))\n")
+            f"{str(tmp_path / 'sweep.csv')!r}]))\n")
     done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                           timeout=120, cwd=ROOT)
     assert done.returncode == 2, done.stderr
