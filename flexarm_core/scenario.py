@@ -62,6 +62,8 @@ class ControllerContext:
     source: str | None = None
     gauge_noise: float = 0.0
     """N m: the standard deviation of the gauge noise the scenario simulates (0: none)."""
+    model_spec: dict[str, Any] | None = None
+    """The scenario's ``model`` mapping (a design for the plant's modes builds it again)."""
 
 
 @dataclass(frozen=True)
@@ -125,7 +127,7 @@ class Scenario:
         plant = self.build_plant() if plant is None else plant
         ref = self.build_reference() if reference is None else reference
         ctx = ControllerContext(self.platform, self.payload, self.sample_time, plant, ref,
-                                self.source, self.gauge_noise())
+                                self.source, self.gauge_noise(), self.model_spec)
         return build_controller(dict(self.data['controller']), ctx, self.source)
 
     def gauge_noise(self) -> float:

@@ -19,6 +19,16 @@ and the damped half period T = pi / w_d:
   above; undamped, A = [(1 + V)/4, (1 - V)/2, (1 + V)/4] at t = [0, T, 2T].  With damping
   those conditions are solved numerically (scipy.optimize.fsolve) from the published
   polynomial fits (Singhose, Seering and Singer 1994), for z <= 0.3.
+* SI (specified insensitivity; Singhose, Seering and Singer 1996): V <= Vtol over a stated
+  band of frequencies, f (1 -+ I/2), with the shortest duration.  Solved as linear
+  programmes (scipy.optimize.linprog): impulses on a grid of a hundredth of the damped
+  period, |phasor| <= Vtol imposed as its projections on 16 directions (a polygon inside the
+  circle) at 61 frequencies of the band, the fewest grid steps found by bisection
+  (feasibility grows with the duration).  The design is within one grid step of the
+  shortest such sequence.
+* Several modes: the convolution of one shaper per mode (:func:`convolve`); its vibration
+  phasor is the product of the factors', so V = V_1 V_2 at every frequency (undamped;
+  with damping each factor at its own design damping).
 
 The closed-loop mode a shaper is designed for (``closed_loop_mode``) is the lightly damped
 pole pair of the scenario's linear plant under the motor PD (3.3)-(3.4): the beam's first
@@ -38,7 +48,12 @@ from flexarm_core.errors import ConfigError
 from flexarm_core.validate import in_range, positive
 
 Array = NDArray[np.float64]
-KINDS = ('zv', 'zvd', 'zvdd', 'ei')
+KINDS = ('zv', 'zvd', 'zvdd', 'ei', 'si')
+LIGHTLY_DAMPED = 0.3
+"""Damping ratio under which a closed-loop pole pair is a mode of the beam (the shapers'
+designs hold up to it; the motor loop's own pair is near 1)."""
+SI_GRID = 100
+"""Grid steps per damped period on which the SI design places its impulses."""
 
 
 @dataclass(frozen=True)
@@ -58,7 +73,11 @@ class Shaper:
     damping : float
         Design damping ratio (-).
     vtol : float
-        Tolerated vibration of the EI shaper (-), 0 for the others.
+        Tolerated vibration of the EI and SI shapers (-), 0 for the others.
+    band : float
+        SI: the relative width I of the band f (1 -+ I/2) where V <= vtol (-); 0 else.
+    modes : tuple of (float, float)
+        A convolved shaper's further modes (Hz, damping ratio) after the first.
     """
 
     kind: str
@@ -67,6 +86,8 @@ class Shaper:
     frequency: float
     damping: float
     vtol: float = 0.0
+    band: float = 0.0
+    modes: tuple[tuple[float, float], ...] = ()
 
     def __post_init__(self) -> None:
         a = np.asarray(self.amplitudes, dtype=float)
@@ -130,9 +151,14 @@ class Shaper:
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready mapping (amplitudes, times in s, the design mode)."""
-        return {'type': self.kind, 'amplitudes': self.amplitudes.tolist(),
-                'times': self.times.tolist(), 'frequency': self.frequency,
-                'damping': self.damping, 'vtol': self.vtol, 'duration': self.duration}
+        out = {'type': self.kind, 'amplitudes': self.amplitudes.tolist(),
+               'times': self.times.tolist(), 'frequency': self.frequency,
+               'damping': self.damping, 'vtol': self.vtol, 'duration': self.duration}
+        if self.band:
+            out['band'] = self.band
+        if self.modes:
+            out['modes'] = [list(m) for m in ((self.frequency, self.damping), *self.modes)]
+        return out
 
 
 def residual_vibration(amplitudes: ArrayLike, times: ArrayLike, frequency: ArrayLike,
@@ -162,16 +188,18 @@ def residual_vibration(amplitudes: ArrayLike, times: ArrayLike, frequency: Array
     return np.hypot(c, s)
 
 
-def design_shaper(kind: str, frequency: float, damping: float = 0.0, vtol: float = 0.05
-                  ) -> Shaper:
+def design_shaper(kind: str, frequency: float, damping: float = 0.0, vtol: float = 0.05,
+                  insensitivity: float = 0.4) -> Shaper:
     """Design a shaper for a mode of ``frequency`` (Hz) and ``damping`` ratio (-).
 
     Parameters
     ----------
     kind : str
-        ``'zv'``, ``'zvd'``, ``'zvdd'`` or ``'ei'``.
+        ``'zv'``, ``'zvd'``, ``'zvdd'``, ``'ei'`` or ``'si'``.
     vtol : float
-        Tolerated residual vibration of the EI shaper (-), in (0, 0.5).
+        Tolerated residual vibration of the EI and SI shapers (-), in (0, 0.5).
+    insensitivity : float
+        SI: the relative band width I, V <= vtol over f (1 -+ I/2), in (0, 1.5].
 
     Raises
     ------
@@ -184,12 +212,107 @@ def design_shaper(kind: str, frequency: float, damping: float = 0.0, vtol: float
     z = in_range(damping, 'damping', 0.0, 1.0, open_hi=True)
     half = 1.0 / (2 * f * math.sqrt(1 - z * z))          # T = pi / w_d
     k = math.exp(-z * math.pi / math.sqrt(1 - z * z))
-    if kind != 'ei':
+    if kind not in ('ei', 'si'):
         n = {'zv': 1, 'zvd': 2, 'zvdd': 3}[kind]
         amps = np.array([math.comb(n, i) * k ** i for i in range(n + 1)]) / (1 + k) ** n
         return Shaper(kind, amps, half * np.arange(n + 1), f, z)
     v = in_range(vtol, 'vtol', 0.0, 0.5, open_lo=True, open_hi=True)
+    if kind == 'si':
+        return design_si(f, z, v, insensitivity)
     return _ei(f, z, v)
+
+
+def design_si(frequency: float, damping: float = 0.0, vtol: float = 0.05,
+              insensitivity: float = 0.4, grid: int = SI_GRID, angles: int = 16,
+              points: int = 61) -> Shaper:
+    """The specified-insensitivity shaper: V <= ``vtol`` over f (1 -+ I/2), shortest.
+
+    Parameters
+    ----------
+    frequency : float
+        Design (centre) frequency f (Hz).
+    damping : float
+        Damping ratio of the mode (-), in [0, 1).
+    vtol : float
+        Tolerated vibration (-), in (0, 0.5).
+    insensitivity : float
+        Relative band width I (-), in (0, 1.5].
+    grid, angles, points : int
+        Impulse grid steps per damped period, directions of the polygon that bounds the
+        phasor, frequencies of the band the bound is imposed at (module docstring).
+
+    Raises
+    ------
+    ConfigError
+        Naming the bound (``insensitivity``) when no sequence of up to 20 periods holds it.
+    """
+    from scipy.optimize import linprog
+    f = positive(frequency, 'frequency')
+    z = in_range(damping, 'damping', 0.0, 1.0, open_hi=True)
+    v = in_range(vtol, 'vtol', 0.0, 0.5, open_lo=True, open_hi=True)
+    width = in_range(insensitivity, 'insensitivity', 0.0, 1.5, open_lo=True)
+    sq = math.sqrt(1 - z * z)
+    h = 1.0 / (f * sq * grid)                              # s, the grid step
+    w = 2 * np.pi * f * np.linspace(1 - width / 2, 1 + width / 2, points)[:, None]
+    phi = 2 * np.pi * np.arange(angles) / angles
+    bound = v * math.cos(math.pi / angles)                # the polygon inside |P| <= v
+
+    def solve(n: int) -> Array | None:
+        t = h * np.arange(n + 1)
+        e = np.exp(z * w * (t - t[-1]))
+        c, s_ = e * np.cos(w * sq * t), e * np.sin(w * sq * t)       # (points, n + 1)
+        rows = (c[:, None, :] * np.cos(phi)[None, :, None]
+                + s_[:, None, :] * np.sin(phi)[None, :, None]).reshape(-1, n + 1)
+        res = linprog(np.zeros(n + 1), A_ub=rows, b_ub=np.full(len(rows), bound),
+                      A_eq=np.ones((1, n + 1)), b_eq=[1.0], bounds=(0, None), method='highs')
+        return res.x if res.status == 0 else None
+
+    hi, found = grid // 2, None                          # the ZV's half period first
+    while hi <= 20 * grid:
+        found = solve(hi)
+        if found is not None:
+            break
+        hi *= 2
+    if found is None:
+        raise ConfigError(f'no shaper of up to 20 periods holds V <= {v:g} over a band of '
+                          f'{width:g}', key='insensitivity')
+    lo = 0                                               # infeasible (one impulse: V = 1)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        x = solve(mid)
+        if x is None:
+            lo = mid
+        else:
+            hi, found = mid, x
+    keep = found > 1e-9
+    keep[0] = True                                      # the sequence starts at t = 0
+    amps = found[keep]
+    times = (h * np.arange(hi + 1))[keep]
+    return Shaper('si', amps / amps.sum(), times, f, z, v, width)
+
+
+def convolve(*shapers: Shaper) -> Shaper:
+    """One shaper for several modes: the convolution of ``shapers`` (one per mode).
+
+    Impulses at t_i + s_j with amplitudes A_i B_j (coincident times merged); the phasor of
+    the result is the product of the factors' (module docstring).  ``kind`` joins the
+    factors' kinds with '*'; ``frequency``/``damping`` are the first factor's, ``modes``
+    the others'.
+    """
+    if not shapers:
+        raise ConfigError('needs at least one shaper', key='shaper')
+    amps, times = shapers[0].amplitudes, shapers[0].times
+    for sh in shapers[1:]:
+        t = (times[:, None] + sh.times[None, :]).ravel()
+        a = (amps[:, None] * sh.amplitudes[None, :]).ravel()
+        key = np.round(t, 12)
+        uniq, inv = np.unique(key, return_inverse=True)
+        times = np.array([t[inv == i][0] for i in range(len(uniq))])
+        amps = np.bincount(inv.ravel(), weights=a)
+    first = shapers[0]
+    modes = tuple((sh.frequency, sh.damping) for sh in shapers[1:])
+    return Shaper('*'.join(sh.kind for sh in shapers), amps, times, first.frequency,
+                  first.damping, first.vtol, first.band, modes)
 
 
 def ei_fit(z: float, v: float) -> tuple[Array, float]:
@@ -245,6 +368,37 @@ def _ei(f: float, z: float, v: float) -> Shaper:
                   v)
 
 
+def closed_loop_modes(model: Any, platform: Any, a: float = 0.02, km: float | None = None
+                      ) -> list[tuple[float, float]]:
+    """Every vibratory mode of a linear plant ``model`` under the motor PD, by frequency.
+
+    As :func:`closed_loop_mode`, for any linear model of the arm (two masses, the
+    distributed beam: their first and second modes as the motor loop sees them): the
+    complex pole pairs of the continuous closed loop damped under :data:`LIGHTLY_DAMPED`, as
+    (frequency (Hz), damping ratio), in increasing frequency.
+    """
+    import control
+
+    from flexarm_core.control.motor import gains_from_a, MotorPDConfig
+    from flexarm_core.models.base import LinearModel
+    from flexarm_core.simulation import analog_servo
+    if not isinstance(model, LinearModel):
+        raise ConfigError(f'the modes need a linear model, got {type(model).__name__}',
+                          key='model')
+    act = platform.actuator
+    k = act.km if km is None else positive(km, 'km')
+    g = gains_from_a(act.jm, act.nu, k, positive(a, 'a'))
+    pd = MotorPDConfig(g.kpm, g.kvm, act.nr, k, 1e-3, compensate_coupling=True)
+    servo = analog_servo(model, pd)
+    poles = control.poles(control.ss(servo.a, servo.b, servo.c, servo.d))
+    out = []
+    for p in sorted((p for p in poles if p.imag > 1e-9), key=abs):
+        z = float(-p.real / abs(p))
+        if z < LIGHTLY_DAMPED:                # the beam's modes, not the motor loop's pair
+            out.append((float(abs(p) / (2 * np.pi)), 0.0 if abs(z) < 1e-12 else z))
+    return out
+
+
 def closed_loop_mode(platform: Any, payload: float, a: float = 0.02,
                      km: float | None = None) -> tuple[float, float]:
     """(frequency (Hz), damping ratio) of the beam's mode under the motor PD.
@@ -276,5 +430,5 @@ def closed_loop_mode(platform: Any, payload: float, a: float = 0.02,
     return float(abs(p) / (2 * np.pi)), 0.0 if abs(z) < 1e-12 else z
 
 
-__all__ = ['KINDS', 'Shaper', 'closed_loop_mode', 'design_shaper', 'ei_fit',
-           'residual_vibration']
+__all__ = ['KINDS', 'SI_GRID', 'Shaper', 'closed_loop_mode', 'closed_loop_modes', 'convolve',
+           'design_shaper', 'design_si', 'ei_fit', 'residual_vibration']

@@ -201,3 +201,128 @@ def test_a_bad_shaped_controller_mapping_is_refused_naming_the_key():
         build(shaper='ei', frequency=2.0, damping=0.5)
     with pytest.raises(ConfigError, match=r'controller\.base: unknown key'):
         build(base='pid')
+
+
+def test_an_si_shaper_holds_its_tolerance_over_its_band_and_is_the_shortest_that_does():
+    # Specified insensitivity: V <= Vtol over f (1 -+ I/2), checked on 4001 frequencies with
+    # the residual formula (its own test: closed forms above).  The undamped EI shaper is one
+    # sequence with V <= 5 % over its own band (symmetric about the design when undamped),
+    # one period long: the shortest SI for that band is no longer (its grid step, 1/100
+    # period, and the 16-gon inside the circle aside: + 2 steps).  For a band of nearly
+    # nothing, a tolerance of 5 % needs less than the ZV's half period (ZV: V = 0 at one
+    # frequency)
+    from flexarm_core.shaping import design_si
+    for z in (0.0, 0.05):
+        ei = design_shaper('ei', 1.0, z, 0.05)
+        band = ei.insensitivity(0.05)
+        si = design_si(1.0, z, 0.05, band)
+        r = np.linspace(1 - band / 2, 1 + band / 2, 4001)
+        assert si.residual(r).max() <= 0.05 * (1 + 1e-9)
+        if z == 0.0:
+            assert si.duration <= ei.duration + 2 * ei.duration / 100
+        narrow = design_si(1.0, z, 0.05, 0.01)
+        assert narrow.duration <= design_shaper('zv', 1.0, z).duration
+        assert np.all(si.amplitudes > 0) and si.amplitudes.sum() == pytest.approx(1, abs=1e-12)
+    wide = design_si(1.0, 0.0, 0.05, 1.0)
+    assert wide.residual(np.linspace(0.5, 1.5, 4001)).max() <= 0.05 * (1 + 1e-9)
+    assert wide.duration > si.duration                 # a wider band costs time
+    with pytest.raises(ConfigError, match=r'insensitivity: must be in \(0, 1.5\]'):
+        design_si(1.0, 0.0, 0.05, 0.0)
+
+
+def test_a_convolved_shaper_leaves_the_product_of_its_factors_vibrations():
+    # the phasor of a convolution is the product of the factors' phasors: V = V1 V2 for
+    # undamped modes, at every frequency; both design modes have V = 0
+    from flexarm_core.shaping import convolve
+    a, b = design_shaper('zvd', 1.14), design_shaper('zv', 29.6)
+    both = convolve(a, b)
+    f = np.linspace(0.1, 60.0, 3001)
+    np.testing.assert_allclose(both.residual(f), a.residual(f) * b.residual(f), atol=1e-12)
+    assert both.residual(1.14) < 1e-12 and both.residual(29.6) < 1e-12
+    assert both.duration == pytest.approx(a.duration + b.duration, rel=1e-12)
+    assert both.kind == 'zvd*zv' and both.modes == ((29.6, 0.0),)
+
+
+def test_the_closed_loop_modes_of_a_two_mass_arm_are_its_clamped_modes():
+    # the motor PD with its coupling compensation cancels the beam's torque on the hub, so
+    # the beam sees a hub that follows its reference: its modes are the clamped-base modes
+    # (lumped.clamped_frequencies: the eigenvalues of the beam's K and M alone)
+    from flexarm_core.models.lumped import clamped_frequencies, two_mass_model
+    from flexarm_core.shaping import closed_loop_modes
+    carbon = load_platform('carbon_fibre')
+    model = two_mass_model(carbon, 0.06082)
+    modes = closed_loop_modes(model, carbon, 0.02)
+    np.testing.assert_allclose([f for f, _z in modes],
+                               clamped_frequencies(model) / (2 * np.pi), rtol=1e-9)
+    assert all(abs(z) < 1e-6 for _f, z in modes)       # no damping reaches the beam
+
+
+@pytest.mark.parametrize('model', ['two_mass', 'distributed'])
+def test_a_two_mode_shaper_leaves_the_simulated_second_mode_its_formula_says(model):
+    # 0.05 rad in 50 ms excites the beam's second mode (~30 Hz).  After the move the tip
+    # rings in the plant's closed-loop modes; a least-squares sinusoid at each (2 s of the
+    # tail, noise off, encoder off) gives the modal amplitudes.  Their ratio, two-mode
+    # shaper against one-mode, is the ratio of the residual formula evaluated on the
+    # sequences as the loop applies them (delays rounded to 2 ms samples: on the two-mass
+    # arm's 29.6 Hz that rounding leaves V = 0.09, on the distributed beam's 30.9 Hz 2e-6).
+    # Within 5 % (the fit over a finite tail beside the motor loop's own slow decay)
+    from flexarm_core.models.builders import build_model
+    from flexarm_core.scenario import load_scenario
+    from flexarm_core.shaping import closed_loop_modes
+    amp, formula = {}, {}
+    for modes in (1, 2):
+        sc = load_scenario('adaptive_carbon', [
+            f'model={{type: {model}}}', 'noise={strain_std: 0.0}', 'duration=3.0',
+            'km=platform', 'sensors={encoder: false}',
+            'reference={type: polynomial, target: 0.05, tf: 0.05, alpha: 200.0, delta: 5e7, '
+            't0: 0.1}',
+            f'controller={{type: shaped, shaper: zvd, modes: {modes}, a: 0.02, '
+            'km: platform, compensate_coupling: true}'])
+        ctrl = sc.build_controller()
+        (f1, z1), (f2, z2) = closed_loop_modes(build_model(sc.platform, sc.payload,
+                                                           sc.model_spec), sc.platform)[:2]
+        res, _ = sc.run()
+        t_move = sc.build_reference().end_time + ctrl.reference_delay()
+        tail = res.t > t_move + 0.5
+        tt, y = res.t[tail], res.theta_t[0, tail]
+        x = np.column_stack([np.ones_like(tt), tt] + [g(2 * np.pi * f * tt)
+                                                      for f in (f1, f2)
+                                                      for g in (np.sin, np.cos)])
+        coef = np.linalg.lstsq(x, y, rcond=None)[0]
+        assert np.abs(y - x @ coef).max() < 0.1 * np.hypot(*coef[4:6]) or modes == 2
+        amp[modes] = np.hypot(*coef[4:6])
+        formula[modes] = residual_vibration(ctrl.shaper.amplitudes, ctrl.delays * sc.sample_time,
+                                            f2, z2)
+    assert amp[2] / amp[1] == pytest.approx(formula[2] / formula[1], rel=0.05)
+    assert formula[2] / formula[1] < 0.2                # the second shaper does its work
+
+
+def test_two_modes_are_refused_on_a_model_with_one_and_with_a_given_frequency():
+    from flexarm_core.scenario import load_scenario
+    with pytest.raises(ConfigError, match=r'controller\.modes: .*single_mass model has 1 '):
+        load_scenario('adaptive_carbon', ['controller={type: shaped, shaper: zv, modes: 2, '
+                                          'a: 0.02}'])
+    with pytest.raises(ConfigError, match=r'controller\.frequency: modes: 2 takes both'):
+        load_scenario('adaptive_carbon', ['model={type: two_mass}', 'controller={type: '
+                                          'shaped, shaper: zv, modes: 2, frequency: 1.0, '
+                                          'a: 0.02}'])
+    with pytest.raises(ConfigError, match=r'controller\.modes: must be 1 or 2, got 3'):
+        load_scenario('adaptive_carbon', ['controller={type: shaped, modes: 3, a: 0.02}'])
+
+
+def test_flexarm_shaper_designs_si_and_two_mode_shapers_and_refuses_a_bad_band(capsys):
+    assert main(['shaper', '--type', 'zvd', '--modes', '2', '--platform', 'carbon_fibre',
+                 '--model', 'two_mass', '--km', 'platform', '--json']) == 0
+    out = json.loads(capsys.readouterr().out)
+    (f1, _), (f2, _) = out['closed_loop_modes']['modes']
+    assert 1.0 < f1 < 1.3 and 25 < f2 < 35            # the beam's first two modes (Hz)
+    for f in (f1, f2):                                  # no vibration left at either
+        assert residual_vibration(out['amplitudes'], out['times'], f, 0.0) < 1e-9
+    assert main(['shaper', '--type', 'si', '--frequency', '2.0', '--insensitivity', '0.6',
+                 '--json']) == 0
+    si = json.loads(capsys.readouterr().out)
+    assert si['band'] == 0.6
+    r = np.linspace(0.7, 1.3, 601) * 2.0
+    assert residual_vibration(si['amplitudes'], si['times'], r, 0.0).max() <= 0.05 + 1e-12
+    assert main(['shaper', '--type', 'si', '--frequency', '1', '--insensitivity', '3']) == 2
+    assert 'insensitivity: must be in (0, 1.5], got 3' in capsys.readouterr().err

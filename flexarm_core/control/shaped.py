@@ -10,7 +10,11 @@ coupling compensation (2.4), then makes theta_m follow theta_rm.
 The shaper is designed for the mode given (``frequency`` in Hz > 0, ``damping``), or, with
 ``frequency: 0`` (the default), for the arm's closed-loop mode at ``design_payload``
 (0, the default: the scenario's payload): the beam on the motor PD's hub,
-:func:`flexarm_core.shaping.closed_loop_mode`.
+:func:`flexarm_core.shaping.closed_loop_mode`.  ``shaper: si`` is the specified-insensitivity
+shaper over the band f (1 -+ ``insensitivity``/2) at ``vtol``.  ``modes: 2`` shapes for the
+first two closed-loop modes of the scenario's own (linear) plant model at ``design_payload``
+(``two_mass``, ``distributed``; :func:`flexarm_core.shaping.closed_loop_modes`): one shaper
+of the kind per mode, convolved (:func:`flexarm_core.shaping.convolve`).
 """
 
 from __future__ import annotations
@@ -23,11 +27,12 @@ import numpy as np
 from flexarm_core.control.base import Array, Controller, Measurement, register
 from flexarm_core.control.motor import MOTOR_KEYS, motor_pd_from_config, MotorPD
 from flexarm_core.errors import ConfigError
-from flexarm_core.shaping import closed_loop_mode, design_shaper, KINDS, Shaper
+from flexarm_core.shaping import (closed_loop_mode, closed_loop_modes, convolve, design_shaper,
+                                  KINDS, Shaper)
 from flexarm_core.validate import check_keys, non_negative
 
 SHAPED_KEYS = MOTOR_KEYS | {'type', 'shaper', 'frequency', 'damping', 'vtol',
-                            'design_payload'}
+                            'insensitivity', 'modes', 'design_payload'}
 
 
 @register('shaped')
@@ -79,8 +84,10 @@ class ShapedController(Controller):
     def from_config(cls, cfg: dict[str, Any], context: Any) -> 'ShapedController':
         """Build from a scenario controller mapping.
 
-        Keys: motor PD keys, shaper (zv|zvd|zvdd|ei), frequency (Hz; 0: the closed-loop
-        mode), damping (-), vtol (-), design_payload (kg; 0: the scenario's payload).
+        Keys: motor PD keys, shaper (zv|zvd|zvdd|ei|si), frequency (Hz; 0: the closed-loop
+        mode), damping (-), vtol (-), insensitivity (-, si), modes (1 or 2: the first two
+        modes of the scenario's linear plant, frequency 0), design_payload (kg; 0: the
+        scenario's payload).
         """
         check_keys(cfg, SHAPED_KEYS, set(), 'controller', context.source)
         pd = motor_pd_from_config(cfg, context.platform.actuator, context.dt, context.source,
@@ -91,6 +98,13 @@ class ShapedController(Controller):
                 raise ConfigError(f'must be one of {", ".join(KINDS)}, got {kind!r}',
                                   key='controller.shaper')
             f = non_negative(cfg.get('frequency', 0.0), 'controller.frequency')
+            vtol, width = float(cfg.get('vtol', 0.05)), cfg.get('insensitivity', 0.4)
+            modes = cfg.get('modes', 1)
+            if modes not in (1, 2) or isinstance(modes, bool):
+                raise ConfigError(f'must be 1 or 2, got {modes!r}', key='controller.modes')
+            if modes == 2:
+                return cls(MotorPD(pd), _two_mode_shaper(cfg, context, pd, kind, f, vtol,
+                                                         width), context.dt)
             if f == 0.0:
                 m = non_negative(cfg.get('design_payload', 0.0), 'controller.design_payload')
                 m = m or context.payload                 # 0: the scenario's payload
@@ -99,10 +113,35 @@ class ShapedController(Controller):
                 f, z = closed_loop_mode(context.platform, m, a, pd.km)
             else:
                 z = float(cfg.get('damping', 0.0))
-            sh = design_shaper(kind, f, z, float(cfg.get('vtol', 0.05)))
+            sh = design_shaper(kind, f, z, vtol, width)
         except ConfigError as exc:
             key = exc.key if exc.key and exc.key.startswith('controller.') else \
                 f'controller.{exc.key}' if exc.key else None
             msg = str(exc).split(': ', 1)[-1] if exc.key else str(exc)
             raise ConfigError(msg, context.source, key) from None
         return cls(MotorPD(pd), sh, context.dt)
+
+
+def _two_mode_shaper(cfg: dict[str, Any], context: Any, pd: Any, kind: str, f: float,
+                     vtol: float, width: Any) -> Shaper:
+    """One ``kind`` shaper for each of the plant's first two closed-loop modes, convolved."""
+    from flexarm_core.models.builders import build_model
+    if f != 0.0:
+        raise ConfigError('modes: 2 takes both modes from the plant model: frequency must '
+                          f'be 0, got {f:g}', key='controller.frequency')
+    m = non_negative(cfg.get('design_payload', 0.0), 'controller.design_payload')
+    m = m or context.payload
+    spec = getattr(context, 'model_spec', None) or {'type': 'single_mass'}
+    model = build_model(context.platform, m, spec, context.source)
+    act = context.platform.actuator
+    a = float(cfg['a']) if 'a' in cfg else float(np.sqrt(act.jm / (pd.kpm * pd.km)))
+    try:
+        found = closed_loop_modes(model, context.platform, a, pd.km)
+    except ConfigError as exc:
+        raise ConfigError(f'modes: 2 needs a linear plant model: {exc}',
+                          key='controller.modes') from None
+    if len(found) < 2:
+        raise ConfigError(f'modes: 2, but the {spec.get("type")} model has {len(found)} '
+                          'vibratory mode(s): use a two_mass or distributed model',
+                          key='controller.modes')
+    return convolve(*(design_shaper(kind, fi, zi, vtol, width) for fi, zi in found[:2]))

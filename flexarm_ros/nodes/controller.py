@@ -66,13 +66,14 @@ DEFAULTS = {
             'process_noise': 1e-2, 'tip_noise': 1e-4, 'gauge_std': 0.0, 'design_payload': 0.0,
             'q_integral': 0.0, 'km': 'thesis'},
     'shaped': {'type': 'shaped', 'shaper': 'zvd', 'frequency': 0.0, 'damping': 0.0,
-               'vtol': 0.05, 'design_payload': 0.0, 'a': 0.02, 'compensate_coupling': True,
-               'km': 'thesis'},
+               'vtol': 0.05, 'insensitivity': 0.4, 'modes': 1, 'design_payload': 0.0,
+               'a': 0.02, 'compensate_coupling': True, 'km': 'thesis'},
 }
 
 
 TUNABLE = {
-    'shaped': ('shaper', 'frequency', 'damping', 'vtol', 'design_payload'),
+    'shaped': ('shaper', 'frequency', 'damping', 'vtol', 'insensitivity', 'modes',
+               'design_payload'),
     'lqr': ('q_tip', 'q_deflection', 'q_velocity', 'r', 'process_noise', 'tip_noise',
             'gauge_std', 'design_payload', 'q_integral'),
 }
@@ -166,7 +167,8 @@ class ControllerNode(FlexarmNode):
         sc = self.scenario
         plant = sc.build_plant()
         ctx = ControllerContext(sc.platform, sc.payload, sc.sample_time, plant,
-                                sc.build_reference(), sc.source, sc.gauge_noise())
+                                sc.build_reference(), sc.source, sc.gauge_noise(),
+                                sc.model_spec)
         ctrl = build_controller(copy.deepcopy(cfg), ctx, sc.source)
         ctrl.reset(1)
         return ctrl
