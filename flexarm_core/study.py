@@ -36,6 +36,12 @@ PAYLOADS = (0.02134, 0.04, 0.06082, 0.08, 0.09982, 0.125, 0.15023, 0.19992)
 
 MOTOR = {'compensate_coupling': True, 'km': 'thesis'}
 
+SI_BAND = 1.0
+"""The SI shaper's band: V <= 5 % over 0.5-1.5 times the design mode (the carbon arm's mode
+at 199.92 g is 0.55 times the 60.82 g one, at 21.34 g 1.69 times)."""
+Q_INTEGRAL = 1e3
+"""1/(rad^2 s^2): the integral weight of the servo LQR."""
+
 CONTROLLERS: dict[str, tuple[str, dict[str, Any]]] = {
     # name: (family, controller mapping)
     'open-loop inversion': ('thesis', {'type': 'open_loop', 'a': 0.00888,
@@ -53,8 +59,22 @@ CONTROLLERS: dict[str, tuple[str, dict[str, Any]]] = {
                             'design_payload': NOMINAL}),
     'shaped ei': ('peer', {'type': 'shaped', 'shaper': 'ei', 'a': 0.02,
                            'design_payload': NOMINAL}),
+    'shaped si': ('peer', {'type': 'shaped', 'shaper': 'si', 'insensitivity': SI_BAND,
+                           'a': 0.02, 'design_payload': NOMINAL}),
     'lqr': ('peer', {'type': 'lqr', 'design_payload': NOMINAL}),
+    'lqr + integral': ('peer', {'type': 'lqr', 'design_payload': NOMINAL,
+                                'q_integral': Q_INTEGRAL}),
 }
+
+DISTRIBUTED_CONTROLLERS = {
+    **CONTROLLERS,
+    'shaped zvd (2 modes)': ('peer', {'type': 'shaped', 'shaper': 'zvd', 'modes': 2, 'a': 0.02,
+                                      'design_payload': NOMINAL}),
+}
+"""The controllers on the distributed beam (two modes): the study's and the two-mode shaper
+(one ZVD per closed-loop mode of the distributed model, convolved)."""
+DISTRIBUTED = {'type': 'distributed', 'modes': 2}
+"""The distributed plant of the study's second carbon section (models.distributed_model)."""
 
 GLASS_NOMINAL = 0.04376
 """kg: the glass-fibre arm's nominal payload (Table 2.6), its controllers' design payload."""
@@ -76,7 +96,8 @@ def designed_at(payload: float, names: tuple[str, ...],
 
 
 GLASS_CONTROLLERS = designed_at(GLASS_NOMINAL, (
-    'open-loop inversion', 'wave (force)', 'shaped zv', 'shaped zvd', 'shaped ei', 'lqr'))
+    'open-loop inversion', 'wave (force)', 'shaped zv', 'shaped zvd', 'shaped ei', 'shaped si',
+    'lqr', 'lqr + integral'))
 """The glass arm's controllers: those whose design follows from the platform (the PD of
 Table 5.6, the adaptive PD's table and the robust gains are the carbon rig's)."""
 
@@ -156,16 +177,18 @@ def command_noise(t: np.ndarray, command: np.ndarray, cutoff: float = 20.0) -> n
 def scenario_for(controller: dict[str, Any], payloads: tuple[float, ...] = PAYLOADS,
                  seeds: int = 3, seed: int = 11, platform: str = 'carbon_fibre',
                  nominal: float = NOMINAL, duration: float = 4.0,
-                 command_delay: int = 0,
-                 strain_variance: float = STRAIN_VARIANCE) -> dict[str, Any]:
+                 command_delay: int = 0, strain_variance: float = STRAIN_VARIANCE,
+                 model: dict[str, Any] | None = None) -> dict[str, Any]:
     """The study's scenario mapping for one controller (a payload x seed batch).
 
     ``strain_variance``: the gauge noise (N^2 m^2); the LQR's Kalman filter is matched to it
-    (its ``gauge_std`` 0: the scenario's noise).
+    (its ``gauge_std`` 0: the scenario's noise).  ``model``: the plant's model mapping
+    (default the single-mass model).
     """
     return dict(
         name='compare', platform=platform, km='thesis', payload=nominal,
-        payloads=list(payloads), batch=seeds, model={'type': 'single_mass'},
+        payloads=list(payloads), batch=seeds,
+        model=dict(model) if model else {'type': 'single_mass'},
         sample_time=0.002, duration=duration,
         reference={'type': 'polynomial', 'target': 1.0, 'tf': 1.0, 'alpha': 9.0,
                    'delta': 1600.0, 't0': 0.1},
@@ -180,7 +203,7 @@ def run_controller(name: str, cfg: dict[str, Any], payloads: tuple[float, ...] =
 
     Returns (metrics (P, seeds) each, t (N,), nominal tip (N,), reference (N,), the s its
     own move ends after the reference's end).  ``setup``: ``platform``, ``nominal``,
-    ``duration``, ``command_delay``, ``strain_variance`` of :func:`scenario_for`.
+    ``duration``, ``command_delay``, ``strain_variance``, ``model`` of :func:`scenario_for`.
     """
     from flexarm_core.scenario import scenario_from_dict
     sc = scenario_from_dict(scenario_for(cfg, payloads, seeds, **setup))
@@ -205,17 +228,17 @@ def run_study(controllers: dict[str, tuple[str, dict[str, Any]]] | None = None,
               payloads: tuple[float, ...] = PAYLOADS, seeds: int = 3,
               scheduler: str | None = None, platform: str = 'carbon_fibre',
               nominal: float = NOMINAL, duration: float = 4.0,
-              command_delay: int = 0) -> StudyResult:
+              command_delay: int = 0, model: dict[str, Any] | None = None) -> StudyResult:
     """Run every controller over the payloads and seeds (one batched run each).
 
     ``scheduler``: the address of a dask scheduler; each controller's run is then one task
     on its workers (the results are the same).  ``platform``, ``nominal`` (the design
-    payload), ``duration`` and ``command_delay`` (samples, :func:`simulation.simulate`)
-    set up the runs as :func:`scenario_for`.
+    payload), ``duration``, ``command_delay`` (samples, :func:`simulation.simulate`) and
+    ``model`` (the plant's model mapping) set up the runs as :func:`scenario_for`.
     """
     chosen = controllers or CONTROLLERS
     setup = {'platform': platform, 'nominal': nominal, 'duration': duration,
-             'command_delay': command_delay}
+             'command_delay': command_delay, 'model': model}
     out = StudyResult(tuple(payloads), seeds, nominal, platform, command_delay)
     if scheduler is None:
         runs = [run_controller(n, cfg, tuple(payloads), seeds, **setup)
@@ -244,7 +267,7 @@ def run_study(controllers: dict[str, tuple[str, dict[str, Any]]] | None = None,
     return out
 
 
-__all__ = ['CONTROLLERS', 'DEFINITIONS', 'DESIGN_KEYS', 'designed_at', 'GLASS_CONTROLLERS',
-           'GLASS_NOMINAL', 'GLASS_PAYLOADS', 'METRICS', 'NOMINAL', 'PAYLOADS',
-           'STRAIN_VARIANCE', 'StudyResult', 'command_noise', 'run_controller', 'run_study',
-           'scenario_for']
+__all__ = ['CONTROLLERS', 'DEFINITIONS', 'DESIGN_KEYS', 'designed_at', 'DISTRIBUTED',
+           'DISTRIBUTED_CONTROLLERS', 'GLASS_CONTROLLERS', 'GLASS_NOMINAL', 'GLASS_PAYLOADS',
+           'METRICS', 'NOMINAL', 'PAYLOADS', 'Q_INTEGRAL', 'SI_BAND', 'STRAIN_VARIANCE',
+           'StudyResult', 'command_noise', 'run_controller', 'run_study', 'scenario_for']

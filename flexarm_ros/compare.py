@@ -13,9 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from flexarm_core.study import (DEFINITIONS, GLASS_CONTROLLERS, GLASS_NOMINAL, GLASS_PAYLOADS,
-                                METRICS, NOMINAL, run_study, STRAIN_VARIANCE, StudyResult,
-                                UNITS)
+from flexarm_core.study import (DEFINITIONS, DISTRIBUTED, DISTRIBUTED_CONTROLLERS,
+                                GLASS_CONTROLLERS, GLASS_NOMINAL, GLASS_PAYLOADS, METRICS,
+                                NOMINAL, Q_INTEGRAL, run_study, SI_BAND, STRAIN_VARIANCE,
+                                StudyResult, UNITS)
 
 GLASS_DURATION = 6.0
 """s: the glass arm's runs (its mode, 3.3 rad/s, is half the carbon arm's)."""
@@ -100,9 +101,12 @@ def _saturation(r: StudyResult) -> list[str]:
     out = []
     for name, quiet in r.noise_free.items():
         noisy_peak, noise = r.at(name, 'peak_voltage'), r.at(name, 'command_noise')
-        cause = ('the gauge noise, not the move, drives it into the limit'
-                 if quiet['peak_voltage'] < 0.99 * noisy_peak else
-                 'the move itself reaches the limit')
+        if quiet['peak_voltage'] < 0.99 * noisy_peak:
+            cause = 'the gauge noise, not the move, drives it into the limit'
+        elif quiet['command_noise'] > 0.1 * quiet['peak_voltage']:
+            cause = 'not the noise: the loop oscillates above 20 Hz on its own'
+        else:
+            cause = 'the move itself reaches the limit'
         out.append(f'* **{name}** reaches {noisy_peak:.3g} V at {r.nominal * 1e3:.2f} g with '
                    f'{noise:.3g} V RMS of command noise above 20 Hz; the same run without '
                    f"gauge noise peaks at {quiet['peak_voltage']:.3g} V with "
@@ -135,11 +139,13 @@ def _delay_table(r: StudyResult, d: StudyResult) -> list[str]:
 
 
 def write_report(r: StudyResult, out: Path, delayed: StudyResult | None = None,
-                 glass: StudyResult | None = None) -> str:
+                 glass: StudyResult | None = None,
+                 distributed: StudyResult | None = None) -> str:
     """The Markdown page (and its two figures in ``out``).
 
     ``delayed``: the carbon study at the nominal payload with one extra sample of command
-    delay; ``glass``: the study of the glass-fibre arm.
+    delay; ``glass``: the study of the glass-fibre arm; ``distributed``: the carbon study on
+    the distributed beam (two modes).
     """
     import matplotlib
     matplotlib.use('Agg')
@@ -183,8 +189,10 @@ def write_report(r: StudyResult, out: Path, delayed: StudyResult | None = None,
         'controller designed at 60.82 g: open-loop system inversion (chapter 3), PD with '
         "Table 5.6's 60.82 g gains (chapter 5), robust (chapter 4, the carbon scenario's "
         'gains), adaptive PD (chapter 5), force waves (chapter 6); the peers: ZV/ZVD/EI input '
-        'shaping of the reference on the motor PD, and LQR on a Kalman estimate.  Means '
-        'over the seeds; "never": not within 2 % by the end of the 4 s run.', '',
+        'shaping of the reference on the motor PD, the specified-insensitivity (SI) shaper '
+        f'holding 5 % over ±{SI_BAND / 2:g} of the design mode, LQR on a Kalman estimate, and '
+        f'the servo LQR (integral action on the measured tip error, weight {Q_INTEGRAL:g}).  '
+        'Means over the seeds; "never": not within 2 % by the end of the 4 s run.', '',
         '## How each column is measured', '',
         *_definitions(r), '',
         '## At the nominal payload (60.82 g)', '',
@@ -218,6 +226,22 @@ def write_report(r: StudyResult, out: Path, delayed: StudyResult | None = None,
             + '  One sample of delay alone does not explain the realtime instability once '
             'seen with the robust controller across processes (docs/safety.md): that run had '
             'stalls of tens of milliseconds on top.', '']
+    if distributed is not None:
+        lines += [
+            f'## The distributed beam ({_range(distributed)})', '',
+            'The same study on the distributed-parameter model of the carbon beam (chapter 2, '
+            'its first two modes), so the second mode is in the plant; beside the same '
+            'controllers, the two-mode shaper: one ZVD per closed-loop mode of that model, '
+            'convolved.  Every controller still designed as above (the single-mass model, '
+            'bar the two-mode shaper).', '',
+            *_durations(distributed), '',
+            '### At the nominal payload', '',
+            *_table(distributed, distributed.at), '',
+            *([*_saturation(distributed), ''] if distributed.noise_free else []),
+            f'### Worst case over {_range(distributed)}', '',
+            *_table(distributed, distributed.worst), '',
+            '### Stated plainly', '',
+            *_verdicts(distributed), '']
     if glass is not None:
         lines += [
             f'## Glass-fibre arm ({_range(glass)})', '',
@@ -247,7 +271,9 @@ def run(args: argparse.Namespace) -> int:
     glass = run_study(GLASS_CONTROLLERS, payloads=GLASS_PAYLOADS, seeds=args.seeds,
                       scheduler=args.scheduler, platform='glass_fibre', nominal=GLASS_NOMINAL,
                       duration=GLASS_DURATION)
-    (out / 'compare.md').write_text(write_report(r, out, delayed, glass))
+    dist = run_study(DISTRIBUTED_CONTROLLERS, seeds=args.seeds, scheduler=args.scheduler,
+                     model=DISTRIBUTED)
+    (out / 'compare.md').write_text(write_report(r, out, delayed, glass, dist))
     print(f'wrote {out / "compare.md"} and its figures', flush=True)
     return 0
 

@@ -28,7 +28,7 @@ def test_the_study_covers_every_controller_family_at_eight_payloads():
     kinds = {cfg['type'] for _family, cfg in CONTROLLERS.values()}
     assert kinds == {'open_loop', 'pid', 'robust', 'adaptive', 'wave', 'shaped', 'lqr'}
     shapers = {cfg.get('shaper') for _f, cfg in CONTROLLERS.values() if cfg['type'] == 'shaped'}
-    assert shapers == {'zv', 'zvd', 'ei'}
+    assert shapers == {'zv', 'zvd', 'ei', 'si'}
 
 
 def test_the_nominal_pd_overshoots_at_200_g_as_the_thesis_says():
@@ -151,3 +151,17 @@ def test_a_controller_at_the_limit_is_run_without_noise_to_say_what_saturates_it
     assert set(r.noise_free) == {'robust'}             # the shaped PD stays far from 2 V
     assert r.noise_free['robust']['peak_voltage'] < 1.0
     assert r.noise_free['robust']['command_noise'] < 0.1 * r.at('robust', 'command_noise')
+
+
+def test_the_distributed_section_runs_the_two_mode_shaper_on_the_plant_with_two_modes():
+    # on the distributed beam the one-mode ZVD is designed on the single-mass model's mode
+    # (1.142 Hz against the beam's 1.146 Hz: a ZVD 0.3 % off leaves V ~ (pi/2 0.003)^2
+    # ~ 2e-5 of the ringing, plus the second mode); the two-mode one on the plant's own two
+    # modes: at the design payload at least ten times less residual on the 1 rad move
+    from flexarm_core.study import DISTRIBUTED, DISTRIBUTED_CONTROLLERS
+    names = ('shaped zvd', 'shaped zvd (2 modes)')
+    r = run_study({n: DISTRIBUTED_CONTROLLERS[n] for n in names}, payloads=(0.06082,),
+                  seeds=1, model=DISTRIBUTED)
+    assert r.move_delay['shaped zvd (2 modes)'] > r.move_delay['shaped zvd']
+    assert r.at('shaped zvd (2 modes)', 'residual_vibration') < \
+        0.1 * r.at('shaped zvd', 'residual_vibration')
