@@ -2,10 +2,16 @@
 
 Writes ``<out>/chapterN.md`` and PNG figures for chapters 3 to 6, and ``<out>/README.md``
 with the counts of each status per chapter.  Every table row is a :class:`Row`: the value
-the thesis prints (with where), flexarm's value, the relative difference, and a status:
+the thesis prints (with where), flexarm's value, the relative difference, and a status
+(:data:`STATUS_MEANING`):
 
-* ``reproduced``: within the tolerance stated in the row (or inside the printed bound);
-* ``differs``: outside it, with the measured cause in the note;
+* ``reproduced``: within the tolerance stated in the row (or inside the printed bound),
+  computed from the thesis' printed inputs;
+* ``consistent``: within it, but the value is data flexarm holds (a transcription in a
+  platform file) or was used to fit a parameter: shown, not counted as reproduced;
+* ``differs``: outside it, with the measured cause in the note (or what was tried);
+* ``rig``: a measurement on the thesis' rig, flexarm's simulation of the same experiment
+  beside it: never counted as reproduced;
 * ``not reproducible``: the printed value cannot follow from the printed inputs, with the
   evidence (the computation from the printed numbers, or the erratum) in the note.
 
@@ -23,7 +29,31 @@ from typing import Any, Callable
 
 import numpy as np
 
-STATUSES = ('reproduced', 'differs', 'not reproducible')
+STATUSES = ('reproduced', 'consistent', 'differs', 'rig', 'not reproducible')
+STATUS_MEANING = {
+    'reproduced': "flexarm's value, computed from the thesis' printed inputs, lies within the "
+                  "printed precision or the method's stated error of the printed value (the "
+                  'tolerance is in the row)',
+    'consistent': 'within the tolerance, but the value is data flexarm holds (a platform '
+                  'file transcribes it) or was used to fit a parameter: shown, not counted '
+                  'as reproduced',
+    'differs': 'outside the tolerance, with the measured cause in the note, or "cause not '
+               'found" and what was tried',
+    'rig': "a measurement on the thesis' rig; flexarm's simulation of the same experiment "
+           'is beside it, never counted as reproduced',
+    'not reproducible': 'the printed inputs cannot give the printed value, with the '
+                        'evidence in the note',
+}
+"""What each status means (stated at the top of the summary page)."""
+ATTRIBUTION = ('Reproduces results of Francisco Ramos de la Flor, *Vibration Control '
+               'Strategies for a Very Lightweight One Degree-Of-Freedom Flexible Arm Built '
+               'with Composite Material*, PhD thesis, Universidad de Castilla-La Mancha '
+               '(UCLM), 2009, supervisor Vicente Feliu Batlle.  Printed values are quoted '
+               'from the thesis with their page; the computations are flexarm\'s.')
+"""The line every report page starts with."""
+KINDS = ('', 'data', 'fit', 'rig')
+"""What a row compares: '' a computation from printed inputs; 'data' a transcription
+flexarm holds; 'fit' a value a parameter was fitted to; 'rig' a rig measurement."""
 
 
 @dataclass(frozen=True)
@@ -47,7 +77,10 @@ class Row:
     status : str, optional
         Set when the status is not a numeric comparison (claims, evidence).
     note : str
-        The cause or the evidence; required unless ``reproduced``.
+        The cause or the evidence; required unless ``reproduced`` or ``consistent``.
+    kind : str
+        One of :data:`KINDS`: a row of ``data`` or ``fit`` within its tolerance is
+        ``consistent``; a ``rig`` row is ``rig`` whatever the difference.
     """
 
     quantity: str
@@ -58,6 +91,7 @@ class Row:
     below: float | None = None
     status: str | None = None
     note: str = ''
+    kind: str = ''
 
     def verdict(self) -> str:
         """The row's status (raises ValueError naming the row if it cannot be given)."""
@@ -72,9 +106,15 @@ class Row:
             st = 'reproduced' if rel <= self.tol else 'differs'
         else:
             raise ValueError(f'row {self.quantity!r}: no status, tolerance or bound')
+        if self.kind not in KINDS:
+            raise ValueError(f'row {self.quantity!r}: kind {self.kind!r} not one of {KINDS}')
+        if self.kind == 'rig':
+            st = 'rig'
+        elif self.kind in ('data', 'fit') and st == 'reproduced':
+            st = 'consistent'
         if st not in STATUSES:
             raise ValueError(f'row {self.quantity!r}: status {st!r} not one of {STATUSES}')
-        if st != 'reproduced' and not self.note:
+        if st not in ('reproduced', 'consistent') and not self.note:
             raise ValueError(f'row {self.quantity!r}: {st} without a cause or evidence')
         return st
 
@@ -132,14 +172,15 @@ def count_statuses(text: str) -> dict[str, int]:
 
 def summary(out: Path) -> str:
     """docs/results/README.md: the status counts of every chapter page in ``out``."""
-    lines = ['# Thesis reproduction results', '',
+    lines = ['# Thesis reproduction results', '', ATTRIBUTION, '',
              'Generated by `flexarm reproduce --out docs/results` (do not edit: regenerate). '
              "Each row puts the value the thesis prints beside flexarm's, with the tolerance "
              'it is judged by and a status; the note gives the measured cause of a '
              'difference or the evidence that the printed value cannot follow from the '
-             'printed inputs.', '',
-             '| chapter | rows | reproduced | differs | not reproducible |',
-             '|---|---|---|---|---|']
+             'printed inputs.  The statuses:', '',
+             *[f'* **{k}**: {v}.' for k, v in STATUS_MEANING.items()], '',
+             '| chapter | rows | ' + ' | '.join(STATUSES) + ' |',
+             '|---|---|' + '---|' * len(STATUSES)]
     total = dict.fromkeys(STATUSES, 0)
     for page in sorted(out.glob('chapter*.md'), key=lambda p: int(re.sub(r'\D', '', p.name))):
         c = count_statuses(page.read_text())
@@ -232,8 +273,9 @@ def chapter2(out: Path) -> str:
             ('beam masses the tables do not give (carbon, glass): from an assumed density',
              f'{carbon.link.mass * 1e3:.1f} g, {glass.link.mass * 1e3:.1f} g '
              '(../platforms.md)')]
+    rows = [r if r.status is not None else replace(r, kind='data') for r in rows]
     return ('# Chapter 2\n\nThe platform files of config/platforms against the printed data '
-            '(a data check: tolerance 1e-9).  Where a chapter needs other values than its '
+            '(a data check, tolerance 1e-9: `consistent`, never counted as reproduced).  Where a chapter needs other values than its '
             'table, the row says so; the variant platforms are on the chapter pages.\n\n'
             + table(rows) + extras(more))
 
@@ -388,13 +430,13 @@ def _ch3_payload_changes(out: Path) -> list[Row]:
                         f'inversion, plant {m * 1e3:g} g (rad)', 'p. 77, Fig. 3.20',
                         'about 0.2 (read: 0.13-0.3)', amp[m],
                         status='reproduced' if 0.2 / 1.5 <= amp[m] <= 0.3 else 'differs',
-                        note=measured))
+                        note=measured, kind='rig'))
     for m in (0.054, 0.066):
         rows.append(Row(f'Fig. 3.20 (experiments): oscillation after the move with the 60 g '
                         f'inversion, plant {m * 1e3:g} g (60 g ± 10 %) (rad)',
                         'p. 77, Fig. 3.20', '0.02-0.03', amp[m],
                         status='reproduced' if 0.02 <= amp[m] <= 0.03 else 'differs',
-                        note=measured))
+                        note=measured, kind='rig'))
     carbon = load_platform('carbon_fibre')
     for m, (al, de) in ((0.02134, (13.0, 7000.0)), (0.09982, (8.0, 1000.0))):
         res, _ = load_scenario('ch3_inversion', [
@@ -423,7 +465,11 @@ def _ch3_payload_changes(out: Path) -> list[Row]:
                             f'(Vt = 1.2 V, {reading})', 'p. 77, Fig. 3.21',
                             'a valid reference (inside the region, section 3.3.5)', ours,
                             status='reproduced' if inside else 'differs',
-                            note=_unless(inside, why)))
+                            note=_unless(inside, why) + (
+                                '' if m != 0.09982 else
+                                ('; ' if not inside else '') + 'p. 66 names (8, 1000) "for '
+                                'the 60 g payload"; Fig. 3.21 shows it on 99.82 g, the reading '
+                                'used here (an interpretation)')))
     ax[0].set_title('Fig. 3.20: the inversion for 60.82 g on other payloads', fontsize=9)
     ax[1].set_title('Fig. 3.21: trajectories redesigned for the actual payloads', fontsize=9)
     _finish_tip_axes(fig, ax, out / 'ch3_payload.png', 7)
@@ -479,8 +525,10 @@ def chapter4(out: Path) -> str:
     t41 = ('Table 4.1, p. 95')
     rows += [
         Row('natural frequency at 1 kg (Hz)', 'p. 95', 5.96, p.omega0(1.0) / (2 * np.pi), 5e-3,
-            note='c of the platform is fitted to this row and the next (../platforms.md)'),
-        Row('natural frequency at 5 kg (Hz)', 'p. 95', 2.66, p.omega0(5.0) / (2 * np.pi), 5e-3),
+            note='c of the platform is fitted to this row and the next (../platforms.md)',
+            kind='fit'),
+        Row('natural frequency at 5 kg (Hz)', 'p. 95', 2.66, p.omega0(5.0) / (2 * np.pi), 5e-3,
+            note='c is fitted to this row and the previous', kind='fit'),
         Row('θt/θm pole pair, zeros of θm/V at 3 kg (rad/s)', t41, wz, w0, 5e-3,
             note=f'c = {c:.0f} N m/rad is fitted to the two frequencies above; the printed '
                  f'{wz} at 3 kg needs c = {wz ** 2 * ml2:.0f} (or 2.91 kg)'),
@@ -526,9 +574,11 @@ def chapter4(out: Path) -> str:
     a1, a2 = (float(np.real(v)) for v in spread)
     exact = 5e-3
     rows += [
-        Row('Kpm at a = 0.0278 s', 'p. 95', 0.9158, g.kpm, exact),
+        Row('Kpm at a = 0.0278 s', 'p. 95', 0.9158, g.kpm, exact,
+            note='Jm, ν of the platform are derived from this row and the next', kind='fit'),
         Row('Kvm at a = 0.0278 s (s)', 'p. 95', 0.0481, g.kvm, exact,
-            note='(Jm, ν of the platform are derived from these two: a consistency check)'),
+            note='(Jm, ν of the platform are derived from these two: a consistency check)',
+            kind='fit'),
         Row('ν = 0: motor time constants, real part (s)', '(4.38a), p. 101', 0.02627,
             float(z0.real), exact),
         Row('ν = 0: motor time constants, imaginary part (s)', '(4.38a), p. 101', 0.00916,
@@ -1161,7 +1211,7 @@ def chapter5(out: Path, seeds: int = 200) -> str:
                         'Table 5.8, p. 139', thesis_g,
                         round(float(np.nanmean(flex[pl == m])) * 1e3, 2), tol,
                         note="measured on the thesis' rig; flexarm's value is its model's (the "
-                             'rig itself is driven through hardware_bridge)'))
+                             'rig itself is driven through hardware_bridge)', kind='rig'))
     # Table 5.6: the adaptive PD's gains, designed for Mp = 0 and ts = 1 s (p. 133)
     from flexarm_core.control.adaptive import design_pd, recover_design, settling_pole, TABLE_5_6
     ell, c = p.link.length, p.link.stiffness
@@ -1913,7 +1963,7 @@ def run(args: argparse.Namespace) -> int:
     wanted = [args.chapter] if args.chapter else sorted(chapters)
     for c in wanted:
         print(f'chapter {c} ...', flush=True)
-        text = chapters[c](out)
+        text = chapters[c](out).replace('\n\n', f'\n\n{ATTRIBUTION}\n\n', 1)
         (out / f'chapter{c}.md').write_text(text)
         print(f'  wrote {out / f"chapter{c}.md"}: ' + ', '.join(
             f'{n} {k}' for k, n in count_statuses(text).items()), flush=True)

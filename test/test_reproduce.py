@@ -34,6 +34,16 @@ def test_a_row_without_a_printed_value_a_status_or_a_cause_is_refused():
         table([Row('x', 'p. 1', 1.0, 1.2, 0.01)])
     with pytest.raises(ValueError, match='not one of'):
         table([Row('x', 'p. 1', 1.0, 1.0, status='close enough', note='n')])
+    # a transcription or a fitted value within its tolerance is consistent, not reproduced;
+    # a rig row is rig whatever the difference (never counted as reproduced)
+    assert Row('x', 'p. 1', 1.0, 1.0, 1e-9, kind='data').verdict() == 'consistent'
+    assert Row('x', 'p. 1', 1.0, 1.0, 1e-9, kind='fit').verdict() == 'consistent'
+    assert Row('x', 'p. 1', 1.0, 1.2, 1e-9, kind='fit', note='why').verdict() == 'differs'
+    assert Row('x', 'p. 1', 1.0, 1.0, 1e-9, kind='rig', note='rig').verdict() == 'rig'
+    with pytest.raises(ValueError, match='rig without a cause'):
+        table([Row('x', 'p. 1', 1.0, 1.0, 1e-9, kind='rig')])
+    with pytest.raises(ValueError, match="kind 'guess' not one of"):
+        table([Row('x', 'p. 1', 1.0, 1.0, 1e-9, kind='guess')])
     # judged by the stated tolerance and bound, in both directions
     assert Row('x', 'p. 1', 1.0, 1.004, 5e-3).verdict() == 'reproduced'
     assert Row('x', 'p. 1', 1.0, 1.006, 5e-3, note='why').verdict() == 'differs'
@@ -53,7 +63,7 @@ def test_every_row_of_the_committed_report_has_a_printed_value_a_source_and_a_st
     for quantity, thesis, source, ours, _diff, _tol, status, note in rows:
         assert thesis not in ('', '-') and source, quantity
         assert status in STATUSES, quantity
-        assert status == 'reproduced' or note, quantity
+        assert status in ('reproduced', 'consistent') or note, quantity
         assert 'few %' not in thesis
 
 
@@ -195,5 +205,5 @@ def test_the_platform_files_hold_the_printed_constants_of_tables_2_1_to_2_6():
     assert len(rows) >= 30
     tables = {r[2].split(',')[0] for r in rows}
     assert tables == {f'Table 2.{k}' for k in range(1, 7)} | {'p. 39'}
-    odd = [r[0] for r in rows if r[6] != 'reproduced']
+    odd = [r[0] for r in rows if r[6] != 'consistent']
     assert odd == ['Km behind the gains of chapters 3 and 5 (N m/V)']
