@@ -488,6 +488,34 @@ def _residue_at_zero(model: Any, out: int) -> float:
     return float((s * g).real)
 
 
+def _printed_two_masses(c: float, ell: float, m1: float, m: float) -> dict[str, float]:
+    """theta_t/theta_m of the printed (4.39a) with gamma = 32 c / (7 l^2) (p. 104).
+
+    gamma (-m1/4 s^2 + 7/4 gamma) / (m1 m s^4 + (m1 + 8 m) gamma s^2 + 7/4 gamma^2): its two
+    pole pairs +-j w (rad/s), its real zeros +-sqrt(7 gamma / m1), and the amplitude of
+    sin(w t) each pair puts in the impulse response (-2 Im of the residue at +j w).
+    """
+    from scipy.signal import residue
+    gam = 32.0 * c / (7.0 * ell ** 2)
+    num = [-gam * m1 / 4, 0.0, 7 / 4 * gam ** 2]
+    den = [m1 * m, 0.0, (m1 + 8 * m) * gam, 0.0, 7 / 4 * gam ** 2]
+    r, poles, _k = residue(num, den)
+    up = sorted((float(pl.imag), -2.0 * float(ri.imag)) for ri, pl in zip(r, poles)
+                if pl.imag > 0)
+    return {'first': up[0][0], 'second': up[1][0], 'zero': float(np.sqrt(7 * gam / m1)),
+            'amp_first': up[0][1], 'amp_second': up[1][1]}
+
+
+def _m1_for_ratio(c: float, ell: float, m: float) -> float:
+    """The m1 (kg) at which (4.39a)'s omega_2/omega_1 is Table 4.2's 415.308/21.8299."""
+    from scipy.optimize import brentq
+
+    def gap(m1: float) -> float:
+        d = _printed_two_masses(c, ell, m1, m)
+        return d['second'] / d['first'] - TABLE_4_2['second'] / TABLE_4_2['first']
+    return float(brentq(gap, 0.2, 0.5, xtol=1e-6))
+
+
 def chapter4(out: Path) -> str:
     """Tables 4.1-4.2, (4.38), section 4.6 and Figs. 4.7-4.9 (robust vs PD vs PID)."""
     from dataclasses import replace
@@ -547,25 +575,76 @@ def chapter4(out: Path) -> str:
                  f'{1 / (act.nr * TABLE_4_1["step"]):.3g} N m s/V; Kvm = 0.0481 = 2 a Kpm - '
                  f'ν/Km (3.4) needs {2 * a * 0.9158 - 0.0481:.3g}: the table and the '
                  'inner-loop gains come from different motor constants'),
+        Row('θt/V lightly damped pair at 3 kg (real part, 1/s)', t41, pr.real,
+            float(pair.real), 5e-3, status='not reproducible',
+            note='the pair of the rows above (the decoupled motor)'),
     ]
+    # the rest of Table 4.1: the impulse-response terms of each pole (exp·cos, exp·sin at
+    # the pair, exp·step at the motor pole); flexarm's model's beside them
+    from scipy.signal import residue, ss2tf
+    for out_i, name, printed in ((1, 'θt/V', (-0.14496, -0.79919, -4.3943)),
+                                 (0, 'θm/V', (7.5038e-4, 1.9948e-3, -4.5400))):
+        num, den = ss2tf(sm.a, sm.b[:, :1], sm.c[out_i:out_i + 1], np.zeros((1, 1)))
+        res, poles, _k = residue(np.trim_zeros(np.round(num[0], 12), 'f'), den)
+        at_pair = res[np.argmax(poles.imag)]
+        at_motor = res[np.argmin(np.where(np.abs(poles.imag) < 1e-9, poles.real, 0.0))]
+        terms = (2 * float(at_pair.real), -2 * float(at_pair.imag), float(at_motor.real))
+        for label, v, ours_v in zip(('exp·cos amplitude at the pair', 'exp·sin amplitude at '
+                                     'the pair', 'exp·step amplitude at the motor pole'),
+                                    printed, terms):
+            rows.append(Row(f'{name} impulse response at 3 kg: {label}', t41, v, ours_v, 5e-3,
+                            status='not reproducible',
+                            note='the term of a pole the printed inputs cannot give (the '
+                                 "pair and motor pole rows above): flexarm's model's term"))
     # --- Table 4.2: two lumped masses, m1 = 0.3 kg (p. 104-105) ----------------------------
-    # flexarm's two-mass split (section 2.4.3) puts m1 = m_b/2 at l/2 and m_p + m_b/4 at l:
-    # the page's m1 = 0.3 kg is the mass at mid-span, m_b = 0.6 kg
+    # the thesis' own model: (4.39a) as printed, m1 = 0.3 kg ("the mass of the aluminium
+    # bar", p. 104), with the platform's c and with the c Table 4.1's 21.9398 rad/s at 3 kg
+    # implies; then flexarm's split (section 2.4.3: m_b/2 at l/2, m_p + m_b/4 at l) for the
+    # same m1 = 0.3 kg at mid-span (m_b = 0.6 kg)
+    t42 = 'Table 4.2, p. 105'
+    ell = p.link.length
+    c41 = wz ** 2 * ml2
+    ours = _printed_two_masses(c, ell, 0.3, m_nom)
+    at41 = _printed_two_masses(c41, ell, 0.3, m_nom)
+    with41 = f"(4.39a) with Table 4.1's c = {c41:.0f} N m/rad"
+    rows += [
+        Row('two masses, (4.39a) with m1 = 0.3 kg: θt/θm first pole pair (rad/s)', t42,
+            TABLE_4_2['first'], ours['first'], 5e-3,
+            note=f"with the platform's c = {c:.0f} (fitted to 5.96/2.66 Hz); {with41} "
+                 f"gives {at41['first']:.4f}: the table's stiffness is Table 4.1's"),
+        Row(f'two masses, {with41}: θt/θm first pole pair (rad/s)', t42, TABLE_4_2['first'],
+            at41['first'], 5e-4),
+        Row(f'two masses, {with41}: amplitude of sin(ω1 t) in θt/θm', t42, 21.9602,
+            at41['amp_first'], 5e-4),
+        Row(f'two masses, {with41}: θt/θm second pole pair (rad/s)', t42, TABLE_4_2['second'],
+            at41['second'], 5e-3,
+            note=f"the platform's c gives {ours['second']:.2f}: no one c gives both pairs "
+                 '(ω2/ω1 does not depend on c: printed 19.025, (4.39a) '
+                 f"{at41['second'] / at41['first']:.3f} at m1 = 0.3 kg; it needs m1 = "
+                 f'{_m1_for_ratio(c, ell, m_nom):.3f} kg); cause not found (tried: m1 = 0.15 '
+                 'and 0.6 kg, 585 and 295 rad/s; both stiffnesses)'),
+        Row(f'two masses, {with41}: amplitude of sin(ω2 t) in θt/θm', t42, -2.4789,
+            at41['amp_second'], 5e-3, note='the second pair as the row above'),
+        Row(f'two masses, {with41}: real zeros of θt/θm (rad/s)', t42, 386.539,
+            at41['zero'], 5e-3,
+            note=f"sqrt(7 γ / m1); the platform's c gives {ours['zero']:.2f}, as the second "
+                 'pair'),
+        Row('two masses, (4.39a): first mode against the single-mass one (relative)',
+            'p. 104', '< 0.5 %', ours['first'] / w0 - 1, below=5e-3),
+    ]
     p03 = replace(p, link=replace(p.link, mass=0.6))
     tm = two_mass_model(p03, m_nom)
     fr = clamped_frequencies(tm)
-    t42 = 'Table 4.2, p. 105'
     tip_mass = tm.info['masses'][-1]
-    split = (f"flexarm's split puts m_p + m_b/4 = {tip_mass:g} kg at the tip, which lowers "
-             "the first mode; (4.39)-(4.40) are garbled in the dump, so the thesis' own "
-             'split is not known')
+    split = (f"flexarm's split puts m_p + m_b/4 = {tip_mass:g} kg at the tip (the thesis' "
+             '(4.39a) has no m_b/4 there: the rows above), which lowers the first mode')
     rows += [
-        Row('two masses: θt/θm first pole pair at 3 kg (rad/s)', t42, TABLE_4_2['first'],
-            float(fr[0]), 5e-3, note=f'c as in Table 4.1, and {split}'),
-        Row('two masses: θt/θm second pole pair (rad/s)', t42, TABLE_4_2['second'],
-            float(fr[1]), 5e-3),
-        Row('two masses: first mode against the single-mass one (relative)', 'p. 104',
-            '< 0.5 %', float(fr[0] / w0 - 1), below=5e-3, note=split),
+        Row("two masses, flexarm's split (m_b = 0.6 kg): θt/θm first pole pair (rad/s)", t42,
+            TABLE_4_2['first'], float(fr[0]), 5e-3, note=f'c as in Table 4.1, and {split}'),
+        Row("two masses, flexarm's split: θt/θm second pole pair (rad/s)", t42,
+            TABLE_4_2['second'], float(fr[1]), 5e-3),
+        Row("two masses, flexarm's split: first mode against the single-mass one (relative)",
+            'p. 104', '< 0.5 %', float(fr[0] / w0 - 1), below=5e-3, note=split),
     ]
     # --- (4.38): the motor pole spread for nu from 0 to 2 nu0 (p. 101) -----------------------
     g = gains_from_a(act.jm, act.nu, act.km, a)

@@ -207,3 +207,22 @@ def test_the_platform_files_hold_the_printed_constants_of_tables_2_1_to_2_6():
     assert tables == {f'Table 2.{k}' for k in range(1, 7)} | {'p. 39'}
     odd = [r[0] for r in rows if r[6] != 'consistent']
     assert odd == ['Km behind the gains of chapters 3 and 5 (N m/V)']
+
+
+def test_the_printed_two_mass_model_tends_to_the_single_mass_one_without_the_bar():
+    # (4.39a) with gamma = 32 c / (7 l^2): as m1 -> 0 the denominator is 8 m gamma s^2 +
+    # 7/4 gamma^2, so s^2 = -7 gamma / (32 m) = -c / (m l^2) = -w0^2 (2.38), and theta_t/theta_m
+    # -> w0^2 / (s^2 + w0^2), whose impulse response is w0 sin(w0 t).  At m1 = 0.3 kg the two
+    # pairs are the roots of the quartic (numpy, beside the report's scipy residues)
+    from flexarm_ros.reproduce import _printed_two_masses
+    p = load_platform('duraluminium_ch4')
+    c, ell, m = p.link.stiffness, p.link.length, 3.0
+    w0 = np.sqrt(c / (m * ell ** 2))
+    tiny = _printed_two_masses(c, ell, 1e-9, m)
+    assert tiny['first'] == pytest.approx(w0, rel=1e-6)
+    assert tiny['amp_first'] == pytest.approx(w0, rel=1e-6)
+    gam = 32 * c / (7 * ell ** 2)
+    lam = np.roots([0.3 * m, (0.3 + 8 * m) * gam, 7 / 4 * gam ** 2])
+    two = _printed_two_masses(c, ell, 0.3, m)
+    np.testing.assert_allclose(sorted(np.sqrt(-lam)), [two['first'], two['second']],
+                               rtol=1e-9)
