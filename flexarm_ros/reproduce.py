@@ -49,7 +49,7 @@ ATTRIBUTION = ('Reproduces results of Francisco Ramos de la Flor, *Vibration Con
                'Strategies for a Very Lightweight One Degree-Of-Freedom Flexible Arm Built '
                'with Composite Material*, PhD thesis, Universidad de Castilla-La Mancha '
                '(UCLM), 2009, supervisor Vicente Feliu Batlle.  Printed values are quoted '
-               'from the thesis with their page; the computations are flexarm\'s.')
+               "from the thesis with their page; the computations are flexarm's.")
 """The line every report page starts with."""
 KINDS = ('', 'data', 'fit', 'rig')
 """What a row compares: '' a computation from printed inputs; 'data' a transcription
@@ -275,7 +275,8 @@ def chapter2(out: Path) -> str:
              '(../platforms.md)')]
     rows = [r if r.status is not None else replace(r, kind='data') for r in rows]
     return ('# Chapter 2\n\nThe platform files of config/platforms against the printed data '
-            '(a data check, tolerance 1e-9: `consistent`, never counted as reproduced).  Where a chapter needs other values than its '
+            '(a data check, tolerance 1e-9: `consistent`, never counted as reproduced).  '
+            'Where a chapter needs other values than its '
             'table, the row says so; the variant platforms are on the chapter pages.\n\n'
             + table(rows) + extras(more))
 
@@ -1171,7 +1172,10 @@ def chapter5(out: Path, seeds: int = 200) -> str:
         '5.4': "the thesis' 2-mode estimates lie 9-11 % over the payloads at 61-200 g, "
                "flexarm's 1-8 % (falling with the payload)",
         '5.5': "the thesis' estimates lie 8-11 % over the payloads"}
-    tol = 0.03   # under the estimator's own error the thesis reports (Table 5.1: < 4 %)
+    # half the smallest effect these tables show (Table 5.1's estimates lie 1.2-3.2 % under
+    # the payloads): a row within it reproduces the thesis' estimate, not just the payload
+    # (a 3 % band passed a perfect estimator on 9 of Table 5.1's 10 rows)
+    tol = 0.005
     runs: dict[tuple[str, float], Any] = {}
     traces: list[Any] = []
     traces_2mode: list[Any] = []
@@ -1281,7 +1285,7 @@ def chapter5(out: Path, seeds: int = 200) -> str:
                 continue
             rows.append(Row(name, 'Table 5.7, p. 138', thesis_g,
                             round(float(np.nanmean(a)) * 1e3, 2), tol, note=cause_5_7))
-    rows.append(_ch5_closed_loop_times(out, closed, pl, payloads))
+    rows += _ch5_closed_loop_times(out, closed, pl, payloads)
     # Table 5.8: the same estimator on the rig (experiments); flexarm has the simulated loop
     flex = batches['flexarm setup']
     for m, thesis_g in zip(payloads, [19.60, 55.10, 92.22, 149.02, 196.29]):
@@ -1320,10 +1324,15 @@ def chapter5(out: Path, seeds: int = 200) -> str:
              'thesis states it (no filter, window 40, σm = 1 g; the beam correction kept).  '
              'Table 5.7: closed loop, a step of 1 rad, strain noise of variance 1e-5, the '
              'filter on; *flexarm setup* the relative rule, *thesis setup* the printed rule.  '
-             "Tolerance 3 %: under the estimator's own error the thesis reports (Table 5.1: "
-             'below 4 %, p. 127).  Figs. 5.1-5.3 and 5.9 are block diagrams (the estimator '
+             'Tolerance 0.5 % of the printed estimate: half the smallest effect the tables '
+             "show (Table 5.1's estimates lie 1.2-3.2 % under the payloads), so a row is "
+             "reproduced only when flexarm reproduces the thesis' estimate, its bias "
+             'included, not merely the payload (the thesis reports its estimator within '
+             '4 %, p. 127: a band that wide passed a perfect estimator).  Figs. 5.1-5.3 '
+             'and 5.9 are block diagrams (the estimator '
              'and the adaptive loop that flexarm_core/estimation.py and control/adaptive.py '
-             'implement); Figs. 5.15-5.17 are measurements on the rig.\n\n')
+             'implement); Figs. 5.15-5.17 and Table 5.8 are measurements on the rig (rows '
+             "`rig`, flexarm's simulation beside them).\n\n")
     plt = _plt()
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for (t, mean, std), m in zip(traces, payloads):
@@ -1393,8 +1402,9 @@ def _ch5_acceptance_times(accepted_at: dict[tuple[str, str, float], float],
                           payloads: list[float]) -> list[Row]:
     """The acceptance times Figs. 5.4 and 5.7 print, beside the runs of Tables 5.1 and 5.4.
 
-    Tolerance: one window of estimates (40 samples, 0.08 s) on the time, the resolution of a
-    windowed acceptance rule (the rule can only see a change once it fills the window).
+    Tolerance: one sample (2 ms) on the time, what a run determines it to (the printed
+    times have three decimals); one window of estimates (0.08 s, 24 % of the first printed
+    time) was wider than the differences it judged.
     """
     rows = []
     figs = (('5.4', '5.1', 'single-mass plant', FIG_5_4_TIMES, 'p. 128'),
@@ -1419,7 +1429,7 @@ def _ch5_acceptance_times(accepted_at: dict[tuple[str, str, float], float],
                          'earlier than printed and growing with the payload as printed; the '
                          "filter's transient (wf = 10 rad/s) and the relative rule set the "
                          "time here, the thesis' setup never accepts (row below)")
-                rows.append(Row(name, f'Fig. {fig}, {page}', printed, t_acc, 0.08 / printed,
+                rows.append(Row(name, f'Fig. {fig}, {page}', printed, t_acc, 0.002 / printed,
                                 note=early))
     return rows
 
@@ -1503,7 +1513,7 @@ def _ch5_open_loop(out: Path, runs: dict[tuple[str, float], Any], traces_2mode: 
 
 
 def _ch5_closed_loop_times(out: Path, closed: tuple[Any, Any, Any], pl: Any,
-                           payloads: list[float]) -> Row:
+                           payloads: list[float]) -> list[Row]:
     """Fig. 5.14 and p. 135: the estimation in closed loop (Table 5.7's runs, flexarm setup).
 
     The time each run accepts its estimate (the first sample its accepted payload is set),
@@ -1535,14 +1545,26 @@ def _ch5_closed_loop_times(out: Path, closed: tuple[Any, Any, Any], pl: Any,
     fig.tight_layout()
     _save(fig, out / 'ch5_closed_loop.png')
     plt.close(fig)
-    return Row('Fig. 5.14: estimation time in closed loop, median over the seeds at 21.34 / '
-               '60.82 / 99.82 / 150.23 / 199.92 g (s) [flexarm setup]', 'p. 135, Fig. 5.14',
-               'around 0.5 s, as in open loop (0.33-0.75)',
-               ' / '.join(f'{x:.3g}' for x in medians), status='reproduced' if ok else 'differs',
-               note=_unless(ok, "accepted earlier: flexarm's rule (window 100, std < 15 % of "
-                            "the mean) is not the thesis'; the thesis' own rule never accepts "
-                            'under this noise (the Table 5.7 rows); which rule gives 0.5 s is '
-                            'not measured'))
+    final = np.array([float(np.nanmedian(accepted[pl == m, -1])) for m in payloads])
+    worst = float(np.max(np.abs(final / np.asarray(payloads) - 1)) * 100)
+    rig = ("measured on the thesis' rig (p. 139); beside it flexarm's simulation of the same "
+           'closed loop (Table 5.7, flexarm setup: gauge noise, no spillover)')
+    return [
+        Row('Fig. 5.14: estimation time in closed loop, median over the seeds at 21.34 / '
+            '60.82 / 99.82 / 150.23 / 199.92 g (s) [flexarm setup]', 'p. 135, Fig. 5.14',
+            'around 0.5 s, as in open loop (0.33-0.75)',
+            ' / '.join(f'{x:.3g}' for x in medians), status='reproduced' if ok else 'differs',
+            note=_unless(ok, "accepted earlier: flexarm's rule (window 100, std < 15 % of "
+                         "the mean) is not the thesis'; the thesis' own rule never accepts "
+                         'under this noise (the Table 5.7 rows); which rule gives 0.5 s is '
+                         'not measured')),
+        Row('Fig. 5.17 (experiments): estimation time at 21.34 g (s)', 'p. 139, Fig. 5.17',
+            0.41, medians[0], 0.002 / 0.41, note=rig, kind='rig'),
+        Row('Fig. 5.17 (experiments): estimation time at 199.92 g (s)', 'p. 139, Fig. 5.17',
+            0.89, medians[-1], 0.002 / 0.89, note=rig, kind='rig'),
+        Row('Fig. 5.17 (experiments): largest estimation error over 21.34-199.92 g (%)',
+            'p. 139, Fig. 5.17', '< 11', round(worst, 2), below=11.0, note=rig, kind='rig'),
+    ]
 
 
 def _ch5_pd_against_adaptive(out: Path, payloads: list[float]) -> list[Row]:
@@ -1571,10 +1593,20 @@ def _ch5_pd_against_adaptive(out: Path, payloads: list[float]) -> list[Row]:
     ts_pd = np.asarray(met_pd['settling_time'])
     ts_ad = np.asarray(met_ad['settling_time'])
     rows.append(Row(f'Fig. 5.10: nominal PD, overshoot at {payloads[-1] * 1e3:.2f} g (%)',
-                    'p. 134, Fig. 5.10', 14.0, round(float(over_pd[-1]), 2), 0.2,
-                    note=_unless(abs(over_pd[-1] / 14.0 - 1) <= 0.2, 'the reconstructed '
+                    'p. 134, Fig. 5.10', 14.0, round(float(over_pd[-1]), 2), 0.5 / 14.0,
+                    note=_unless(abs(over_pd[-1] - 14.0) <= 0.5, 'the reconstructed '
                                  f"loop overshoots {'more' if over_pd[-1] > 14 else 'less'} "
                                  'than the thesis says')))
+    heavier = bool(np.all(np.diff(over_pd) >= 0))
+    rows.append(Row('Fig. 5.15 (experiments): nominal PD, overshoot over 21.34-199.92 g (%)',
+                    'p. 138, Fig. 5.15', 'bigger overshoots for the heavier masses',
+                    ' / '.join(f'{v:.3g}' for v in over_pd), status='rig',
+                    note="measured on the thesis' rig; flexarm's simulation of the same loop "
+                         + ('grows with the payload too' if heavier else
+                            'does not grow monotonically with the payload')
+                         + "; the rig's second-mode spillover at 21.34 g (p. 138) is outside "
+                           'the single-mass model (compare.md: the distributed beam)',
+                    kind='rig'))
     slower = bool(ts_pd[0] > ts_pd[1])
     rows.append(Row(f'Fig. 5.10: nominal PD, settling at {payloads[0] * 1e3:.2f} g / '
                     f'{payloads[1] * 1e3:.2f} g (s)', 'p. 134, Fig. 5.10',
@@ -1706,9 +1738,9 @@ def chapter6(out: Path) -> str:
                 if 'force' in name:
                     rows.append(Row(q, 'p. 158, Fig. 6.15', '0', err, below=1e-6, note=note))
                 elif slope is None:
-                    # "around 0.012" read as within a factor 1.5: 0.008-0.018 rad
-                    ok = 0.008 <= abs(err) <= 0.018
-                    rows.append(Row(q, 'p. 153, Fig. 6.10', '~0.012 (0.008-0.018)', abs(err),
+                    # "around 0.012", two digits: 0.0115-0.0125 rad
+                    ok = 0.0115 <= abs(err) <= 0.0125
+                    rows.append(Row(q, 'p. 153, Fig. 6.10', '~0.012 (0.0115-0.0125)', abs(err),
                                     status='reproduced' if ok else 'differs', note=note))
                 else:
                     rows.append(Row(q, 'p. 153, Fig. 6.10', '< 1e-3', err, below=1e-3,
@@ -1730,7 +1762,10 @@ def chapter6(out: Path) -> str:
             'computed beside it), and X1 = the tip position (the thesis measures the tip with '
             'cameras to verify manoeuvres; the ROS graph has only the strain-gauge '
             'estimate, computed beside it).  Figs. 6.1-6.5 and 6.13 are schemes and block '
-            'diagrams (the controllers of flexarm_core/control/wave.py implement them).\n\n')
+            'diagrams (the controllers of flexarm_core/control/wave.py implement them).  '
+            'Section 6.6 (Figs. 6.18-6.25) is the experiments on the rig: not reproduced '
+            "here (no rows; flexarm's rig path is the hardware bridge and the rig "
+            'emulator, docs/safety.md).\n\n')
     rows += _ch6_linear(out)
     rows += _ch6_force(out, scenario)
     rows += _ch6_waves(out, scenario, store)
