@@ -263,7 +263,8 @@ def test_a_mu_change_is_used_from_the_next_samples_of_a_running_loop(
     assert probe.spin_until(lambda: cli.poll() is not None, 60)     # keep counting meanwhile
     assert cli.returncode == 0, cli.stderr.read()
     assert probe.spin_until(lambda: status and json.loads(status[-1])['mu'] == 0.85, 20)
-    k_after = len(applied)                    # the change was accepted before this sample
+    # the status names the last sample the old gains answered
+    k_after = round(json.loads(status[-1])['gains_after_stamp'] / 0.002)
     assert probe.spin_until(lambda: len(applied) >= k_after + 1000, 120, [plant])
     plant.send_signal(signal.SIGINT)
     plant.wait(30)
@@ -272,8 +273,9 @@ def test_a_mu_change_is_used_from_the_next_samples_of_a_running_loop(
     n = len(rec['command'])
     diff = np.abs(rec['command'] - res.command[0, :n])
     changed = np.nonzero(diff > 1e-9)[0]
-    # mu = 0.6 (the scenario's) up to the change, a different command from then on
-    assert len(changed) and k_before <= changed[0] <= k_after + 100     # the probe lags a little
+    # mu = 0.6 (the scenario's) up to the sample the status names, a different command
+    # from the next one on (lockstep: the same inputs; the probe's lag does not enter)
+    assert len(changed) and k_before <= changed[0] == k_after + 1
     assert diff[changed[0]:].max() > 1e-6
 
 

@@ -117,6 +117,7 @@ class ControllerNode(FlexarmNode):
             cfg[key] = declare_value(self, key, value, f'controller {key} (see docs)')
         self.ctrl = self._build(cfg)
         self._pending: tuple[dict[str, Any], Any] | None = None
+        self._gains_after: float | None = None
         self.margin = self._margin(cfg)
         # a gain change: (request, config, controller) waiting for its margin, computed in
         # a planner process started at the first change
@@ -259,6 +260,9 @@ class ControllerNode(FlexarmNode):
             self.ctrl = fresh
             self.gaps.reset()                       # a fresh state: no history to bridge
         self.cfg = new
+        # the last sample answered with the old gains: the new ones answer those after it
+        self._gains_after = (self._answer.header.stamp.sec + self._answer.header.stamp.nanosec
+                             * 1e-9) if self._answer is not None else None
         self.get_logger().info('new gains in force')
         self._publish_status()
 
@@ -281,7 +285,8 @@ class ControllerNode(FlexarmNode):
 
     def _publish_status(self) -> None:
         st = String()
-        st.data = json.dumps({**self.ctrl.status(), 'tolerated_delay': self.margin.samples})
+        st.data = json.dumps({**self.ctrl.status(), 'tolerated_delay': self.margin.samples,
+                              'gains_after_stamp': self._gains_after})
         self.pub_status.publish(st)
 
     def _on_payload(self, msg: Float64) -> None:
