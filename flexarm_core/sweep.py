@@ -119,15 +119,22 @@ def connect(scheduler: str, timeout: float = 10.0) -> Iterator[Any]:
         (key ``--scheduler``) when dask.distributed is missing, the address is malformed or
         no scheduler answers there within ``timeout`` seconds.
     """
+    import gc
     distributed = require_distributed()
+    error = None
     try:
         client = distributed.Client(scheduler, timeout=timeout)
     except ValueError as exc:
-        raise ConfigError(f'{scheduler!r} is not a scheduler address ({exc}); expected '
-                          'e.g. tcp://127.0.0.1:8786', key='--scheduler') from None
+        error = ConfigError(f'{scheduler!r} is not a scheduler address ({exc}); expected '
+                            'e.g. tcp://127.0.0.1:8786', key='--scheduler')
     except (OSError, TimeoutError) as exc:
-        raise ConfigError(f'no dask scheduler answered at {scheduler} within {timeout:g} s '
-                          f'({exc})', key='--scheduler') from None
+        error = ConfigError(f'no dask scheduler answered at {scheduler} within {timeout:g} s '
+                            f'({exc})', key='--scheduler')
+    if error is not None:
+        # the half-made Client closed now: left to the garbage collector, its close ran
+        # inside a later Client's start and deadlocked on distributed's loop lock
+        gc.collect()
+        raise error
     with client:
         yield client
 
@@ -200,6 +207,7 @@ def local_cluster(workers: int = 2, timeout: float = 120.0) -> Iterator[str]:
     RuntimeError
         When the workers have not registered within ``timeout`` seconds.
     """
+    import asyncio
     import socket
     import subprocess
     import sys
@@ -219,19 +227,27 @@ def local_cluster(workers: int = 2, timeout: float = 120.0) -> Iterator[str]:
                                        '--host', '127.0.0.1', '--no-dashboard',
                                        '--dashboard-address', '127.0.0.1:0'], **quiet))
         deadline = time.monotonic() + timeout
+        # the scheduler's port first, by a plain TCP connect: a dask Client that fails half
+        # made is closed by the garbage collector later, and its close inside the next
+        # Client's start deadlocked on distributed's loop lock (seen: the suite hung in
+        # Client.__del__ -> LoopRunner.stop under LoopRunner.start)
         while True:
             try:
-                with Client(addr, timeout=10) as c:
-                    if len(c.scheduler_info()['workers']) >= workers:
-                        break
-            except (OSError, AssertionError):
-                # AssertionError: distributed's client IO loop did not start within its
-                # 10 s on a stalled machine (seen once with the suite running beside)
-                pass
-            if time.monotonic() > deadline:
+                with socket.create_connection(('127.0.0.1', port), timeout=1.0):
+                    break
+            except OSError:
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f'the dask scheduler did not listen within '
+                                       f'{timeout:g} s') from None
+                time.sleep(0.2)
+        # then one client, for as long as is left, that waits for the workers
+        left = max(deadline - time.monotonic(), 10.0)
+        with Client(addr, timeout=left) as c:
+            try:
+                c.wait_for_workers(workers, timeout=left)
+            except (TimeoutError, asyncio.TimeoutError):
                 raise RuntimeError(f'the {workers} dask workers did not register within '
-                                   f'{timeout:g} s')
-            time.sleep(0.5)
+                                   f'{timeout:g} s') from None
         yield addr
     finally:
         for p in reversed(procs):
