@@ -18,6 +18,7 @@ when its input closes (its parent ended, however it ended).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import pickle
 import queue
@@ -25,7 +26,7 @@ import subprocess
 import sys
 import threading
 import time
-from typing import Any, NamedTuple
+from typing import Any, Iterator, NamedTuple
 
 
 class Reply(NamedTuple):
@@ -62,9 +63,10 @@ class PlannerProcess:
     def _start(self) -> None:
         env = dict(os.environ)
         env.pop('ROS_DOMAIN_ID', None)            # the child is no ROS participant
-        self._proc = subprocess.Popen([sys.executable, '-m', 'flexarm_core.planner'],
-                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                      env=env)
+        with normal_policy():                     # the child born at SCHED_OTHER
+            self._proc = subprocess.Popen([sys.executable, '-m', 'flexarm_core.planner'],
+                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                          env=env)
         threading.Thread(target=self._read, args=(self._proc,), daemon=True).start()
 
     def _read(self, proc: subprocess.Popen) -> None:
@@ -131,6 +133,37 @@ class PlannerProcess:
         except (OSError, subprocess.TimeoutExpired):
             proc.kill()
             proc.wait()
+
+
+@contextlib.contextmanager
+def normal_policy() -> Iterator[None]:
+    """The calling thread at SCHED_OTHER for the block, its realtime policy back after.
+
+    Linux schedules each thread on its own and a child process inherits the policy of the
+    thread that forks it: a planner started from a SCHED_FIFO thread of a node would run
+    its seconds of designs at the loop's priority (on 2 cores a FIFO 40 planner kept the
+    controller from its samples for over 0.2 s at every gain change).  SCHED_RESET_ON_FORK
+    on the node's threads is no answer: it also starts every thread the node creates later
+    (DDS's) at SCHED_OTHER.  Outside Linux, or unprivileged, nothing changes.
+    """
+    try:
+        policy = os.sched_getscheduler(0)
+        param = os.sched_getparam(0)
+    except (AttributeError, OSError):
+        yield
+        return
+    reset = getattr(os, 'SCHED_RESET_ON_FORK', 0)
+    if policy & ~reset not in (os.SCHED_FIFO, os.SCHED_RR):
+        yield
+        return
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    try:
+        yield
+    finally:
+        try:
+            os.sched_setscheduler(0, policy, param)
+        except OSError:                       # (a lowered limit since): stays normal
+            pass
 
 
 def drop_realtime() -> None:

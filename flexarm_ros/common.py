@@ -706,13 +706,12 @@ def realtime_setup(node: Node) -> None:
             node.get_logger().warn(f'cpu_affinity {cpus!r} not applied: {exc}')
     if prio > 0:
         try:
-            # SCHED_RESET_ON_FORK: a process the node starts (its planner: designs, delay
-            # margins, seconds of CPU) runs at the normal policy, not at the loop's priority
-            # (it did: on 2 cores a FIFO 40 planner kept the controller from its samples for
-            # over 0.2 s at every gain change)
-            policy = os.SCHED_FIFO | getattr(os, 'SCHED_RESET_ON_FORK', 0)
+            # plain SCHED_FIFO: the threads DDS creates later inherit it (with
+            # SCHED_RESET_ON_FORK they started at SCHED_OTHER: bench_graph's answers of
+            # their own sample fell from 99.5 % to 92 %); the planner process is started
+            # from a thread set to SCHED_OTHER for the fork (planner.normal_policy)
             for tid in tids:
-                os.sched_setscheduler(tid, policy, os.sched_param(int(prio)))
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(int(prio)))
             node.get_logger().info(f'{len(tids)} threads at SCHED_FIFO priority {prio}')
         except (OSError, AttributeError) as exc:
             node.get_logger().warn(f'realtime_priority {prio} refused by the system ({exc}): '

@@ -293,10 +293,10 @@ def _children(pid):
 
 
 def test_a_realtime_node_starts_its_planner_at_the_normal_policy_not_the_loops(graph, ros_env):
-    # the controller's threads at SCHED_FIFO 40 with SCHED_RESET_ON_FORK; the planner it
-    # starts for a gain change's delay margin (seconds of CPU) at SCHED_OTHER: at FIFO 40 on
-    # 2 cores it kept the controller from its samples for over 0.2 s at every gain change
-    reset = getattr(os, 'SCHED_RESET_ON_FORK', 0x40000000)
+    # the controller's threads at SCHED_FIFO 40, those DDS starts later too (no
+    # SCHED_RESET_ON_FORK); the planner it starts for a gain change's delay margin (seconds
+    # of CPU) at SCHED_OTHER: at FIFO 40 on 2 cores it kept the controller from its samples
+    # for over 0.2 s at every gain change
     ctrl = graph.start('robust_controller', f'scenario:={SCENARIO}', 'realtime_priority:=40')
     # the parameter services answer once the node is up (its policy set before them)
     cli = subprocess.run([sys.executable, '-m', 'flexarm_ros.cli', 'param', 'set',
@@ -306,8 +306,8 @@ def test_a_realtime_node_starts_its_planner_at_the_normal_policy_not_the_loops(g
     policies = {os.sched_getscheduler(int(t)) for t in os.listdir(f'/proc/{ctrl.pid}/task')}
     if policies == {os.SCHED_OTHER}:
         pytest.skip('SCHED_FIFO refused on this machine (the node warned and ran on)')
-    # every thread but those the planner's reader started after the policy was set
-    assert os.SCHED_FIFO | reset in policies and os.SCHED_FIFO not in policies, policies
+    # every thread of the node, the ones made after the policy was set included
+    assert policies == {os.SCHED_FIFO}, policies
     deadline = time.monotonic() + 60
     while not _children(ctrl.pid) and time.monotonic() < deadline:
         time.sleep(0.1)

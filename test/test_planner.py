@@ -130,3 +130,27 @@ def test_a_planner_started_from_a_realtime_thread_runs_at_the_normal_policy(carb
         assert os.sched_getscheduler(planner._proc.pid) == os.SCHED_OTHER
     finally:
         planner.close()
+
+
+def test_the_normal_policy_block_lowers_only_the_calling_thread_and_restores_it():
+    # the fork inherits the forking thread's policy: the block puts that thread at
+    # SCHED_OTHER and back; a thread made meanwhile elsewhere keeps the realtime policy
+    import os
+    import threading
+    from flexarm_core.planner import normal_policy
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))
+    except (AttributeError, PermissionError):
+        pytest.skip('SCHED_FIFO not permitted here')
+    try:
+        with normal_policy():
+            assert os.sched_getscheduler(0) == os.SCHED_OTHER
+        assert os.sched_getscheduler(0) == os.SCHED_FIFO
+        assert os.sched_getparam(0).sched_priority == 10
+        seen = []
+        t = threading.Thread(target=lambda: seen.append(os.sched_getscheduler(0)))
+        t.start()
+        t.join()
+        assert seen == [os.SCHED_FIFO]          # threads inherit it (no reset on fork)
+    finally:
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
