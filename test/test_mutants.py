@@ -214,3 +214,57 @@ def test_the_last_sample_of_the_energy_holds_for_the_interval_before_it():
     assert motor_energy(t[:2], np.ones(2), np.ones(2), 1.0) == 1.0     # two samples: 2 x 0.5
     assert to_jsonable({'a': np.array([]), 'b': np.array([1.0, 2.0]), 'c': np.array([3.0])}) \
         == {'a': [], 'b': [1.0, 2.0], 'c': 3.0}
+
+
+# --- the divergence monitor's saturation, deflection and tracking windows (cosmic-ray
+# survivors of safety.py, session 13) -----------------------------------------------------
+
+def _monitor_limits():
+    return load_scenario('config/scenarios/adaptive_carbon.yaml').platform.safety_limits()
+
+
+def test_a_saturated_command_trips_at_the_first_sample_past_the_saturation_time():
+    from flexarm_core.safety import DivergenceMonitor
+    lim = _monitor_limits()
+    dt = 0.002
+    n = math.floor(lim.saturation_time / dt + 1e-9) + 1    # 0.5 s: the 251st sample
+    mon = DivergenceMonitor(lim, dt)
+    k = next(k for k in range(1, 2 * n) if mon.update(0.0, 0.0, True))
+    assert k == n and 'saturated' in mon.tripped
+    # one unsaturated sample starts the count again
+    mon = DivergenceMonitor(lim, dt)
+    for _ in range(n - 1):
+        assert not mon.update(0.0, 0.0, True)
+    assert not mon.update(0.0, 0.0, False)
+    assert not any(mon.update(0.0, 0.0, True) for _ in range(n - 1))
+    assert mon.update(0.0, 0.0, True)
+
+
+def test_a_deflection_at_the_limit_is_no_trip_and_one_past_it_is():
+    from flexarm_core.safety import DivergenceMonitor
+    lim = _monitor_limits()
+    mon = DivergenceMonitor(lim, 0.002)
+    assert not mon.update(0.0, lim.deflection, False)
+    assert not mon.update(0.0, -lim.deflection, False)
+    assert 'beam deflection' in mon.update(0.0, lim.deflection * (1 + 1e-9), False)
+
+
+def test_the_tracking_window_trips_when_the_references_range_over_2_s_leaves_the_tip():
+    # the tip held at 0 while the reference ramps 0 -> 1 rad in 1 s and holds: the monitor
+    # compares the tip with the reference's range over the last 2 s (1000 samples), so it
+    # trips at the first sample whose window minimum is over the tracking limit, found
+    # here by brute force over the window
+    from flexarm_core.safety import DivergenceMonitor
+    lim = _monitor_limits()
+    dt = 0.002
+    span = round(DivergenceMonitor.LAG_WINDOW / dt)
+    ref = np.clip(np.arange(3000) * dt, 0.0, 1.0)
+    want = next(k for k in range(len(ref))
+                if ref[max(0, k - span + 1):k + 1].min() > lim.tracking_error)
+    mon = DivergenceMonitor(lim, dt)
+    k = next(k for k in range(len(ref)) if mon.update(0.0, 0.0, False, float(ref[k])))
+    assert k == want and 'reference' in mon.tripped
+    # a tip above the window's maximum trips the same way (the reference back at 0)
+    mon = DivergenceMonitor(lim, dt)
+    assert not mon.update(lim.tracking_error, 0.0, False, 0.0)
+    assert mon.update(lim.tracking_error * (1 + 1e-6), 0.0, False, 0.0)
