@@ -63,7 +63,7 @@ def _simulate(args: argparse.Namespace) -> int:
 VERBS = {
     'trajectory': ('cli_trajectory', 'chapter 3 trajectories: feasibility and design'),
     'robust': ('cli_robust', 'chapter 4 robust controller design'),
-    'shaper': ('cli_shaper', 'design an input shaper (ZV, ZVD, ZVDD, EI)'),
+    'shaper': ('cli_shaper', 'design an input shaper (ZV, ZVD, ZVDD, EI, SI)'),
     'run': ('cli_ros', 'run a node (like ros2 run flexarm_ros NODE)'),
     'launch': ('cli_ros', 'start a node graph from a launch file (like ros2 launch): flexarm '
                'launch [PACKAGE] FILE.launch.yaml [name:=value ...]'),
