@@ -169,11 +169,11 @@ def normal_policy() -> Iterator[None]:
 def drop_realtime() -> None:
     """Leave a realtime policy inherited from the parent (SCHED_FIFO/RR) for SCHED_OTHER.
 
-    A planner started by a node whose threads run at SCHED_FIFO without
-    SCHED_RESET_ON_FORK would otherwise compete at the loop's priority for seconds.
+    The child's own guard, for a planner forked outside :func:`normal_policy`.
     """
     try:
-        if os.sched_getscheduler(0) in (os.SCHED_FIFO, os.SCHED_RR):
+        reset = getattr(os, 'SCHED_RESET_ON_FORK', 0)
+        if os.sched_getscheduler(0) & ~reset in (os.SCHED_FIFO, os.SCHED_RR):
             os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
     except (AttributeError, OSError):   # not Linux, or not allowed: nothing to drop
         pass

@@ -122,17 +122,18 @@ class Scenario:
         return build_reference(self.data['reference'], self, self.source)
 
     def build_controller(self, plant: PlantModel | None = None,
-                         reference: Reference | None = None) -> Controller:
-        """A fresh controller (same object type the ROS node wraps)."""
+                         reference: Reference | None = None,
+                         config: dict[str, Any] | None = None) -> Controller:
+        """A fresh controller (same object type the ROS node wraps).
+
+        ``config``: a controller mapping instead of the scenario's (a node's parameters).
+        """
         plant = self.build_plant() if plant is None else plant
         ref = self.build_reference() if reference is None else reference
         ctx = ControllerContext(self.platform, self.payload, self.sample_time, plant, ref,
-                                self.source, self.gauge_noise(), self.model_spec)
-        return build_controller(dict(self.data['controller']), ctx, self.source)
-
-    def gauge_noise(self) -> float:
-        """N m: the standard deviation of the gauge noise of the runs (``noise``)."""
-        return float(self.noise_std)
+                                self.source, float(self.noise_std), self.model_spec)
+        cfg = dict(self.data['controller']) if config is None else dict(config)
+        return build_controller(cfg, ctx, self.source)
 
     def sensors(self) -> SensorSetup:
         """Encoder, gauge and the controller's calibration (exact, tared)."""

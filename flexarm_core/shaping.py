@@ -399,6 +399,32 @@ def closed_loop_modes(model: Any, platform: Any, a: float = 0.02, km: float | No
     return out
 
 
+def plant_modes_shaper(kind: str, model: Any, platform: Any, a: float = 0.02,
+                       km: float | None = None, vtol: float = 0.05,
+                       insensitivity: float = 0.4, modes: int = 2) -> Shaper:
+    """One ``kind`` shaper per closed-loop mode of ``model`` (its first ``modes``), convolved.
+
+    The modes are :func:`closed_loop_modes` of the linear plant under the motor PD of
+    time constant ``a`` (s); the result is :func:`convolve` of the per-mode designs.
+
+    Raises
+    ------
+    ConfigError
+        ``modes`` when the model is not linear or has fewer vibratory modes.
+    """
+    try:
+        found = closed_loop_modes(model, platform, a, km)
+    except ConfigError as exc:
+        raise ConfigError(f'{modes} modes need a linear plant model: {exc}',
+                          key='modes') from None
+    if len(found) < modes:
+        kind_name = getattr(model, 'name', type(model).__name__)
+        raise ConfigError(f'{modes} modes, but the {kind_name} model has {len(found)} '
+                          'vibratory mode(s): use a two_mass or distributed model', key='modes')
+    return convolve(*(design_shaper(kind, f, z, vtol, insensitivity)
+                      for f, z in found[:modes]))
+
+
 def closed_loop_mode(platform: Any, payload: float, a: float = 0.02,
                      km: float | None = None) -> tuple[float, float]:
     """(frequency (Hz), damping ratio) of the beam's mode under the motor PD.
@@ -431,4 +457,4 @@ def closed_loop_mode(platform: Any, payload: float, a: float = 0.02,
 
 
 __all__ = ['KINDS', 'SI_GRID', 'Shaper', 'closed_loop_mode', 'closed_loop_modes', 'convolve',
-           'design_shaper', 'design_si', 'ei_fit', 'residual_vibration']
+           'design_shaper', 'design_si', 'ei_fit', 'plant_modes_shaper', 'residual_vibration']

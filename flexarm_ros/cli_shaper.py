@@ -8,8 +8,7 @@ from typing import Any
 
 from flexarm_core.errors import ConfigError
 from flexarm_core.platforms import load_platform
-from flexarm_core.shaping import (closed_loop_mode, closed_loop_modes, convolve, design_shaper,
-                                  KINDS)
+from flexarm_core.shaping import closed_loop_mode, design_shaper, KINDS, plant_modes_shaper
 
 
 def _shaper(args: argparse.Namespace) -> int:
@@ -59,21 +58,17 @@ def _two_modes(args: argparse.Namespace) -> int:
     plat = load_platform(args.platform)
     payload = plat.payload.nominal if args.payload is None else args.payload
     km = plat.actuator.km_thesis if args.km == 'thesis' else None
-    found = closed_loop_modes(build_model(plat, payload, {'type': args.model}), plat, args.a,
-                              km)
-    if len(found) < 2:
-        raise ConfigError(f'the {args.model} model has {len(found)} vibratory mode(s): use '
-                          'two_mass or distributed', key='--model')
-    sh = convolve(*(design_shaper(args.type, f, z, args.vtol, args.insensitivity)
-                    for f, z in found[:2]))
+    sh = plant_modes_shaper(args.type, build_model(plat, payload, {'type': args.model}), plat,
+                            args.a, km, args.vtol, args.insensitivity)
+    found = [(sh.frequency, sh.damping), *sh.modes]
     out = {**sh.as_dict(), 'closed_loop_modes': {
         'platform': plat.name, 'model': args.model, 'payload': payload, 'a': args.a,
-        'modes': [list(m) for m in found[:2]]}}
+        'modes': [list(m) for m in found]}}
     if args.json:
         print(json.dumps(out, indent=2))
         return 0
     print(f'{sh.kind} shaper for the {args.model} modes of {plat.name} at {payload:g} kg: '
-          + ', '.join(f'{f:.6g} Hz (damping {z:.3g})' for f, z in found[:2])
+          + ', '.join(f'{f:.6g} Hz (damping {z:.3g})' for f, z in found)
           + f'; duration {sh.duration:.6g} s, {len(sh.times)} impulses')
     for a, t in zip(sh.amplitudes, sh.times):
         print(f'  A = {a:.6f} at t = {t:.6f} s')

@@ -1,14 +1,11 @@
 """Samples a controller never read: bridged, so that its command never kicks (issue #23)."""
 
-import copy
-
 import numpy as np
 import pytest
 
-from flexarm_core.control import build_controller
 from flexarm_core.control.base import Measurement
 from flexarm_core.control.gaps import GapBridge
-from flexarm_core.scenario import ControllerContext, load_scenario
+from flexarm_core.scenario import load_scenario
 
 SCENARIOS = ['robust_carbon', 'adaptive_carbon', 'wave_carbon', 'lqr_carbon', 'shaped_carbon',
              'ch3_inversion_digital', 'default']
@@ -16,9 +13,7 @@ SCENARIOS = ['robust_carbon', 'adaptive_carbon', 'wave_carbon', 'lqr_carbon', 's
 
 def _controller(name):
     sc = load_scenario(f'config/scenarios/{name}.yaml')
-    ctx = ControllerContext(sc.platform, sc.payload, sc.sample_time, sc.build_plant(),
-                            sc.build_reference(), sc.source)
-    ctrl = build_controller(copy.deepcopy(dict(sc.data['controller'])), ctx, sc.source)
+    ctrl = sc.build_controller()
     ctrl.reset(1)
     return ctrl, sc.sample_time
 

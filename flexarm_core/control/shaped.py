@@ -27,8 +27,8 @@ import numpy as np
 from flexarm_core.control.base import Array, Controller, Measurement, register
 from flexarm_core.control.motor import MOTOR_KEYS, motor_pd_from_config, MotorPD
 from flexarm_core.errors import ConfigError
-from flexarm_core.shaping import (closed_loop_mode, closed_loop_modes, convolve, design_shaper,
-                                  KINDS, Shaper)
+from flexarm_core.shaping import (closed_loop_mode, design_shaper, KINDS, plant_modes_shaper,
+                                  Shaper)
 from flexarm_core.validate import check_keys, non_negative
 
 SHAPED_KEYS = MOTOR_KEYS | {'type', 'shaper', 'frequency', 'damping', 'vtol',
@@ -108,9 +108,9 @@ class ShapedController(Controller):
             if f == 0.0:
                 m = non_negative(cfg.get('design_payload', 0.0), 'controller.design_payload')
                 m = m or context.payload                 # 0: the scenario's payload
-                act = context.platform.actuator
-                a = float(cfg['a']) if 'a' in cfg else float(np.sqrt(act.jm / (pd.kpm * pd.km)))
-                f, z = closed_loop_mode(context.platform, m, a, pd.km)
+                f, z = closed_loop_mode(context.platform, m,
+                                        _time_constant(cfg, pd, context.platform.actuator),
+                                        pd.km)
             else:
                 z = float(cfg.get('damping', 0.0))
             sh = design_shaper(kind, f, z, vtol, width)
@@ -130,18 +130,15 @@ def _two_mode_shaper(cfg: dict[str, Any], context: Any, pd: Any, kind: str, f: f
         raise ConfigError('modes: 2 takes both modes from the plant model: frequency must '
                           f'be 0, got {f:g}', key='controller.frequency')
     m = non_negative(cfg.get('design_payload', 0.0), 'controller.design_payload')
-    m = m or context.payload
     spec = getattr(context, 'model_spec', None) or {'type': 'single_mass'}
-    model = build_model(context.platform, m, spec, context.source)
-    act = context.platform.actuator
-    a = float(cfg['a']) if 'a' in cfg else float(np.sqrt(act.jm / (pd.kpm * pd.km)))
+    model = build_model(context.platform, m or context.payload, spec, context.source)
     try:
-        found = closed_loop_modes(model, context.platform, a, pd.km)
+        return plant_modes_shaper(kind, model, context.platform, _time_constant(cfg, pd,
+                                  context.platform.actuator), pd.km, vtol, width)
     except ConfigError as exc:
-        raise ConfigError(f'modes: 2 needs a linear plant model: {exc}',
-                          key='controller.modes') from None
-    if len(found) < 2:
-        raise ConfigError(f'modes: 2, but the {spec.get("type")} model has {len(found)} '
-                          'vibratory mode(s): use a two_mass or distributed model',
-                          key='controller.modes')
-    return convolve(*(design_shaper(kind, fi, zi, vtol, width) for fi, zi in found[:2]))
+        raise ConfigError(str(exc).split(': ', 1)[-1], key='controller.modes') from None
+
+
+def _time_constant(cfg: dict[str, Any], pd: Any, act: Any) -> float:
+    """The motor loop's a (s): given, or from the gains (3.4), a = sqrt(Jm / (Kpm Km))."""
+    return float(cfg['a']) if 'a' in cfg else float(np.sqrt(act.jm / (pd.kpm * pd.km)))

@@ -32,12 +32,11 @@ import numpy as np
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Int32, String
 
-from flexarm_core.control import build_controller
 from flexarm_core.control.base import Measurement
 from flexarm_core.control.gaps import GapBridge
 from flexarm_core.errors import FlexarmError
 from flexarm_core.planner import PlannerProcess, Reply
-from flexarm_core.scenario import ControllerContext, load_scenario
+from flexarm_core.scenario import load_scenario
 from flexarm_ros import intra
 from flexarm_ros.common import (DEADLINE, declare_value, Diagnostics, FlexarmNode,
                                 InputMonitor, LATCHED,
@@ -165,12 +164,7 @@ class ControllerNode(FlexarmNode):
 
     def _build(self, cfg: dict[str, Any]) -> Any:
         """A core controller for ``cfg`` (raises FlexarmError naming the bad key)."""
-        sc = self.scenario
-        plant = sc.build_plant()
-        ctx = ControllerContext(sc.platform, sc.payload, sc.sample_time, plant,
-                                sc.build_reference(), sc.source, sc.gauge_noise(),
-                                sc.model_spec)
-        ctrl = build_controller(copy.deepcopy(cfg), ctx, sc.source)
+        ctrl = self.scenario.build_controller(config=copy.deepcopy(cfg))
         ctrl.reset(1)
         return ctrl
 
@@ -261,8 +255,8 @@ class ControllerNode(FlexarmNode):
             self.gaps.reset()                       # a fresh state: no history to bridge
         self.cfg = new
         # the last sample answered with the old gains: the new ones answer those after it
-        self._gains_after = (self._answer.header.stamp.sec + self._answer.header.stamp.nanosec
-                             * 1e-9) if self._answer is not None else None
+        self._gains_after = (stamp_ns(self._answer.header.stamp) * 1e-9
+                             if self._answer is not None else None)
         self.get_logger().info('new gains in force')
         self._publish_status()
 
