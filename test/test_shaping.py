@@ -315,7 +315,11 @@ def test_flexarm_shaper_designs_si_and_two_mode_shapers_and_refuses_a_bad_band(c
                  '--model', 'two_mass', '--km', 'platform', '--json']) == 0
     out = json.loads(capsys.readouterr().out)
     (f1, _), (f2, _) = out['closed_loop_modes']['modes']
-    assert 1.0 < f1 < 1.3 and 25 < f2 < 35            # the beam's first two modes (Hz)
+    # the beam's clamped modes (the coupling compensation with the platform's own km)
+    from flexarm_core.models.lumped import clamped_frequencies, two_mass_model
+    carbon = load_platform('carbon_fibre')
+    np.testing.assert_allclose([f1, f2], clamped_frequencies(
+        two_mass_model(carbon, carbon.payload.nominal)) / (2 * np.pi), rtol=1e-9)
     for f in (f1, f2):                                  # no vibration left at either
         assert residual_vibration(out['amplitudes'], out['times'], f, 0.0) < 1e-9
     assert main(['shaper', '--type', 'si', '--frequency', '2.0', '--insensitivity', '0.6',
