@@ -89,6 +89,11 @@ class _Session:
         self.rclpy.try_shutdown()
 
 
+#: Fast DDS's default period of a participant's discovery announcements (s): lease 20 s,
+#: announcement every 3 s after the first five at 0.1 s
+ANNOUNCEMENT_PERIOD = 3.0
+
+
 def _visible(name: str) -> bool:
     return not any(part.startswith('_') for part in name.split('/') if part)
 
@@ -101,11 +106,14 @@ def _node_list(args: argparse.Namespace) -> int:
         def current() -> list[str]:
             return sorted({f'{ns.rstrip("/")}/{n}' for n, ns in
                            s.node.get_node_names_and_namespaces() if n != own})
-        # discovery of a busy graph can take longer than the spin time: go on (up to 10 s
-        # more) until the list has stayed the same for 2 s (on a loaded machine a
-        # participant's answer to our announcement came more than a second after the others).
-        # An empty graph is printed once nothing has answered for the spin time plus 2 s (it
-        # waited the full 10 s more, 14 s in all, before)
+        # discovery of a busy graph can take longer than the spin time: go on (up to 15 s
+        # more) until the list has stayed the same for one DDS participant announcement
+        # period and a half second more.  A participant whose answer to our first
+        # announcements was lost (UDP on a loaded machine) is heard at its next periodic
+        # announcement, at most ANNOUNCEMENT_PERIOD later (CI saw plant_sim missing from a
+        # list judged complete after 2 s of quiet).  An empty graph is printed once nothing
+        # has answered for the spin time plus that window.
+        quiet_for = ANNOUNCEMENT_PERIOD + 0.5
         start = time.monotonic()
         names, since = current(), start
         while True:
@@ -113,8 +121,8 @@ def _node_list(args: argparse.Namespace) -> int:
             now, latest = time.monotonic(), current()
             if latest != names:
                 names, since = latest, now
-            quiet = now - since >= (2.0 if names else args.spin_time + 2.0)
-            if now - start >= args.spin_time and (quiet or now - start >= args.spin_time + 10.0):
+            quiet = now - since >= (quiet_for if names else args.spin_time + quiet_for)
+            if now - start >= args.spin_time and (quiet or now - start >= args.spin_time + 15.0):
                 break
         for n in names:
             print(n)
