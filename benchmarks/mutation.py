@@ -4,7 +4,9 @@ Each module is mutated by cosmic-ray (PyPI ``cosmic-ray``: operators replacing c
 arithmetic, constants, ``break``/``continue`` ...) in a scratch copy of the tree, one
 mutant at a time, and its tests run against each; a mutant is killed when a test fails.
 Prints, per module, the kill rate and every surviving mutant (file, line, operator), for
-the README.  cosmic-ray runs from its own environment (``--cosmic-ray``, default: a venv
+the README.  Mutants inside type annotations of a module with ``from __future__ import
+annotations`` are equivalent (the annotation is a string nobody evaluates): they are marked
+skipped before the run and counted apart.  cosmic-ray runs from its own environment (``--cosmic-ray``, default: a venv
 made in the scratch directory); the tests run with this interpreter.
 
     python benchmarks/mutation.py [--modules metrics safety ...] [--json]
@@ -41,6 +43,41 @@ TARGETS = {
 }
 
 
+#: Run in cosmic-ray's interpreter after ``init``: marks SKIPPED every mutant inside a type
+#: annotation of a module that has ``from __future__ import annotations`` (its annotations
+#: are strings, never evaluated: ``float | None`` made ``float & None`` is the same program).
+#: argv: session, module path.
+ANNOTATION_FILTER = r"""
+import ast, sys
+from pathlib import Path
+from cosmic_ray.work_db import use_db, WorkDB
+from cosmic_ray.work_item import WorkResult, WorkerOutcome
+session, module = sys.argv[1], sys.argv[2]
+tree = ast.parse(Path(module).read_text())
+lazy = any(isinstance(n, ast.ImportFrom) and n.module == '__future__'
+           and any(a.name == 'annotations' for a in n.names) for n in tree.body)
+spans = []
+for node in ast.walk(tree):
+    anns = []
+    if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and node.returns:
+        anns.append(node.returns)
+    if isinstance(node, ast.arg) and node.annotation:
+        anns.append(node.annotation)
+    if isinstance(node, ast.AnnAssign):
+        anns.append(node.annotation)
+    spans += [((a.lineno, a.col_offset), (a.end_lineno, a.end_col_offset)) for a in anns]
+n = 0
+with use_db(session, WorkDB.Mode.open) as db:
+    for item in list(db.work_items) if lazy else []:
+        m = item.mutations[0]
+        start, end = tuple(m.start_pos), tuple(m.end_pos)
+        if any(lo <= start and end <= hi for lo, hi in spans):
+            db.set_result(item.job_id, WorkResult(worker_outcome=WorkerOutcome.SKIPPED))
+            n += 1
+print(n)
+"""
+
+
 def cosmic_ray(scratch: Path) -> Path:
     """A venv with cosmic-ray in it; its ``cosmic-ray`` executable."""
     env_dir = scratch / 'cr-venv'
@@ -64,6 +101,9 @@ def run(module: str, cr: Path, scratch: Path) -> dict:
                    '[cosmic-ray.distributor]\nname = "local"\n')
     session = tree / 'session.sqlite'
     subprocess.run([str(cr), 'init', str(cfg), str(session)], check=True, cwd=tree)
+    annotation = int(subprocess.run(
+        [str(cr.parent / 'python'), '-c', ANNOTATION_FILTER, str(session), path],
+        check=True, cwd=tree, capture_output=True, text=True).stdout)
     subprocess.run([str(cr), 'exec', str(cfg), str(session)], check=True, cwd=tree)
     dump = subprocess.run([str(cr), 'dump', str(session)], check=True, cwd=tree,
                           capture_output=True, text=True).stdout
@@ -80,7 +120,7 @@ def run(module: str, cr: Path, scratch: Path) -> dict:
             m = job['mutations'][0]
             survivors.append({'line': m['start_pos'][0], 'operator': m['operator_name'],
                               'occurrence': m['occurrence']})
-    return {'module': path, 'mutants': total, 'killed': killed,
+    return {'module': path, 'mutants': total, 'killed': killed, 'annotation': annotation,
             'kill_rate': killed / total if total else float('nan'),
             'survivors': sorted(survivors, key=lambda s: s['line'])}
 
@@ -101,7 +141,8 @@ def main() -> None:
         return
     for r in out:
         print(f"{r['module']}: {r['killed']} of {r['mutants']} mutants killed "
-              f"({100 * r['kill_rate']:.1f} %)")
+              f"({100 * r['kill_rate']:.1f} %; {r['annotation']} more in type annotations, "
+              'never evaluated, not run)')
         for s in r['survivors']:
             print(f"  survived: line {s['line']} {s['operator']} #{s['occurrence']}")
 

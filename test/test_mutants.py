@@ -268,3 +268,163 @@ def test_the_tracking_window_trips_when_the_references_range_over_2_s_leaves_the
     mon = DivergenceMonitor(lim, dt)
     assert not mon.update(lim.tracking_error, 0.0, False, 0.0)
     assert mon.update(lim.tracking_error * (1 + 1e-6), 0.0, False, 0.0)
+
+
+# survivors of the session-13 partial cosmic-ray run on safety.py, each rule written from its
+# docstring ------------------------------------------------------------------------------
+
+def _limits(**kw):
+    from flexarm_core.platforms import SafetyLimits
+    return SafetyLimits(**kw)
+
+
+def test_the_guard_counts_each_cause_once_and_names_the_fault_in_force():
+    g = CommandGuard(0.5)
+    seq = [None, 0.7, -0.7, 0.2, math.nan, -0.5, math.inf]
+    out = [g.apply(x) for x in seq]
+    # None is no command (0 V, not counted as applied); 0.7 and -0.7 saturate to +-0.5 on
+    # a 0.5 V motor (the sign of the request, not of the bound); -0.5 is within the range
+    assert out == [0.0, 0.5, -0.5, 0.2, 0.0, -0.5, 0.0]
+    g.watchdog_fault(0.5)
+    assert g.level == 'warn' and 'no command within 0.5 s' in g.fault
+    g.refuse_multiple(['/a', '/b'])
+    assert g.level == 'error' and g.fault.endswith('/a, /b')
+    assert g.counters() == {'applied': 4, 'saturated': 2, 'non_finite': 2, 'watchdog': 1,
+                            'refused_multiple_publishers': 1}
+    assert g.apply(0.1) == 0.1 and g.level == 'ok' and g.counters()['applied'] == 5
+
+
+def test_a_fresh_guard_has_counted_nothing():
+    assert set(CommandGuard(2.0).counters().values()) == {0}
+    assert CommandGuard(2.0).level == 'ok'
+
+
+def test_hold_last_counts_every_held_vector_and_scalar_sample():
+    from flexarm_core.safety import HoldLast
+    h = HoldLast()
+    assert h.values('js', [1.0, math.nan]) is None          # none good yet: skipped
+    assert h.values('js', [1.0, 2.0]) == [1.0, 2.0]
+    assert h.values('js', [math.inf, 2.0]) == [1.0, 2.0]
+    assert h.values('js', [3.0, 2e6]) == [1.0, 2.0]         # beyond INPUT_BOUND
+    assert h.value('u', math.nan) is None
+    assert h.value('u', 0.25) == 0.25 and h.value('u', -math.inf) == 0.25
+    assert h.held == {'js': 3, 'u': 2}
+
+
+def test_motor_angle_and_speed_exactly_at_their_limits_do_not_trip_and_past_them_do():
+    from flexarm_core.safety import DivergenceMonitor
+    # dt = 0.5 s keeps every difference binary-exact: 1 rad over 0.5 s is exactly 2 rad/s
+    lim = _limits(motor_angle=1.0, motor_speed=2.0)
+    mon = DivergenceMonitor(lim, 0.5)
+    assert not mon.update(0.0, 0.0, False)
+    assert not mon.update(1.0, 0.0, False)            # angle and speed at their limits
+    assert not mon.update(-1.0, 0.0, False)           # -1 rad/s over the 1 s span
+    mon = DivergenceMonitor(lim, 0.5)
+    mon.update(0.0, 0.0, False)
+    assert 'motor angle 1.1 rad beyond the limit 1 rad' in mon.update(1.1, 0.0, False)
+    mon = DivergenceMonitor(_limits(motor_speed=2.0), 0.5)
+    mon.update(0.0, 0.0, False)
+    assert not mon.update(1.0, 0.0, False)
+    # 2.2 rad over the 1 s span of three samples (a floor division would read 2)
+    assert 'motor speed 2.2 rad/s beyond the limit 2 rad/s' in mon.update(2.2, 0.0, False)
+
+
+def test_a_speed_limit_of_0_checks_no_speed_and_a_small_one_is_checked_from_the_first_sample():
+    from flexarm_core.safety import DivergenceMonitor
+    mon = DivergenceMonitor(_limits(motor_speed=0.0), 0.002)
+    assert not any(mon.update(0.01 * k, 0.0, False) for k in range(200))   # 5 rad/s
+    mon = DivergenceMonitor(_limits(motor_speed=0.5), 0.002)
+    assert not mon.update(0.0, 0.0, False)            # one sample: no speed yet
+    assert 'motor speed 0.6 rad/s' in mon.update(0.6 * 0.002, 0.0, False)
+
+
+def test_a_deflection_trip_without_omega_names_the_deflection_itself():
+    from flexarm_core.safety import DivergenceMonitor
+    mon = DivergenceMonitor(_limits(deflection=0.5), 0.002)
+    assert mon.update(0.0, -0.6, False).startswith(
+        'divergence: beam deflection 0.6 rad beyond the limit 0.5 rad')
+
+
+def test_the_amplitude_check_trips_at_45_degrees_where_neither_deflection_nor_rate_would():
+    # a free swing delta = A sin(w t) seen at 45 degrees of phase: delta and delta'/w are both
+    # 0.71 A, under the limit, while the amplitude is A, over it.  The estimate uses the
+    # central value and the rate of the last SPAN = 10 samples (20 ms at 500 Hz), so it reads
+    # A cos(w h) and A sinc(w h) with h = 10 ms: within 0.3 % of A at w = 7.3 rad/s
+    from flexarm_core.safety import DivergenceMonitor
+    w, dt, lim = 7.3, 0.002, _limits(deflection=0.5)
+    a = 1.01 * lim.deflection
+    t0 = math.pi / 4 / w                              # the 11th sample at 45 degrees
+    samples = [a * math.sin(w * (t0 - (10 - k) * dt)) for k in range(11)]
+    mon = DivergenceMonitor(lim, dt, omega=w)
+    trips = [mon.update(0.0, d, False) for d in samples]
+    assert not any(trips[:10])                        # no rate before a full span
+    assert 'amplitude' in trips[10]
+    # the same swing at 0.99 of the limit runs for five periods without a trip
+    mon = DivergenceMonitor(lim, dt, omega=w)
+    n = int(5 * 2 * math.pi / w / dt)
+    assert not any(mon.update(0.0, 0.99 * lim.deflection * math.sin(w * k * dt), False)
+                   for k in range(n))
+
+
+def test_the_tracking_trip_names_the_tip_and_its_distance():
+    from flexarm_core.safety import DivergenceMonitor
+    mon = DivergenceMonitor(_limits(tracking_error=0.5), 0.002)
+    # motor 0.9 rad, deflection 0.2 rad: the tip is at 0.7 rad, 0.7 rad from a reference at 0
+    got = mon.update(0.9, 0.2, False, 0.0)
+    assert 'tip 0.7 rad 0.7 rad away from the reference' in got
+    mon = DivergenceMonitor(_limits(tracking_error=0.5), 0.002)
+    assert not mon.update(3.0, 0.0, False, None)      # no reference: nothing to track
+
+
+def test_a_reset_starts_the_saturation_count_again():
+    from flexarm_core.safety import DivergenceMonitor
+    dt = 0.002
+    mon = DivergenceMonitor(_limits(saturation_time=0.5), dt)
+    assert not any(mon.update(0.0, 0.0, True) for _ in range(200))       # 0.4 s
+    assert mon.update(3.0 * math.pi, 0.0, True)       # a motor-angle trip
+    mon.reset()
+    assert not mon.tripped
+    assert not any(mon.update(0.0, 0.0, True) for _ in range(200))       # 0.4 s again
+
+
+def test_the_age_rule_counts_each_cause_and_the_oldest_command_applied():
+    from flexarm_core.safety import CommandAge
+    rule = CommandAge(2, window=4)
+    got = [rule.decide(k, a) for k, a in [(0, None), (1, 1), (2, 1), (3, 1), (4, 1),
+                                          (5, 6)]]
+    assert got == [False, True, True, True, False, False]
+    assert rule.counts == {'fresh': 1, 'late': 2, 'stale': 1, 'missing': 1, 'future': 1}
+    assert rule.oldest_applied == 2
+    rule.record('fresh')                              # no age given: age 0
+    assert rule.oldest_applied == 2
+
+
+def test_the_bad_fraction_is_over_the_last_window_samples_only():
+    from flexarm_core.safety import CommandAge
+    rule = CommandAge(0, window=4)
+    assert rule.bad_fraction() == 0.0                 # nothing yet
+    for cause in ('stale', 'fresh', 'fresh', 'missing'):
+        rule.record(cause)
+    assert rule.bad_fraction() == 2 / 4
+    rule.record('fresh')                              # the first 'stale' leaves the window
+    assert rule.bad_fraction() == 1 / 4
+    rule.record('future')
+    assert rule.bad_fraction() == 2 / 4
+    one = CommandAge(0, window=1)
+    one.record('stale')
+    one.record('fresh')
+    assert one.bad_fraction() == 0.0
+    # the default window is 500 samples (1 s at 500 Hz)
+    rule = CommandAge(0)
+    for _ in range(1000):
+        rule.record('stale')
+    for _ in range(499):
+        rule.record('fresh')
+    assert rule.bad_fraction() == 1 / 500
+
+
+@pytest.mark.parametrize('window', [0, -1, 2.5, True])
+def test_the_age_rule_refuses_a_window_that_is_not_a_positive_integer(window):
+    from flexarm_core.safety import CommandAge
+    with pytest.raises(ValueError, match='window'):
+        CommandAge(3, window=window)
