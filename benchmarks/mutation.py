@@ -6,8 +6,9 @@ mutant at a time, and its tests run against each; a mutant is killed when a test
 Prints, per module, the kill rate and every surviving mutant (file, line, operator), for
 the README.  Mutants inside type annotations of a module with ``from __future__ import
 annotations`` are equivalent (the annotation is a string nobody evaluates): they are marked
-skipped before the run and counted apart.  cosmic-ray runs from its own environment (``--cosmic-ray``, default: a venv
-made in the scratch directory); the tests run with this interpreter.
+skipped before the run and counted apart.  cosmic-ray runs from its own environment
+(``--cosmic-ray``, default: a venv made in the scratch directory); the tests run with this
+interpreter.
 
     python benchmarks/mutation.py [--modules metrics safety ...] [--json]
 """
