@@ -9,7 +9,8 @@ the last of the 1501 samples) as separate processes, in one process over DDS
 without SCHED_FIFO, quiet and with a busy loop on each core; one process) the
 sample-to-command latency p50/p99 over all samples, the fraction of samples driven by a
 command answering another sample (``not_fresh``: held by the age rule, or 0 V) and the
-fraction at 0 V by the age rule (``zero_volt``: stale, missing), from the plant's record.
+fraction at 0 V by the age rule (``zero_volt``: stale, missing), from the plant's record,
+and the share of CPU time the hypervisor took from the VM meanwhile (``cpu_steal``).
 Measured in the same run, for ratios: ROS-NOTES' 3-process 3-hop rclpy loop
 (benchmarks/hop_loop.py) and a bare Python loop sleeping to 500 Hz ticks, quiet and
 loaded (the machine's own late ticks, a floor for the missed fraction).
@@ -96,6 +97,22 @@ def realtime_figures(rec: dict, period: float) -> dict:
             'overrun_fraction': float(rec['overruns']) / len(wall)}
 
 
+def cpu_times() -> list[int]:
+    """The machine's CPU time counters (``/proc/stat``'s ``cpu`` line, clock ticks)."""
+    with open('/proc/stat') as f:
+        return [int(x) for x in f.readline().split()[1:]]
+
+
+def steal_fraction(before: list[int], after: list[int]) -> float:
+    """Share of the CPU time between two :func:`cpu_times` the hypervisor took (steal).
+
+    A virtual CPU the host does not run stops every process of the guest, FIFO or not: a
+    run with steal above the bare loop's share tells a noisy host, not a slow graph.
+    """
+    d = [a - b for a, b in zip(after, before)]
+    return d[7] / sum(d[:8]) if sum(d[:8]) else 0.0
+
+
 def tick_baseline(period: float, seconds: float) -> float:
     """The machine's own share of late ticks.
 
@@ -158,8 +175,11 @@ def main() -> None:
                 for launch, prio in (('processes', 0), ('processes', 40), ('single', 0)):
                     if launch == 'single' and load == 'busy':
                         continue
+                    before = cpu_times()
                     rec = _launch(tmp, 'realtime', 20.0, launch, prio)
-                    for k, v in realtime_figures(rec, 0.002).items():
+                    figures = realtime_figures(rec, 0.002)
+                    figures['cpu_steal_fraction'] = steal_fraction(before, cpu_times())
+                    for k, v in figures.items():
                         out[f'realtime_500hz_{launch}_fifo{prio}_{load}_{k}'] = v
     if args.json:
         print(json.dumps(out, indent=2))
