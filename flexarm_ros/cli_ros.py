@@ -182,7 +182,7 @@ def _launch_single(specs: Sequence[Any], intra_process: bool = True) -> int:
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
-    from flexarm_ros.common import flush_publishers, make_executor
+    from flexarm_ros.common import flush_publishers, freeze_startup_heap, make_executor
     from flexarm_ros.nodes import controller, payload_estimator, plant_sim, \
         strain_torque_estimator, trajectory_server
     from flexarm_ros.nodes import hardware_bridge, recorder
@@ -215,6 +215,7 @@ def _launch_single(specs: Sequence[Any], intra_process: bool = True) -> int:
             executor.add_node(node)
             if name == 'plant_sim':
                 plant = node
+        freeze_startup_heap()
         if plant is None:
             while rclpy.ok():
                 executor.spin_once(timeout_sec=0.1)

@@ -179,6 +179,28 @@ def make_executor() -> Any:
     return SingleThreadedExecutor()
 
 
+def freeze_startup_heap() -> int:
+    """Move every object made so far out of the garbage collector's reach (``gc.freeze``).
+
+    A node's process holds about 80,000 tracked objects once rclpy, numpy, scipy,
+    python-control and the core are imported; a full collection of them took 22-53 ms here
+    (11-26 samples at 500 Hz), and CPython runs one whenever the objects that survived
+    collections grow by a quarter: a stall no realtime priority prevents.  Called once the
+    node is built, before its loop: later full collections scan only what the loop made
+    since (a full collection after the freeze: about 1 microsecond).  Nothing is leaked:
+    frozen objects are only no longer scanned for cycles.  ``FLEXARM_GC_FREEZE=0`` leaves
+    the collector as it is (for benchmarks/bench_graph.py's comparison).  Returns the
+    number of objects frozen.
+    """
+    import gc
+    import os
+    if os.environ.get('FLEXARM_GC_FREEZE', '1') == '0':
+        return 0
+    gc.collect()
+    gc.freeze()
+    return gc.get_freeze_count()
+
+
 def flush_publishers(nodes: Sequence[Node], timeout: float = 3.0) -> bool:
     """Wait for the readers' acknowledgments.
 
@@ -214,6 +236,7 @@ def spin_node(node_factory: Callable[[], Node], args: Sequence[str] | None = Non
         node = node_factory()
         executor = make_executor()
         executor.add_node(node)
+        freeze_startup_heap()
         if loop is not None:
             loop(node, executor)
         else:

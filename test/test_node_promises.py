@@ -486,3 +486,30 @@ def test_identify_is_refused_when_the_scenario_has_no_experiment(graph):
     reply = g.call(Trigger, 'trajectory_server/identify', Trigger.Request())
     assert not reply.success
     assert "reference is 'polynomial', not an identification experiment" in reply.message
+
+
+def test_a_node_freezes_its_startup_heap_so_a_full_collection_in_the_loop_scans_only_new_objects(
+        monkeypatch):
+    import gc
+    from flexarm_ros.common import freeze_startup_heap
+    try:
+        tracked = len(gc.get_objects())             # rclpy, numpy, scipy, the core...
+        frozen = freeze_startup_heap()
+        assert frozen == gc.get_freeze_count() >= 0.9 * tracked
+        # what the loop makes later is still collected: a cycle made after the freeze goes
+        import weakref
+
+        class Cyclic:
+            pass
+        made = Cyclic()
+        made.me = made                               # refcounting alone never frees it
+        ref = weakref.ref(made)
+        del made
+        assert ref() is not None
+        gc.collect()
+        assert ref() is None and gc.get_freeze_count() == frozen
+        gc.unfreeze()
+        monkeypatch.setenv('FLEXARM_GC_FREEZE', '0')
+        assert freeze_startup_heap() == 0 and gc.get_freeze_count() == 0
+    finally:
+        gc.unfreeze()
