@@ -165,6 +165,8 @@ class DivergenceMonitor:
         self.omega = None if omega is None else positive(omega, 'omega')
         self.tripped = ''
         self.trips = 0
+        self.distance = 0.0
+        """rad: the tip's distance from the reference's range at the last update."""
         self._saturated_for = 0.0
         self._hist: deque[tuple[float, float]] = deque(maxlen=self.SPAN + 1)
         self._k = 0
@@ -189,7 +191,7 @@ class DivergenceMonitor:
         if self.omega is not None and len(hist) == self.SPAN + 1:    # a full difference
             mid = 0.5 * (deflection + hist[0][1])
             amplitude = max(amplitude, math.hypot(mid, rate / self.omega))
-        far = self._away(reference, theta_m - deflection)
+        far = self.distance = self._away(reference, theta_m - deflection)
         reason = ''
         if not math.isfinite(theta_m) or abs(theta_m) > lim.motor_angle:
             reason = (f'motor angle {theta_m:.4g} rad beyond the limit '

@@ -384,7 +384,8 @@ def test_a_reset_starts_the_saturation_count_again():
     assert mon.update(3.0 * math.pi, 0.0, True)       # a motor-angle trip
     mon.reset()
     assert not mon.tripped
-    assert not any(mon.update(0.0, 0.0, True) for _ in range(200))       # 0.4 s again
+    n = math.floor(0.5 / dt + 1e-9) + 1               # the 251st saturated sample trips
+    assert [k for k in range(1, 2 * n) if mon.update(0.0, 0.0, True)][0] == n
 
 
 def test_the_age_rule_counts_each_cause_and_the_oldest_command_applied():
@@ -428,3 +429,23 @@ def test_the_age_rule_refuses_a_window_that_is_not_a_positive_integer(window):
     from flexarm_core.safety import CommandAge
     with pytest.raises(ValueError, match='window'):
         CommandAge(3, window=window)
+
+
+def test_the_reference_range_is_the_min_and_max_over_exactly_the_last_2_s():
+    # a random reference and tip: the monitor's distance against the window's min and max
+    # found by brute force over the last round(2 s / dt) samples
+    from flexarm_core.safety import DivergenceMonitor
+    rng = np.random.default_rng(7)
+    dt = 0.01                                         # a 200-sample window
+    span = round(DivergenceMonitor.LAG_WINDOW / dt)
+    ref = np.cumsum(rng.normal(0.0, 0.01, 1500))
+    ref[600:700] = ref[599]                           # ties in the window
+    ref[900:1200] = ref[899] + np.linspace(0.0, 3.0, 300)    # a ramp up, then down: the
+    ref[1200:] = ref[1199] - np.linspace(0.0, 3.0, 300)      # oldest sample is the min, max
+    tip = ref + rng.normal(0.0, 0.3, ref.size)
+    mon = DivergenceMonitor(_limits(tracking_error=1e3), dt)
+    for k in range(ref.size):
+        assert not mon.update(float(tip[k]), 0.0, False, float(ref[k]))
+        w = ref[max(0, k - span + 1):k + 1]
+        assert mon.distance == max(w.min() - tip[k], tip[k] - w.max(), 0.0), k
+    assert not mon.update(0.0, 0.0, False, None) and mon.distance == 0.0
