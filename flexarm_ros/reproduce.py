@@ -1164,7 +1164,10 @@ def chapter5(out: Path, seeds: int = 200) -> str:
          [23.14, 66.27, 109.98, 162.47, 221.16])]
     causes = {
         '5.1': "the thesis' estimates lie 1.2-3.2 % under the payloads; flexarm's "
-               'noise-free single-mass estimate is within 1.2 % of the payload',
+               'noise-free single-mass estimate is within 1.2 % of the payload; a torque '
+               "reading 1.0 % low with the estimator's c 0.75 % low gives all five thesis-"
+               'setup rows within 0.14 points, Km, the window, T, the filter and a sample of '
+               'misalignment do not (docs/chapter5.md)',
         '5.2': "the beam mass correction m_e - m_b/4 uses the platform's m_b (not tabled in "
                'chapter 5)',
         '5.3': "the thesis' two-mass estimates lie 3-24 % over the payloads; the estimator's "

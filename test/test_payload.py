@@ -63,6 +63,42 @@ def _single_mass_errors(carbon, plant, **extra):
     return np.array(errors)
 
 
+TABLE_5_1 = np.array([20.66, 59.54, 98.16, 148.16, 197.55])      # g, p. 127
+
+
+def _thesis_setup_estimates(carbon, gauge=1.0, stiffness=1.0):
+    """Table 5.1's estimates (g): no filter, 40 estimates, std < 1 g, the gauge's torque
+    reading and the estimator's c scaled by the given factors."""
+    model = EstimatorModel.single_mass(carbon.link.length, carbon.link.stiffness * stiffness)
+    out = []
+    for m in PAYLOADS:
+        res = _open_loop_ramp(m)
+        est = PayloadEstimator(model, EstimatorConfig(0.002, wf=None, rule='printed',
+                                                      window=40, sigma_m=1e-3))
+        for k in range(len(res.t)):
+            st = est.update(res.measured_theta_m[:, k], gauge * res.measured_g_coup[:, k],
+                            res.t[k])
+        assert st.accepted[0]
+        out.append(st.payload[0] * 1e3)
+    return np.array(out)
+
+
+def test_table_5_1s_under_reading_is_a_torque_reading_1_percent_low_with_c_075_percent_low(
+        carbon):
+    # Table 5.1's estimates lie 1.2-3.2 % under the payloads, flexarm's at most 0.9 %; of the
+    # differences an implementation can have (docs/chapter5.md: Km, the window, T, the
+    # filter, G a sample early or late, the gauge's gain, the estimator's c), one pair found
+    # by a 0.25 % grid search reproduces all five rows: the gauge reading 1.0 % low and the
+    # estimator's stiffness 0.75 % low.  Judged at 0.2 points: the search's residual (0.14
+    # points at most) and half its grid step
+    grams = np.array(PAYLOADS) * 1e3
+    printed = 100 * (TABLE_5_1 / grams - 1)                          # % of the payload
+    plain = 100 * (_thesis_setup_estimates(carbon) / grams - 1)
+    assert np.max(np.abs(plain - printed)) > 1.0                     # the bias to explain
+    both = 100 * (_thesis_setup_estimates(carbon, gauge=0.99, stiffness=0.9925) / grams - 1)
+    np.testing.assert_allclose(both, printed, rtol=0, atol=0.2)
+
+
 def test_two_mass_plant_with_the_corrected_single_mass_estimator_reproduces_table_5_2(carbon):
     errors = _single_mass_errors(carbon, 'two_mass')
     # row by row within 2.5 percentage points of Table 5.2 (8.5, 4.2, 2.6, 0.3, 1.9 % here):
