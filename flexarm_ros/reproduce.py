@@ -386,6 +386,7 @@ def chapter3(out: Path) -> str:
              f'({centre.alpha:.3f}, {centre.delta:.1f})'),
             ('no inversion: max tracking error (rad)', errors['none']),
             ('beam inversion only: max tracking error (rad)', errors['beam'])]
+    rows += _ch3_nominal_experiments()
     rows += _ch3_payload_changes(out)
     return ('# Chapter 3\n\nCarbon-fibre arm, 60.82 g, θf = 1 rad in tf = 1 s, Vt = 1.2 V, '
             'Km = 0.226 N m/V (the value the chapter uses; see ../chapter3.md).\n\n'
@@ -396,6 +397,74 @@ def chapter3(out: Path) -> str:
             + '![Fig. 3.12](ch3_trajectory_selected.png)\n'
             '![Figs. 3.13-3.14](ch3_inversion.png)\n'
             '![Figs. 3.20-3.21](ch3_payload.png)\n')
+
+
+def _ch3_nominal_experiments() -> list[Row]:
+    """Figs. 3.15-3.19 (section 3.5.1, experiments at 60.82 g): four references on the rig.
+
+    The thesis shows these on the rig and prints no number; each row puts its words (or
+    what its figure's axes show) beside flexarm's model of the same experiment: the scenario
+    of Figs. 3.13-3.14 (motor PD, a = 0.00888 s, 60.82 g) run 3 s with the ramp of slope
+    1 rad/s (Fig. 3.15), the (9, 1600) polynomial as the motor reference (3.16), with the
+    beam inversion (3.6) (3.17) and the system inversion (3.8) (3.18).  Read from each run:
+    the largest beam deflection theta_m - theta_t, the lag of an angle behind its reference
+    where both cross 0.5 rad, the tip's oscillation after the move (half peak-to-peak,
+    t > 1.2 s) and the largest |theta_tr - theta_t| (Fig. 3.19's lower plot).  Values under
+    1e-9 rad are round-off (the inversion is exact on this model) and printed as such.
+    """
+    from flexarm_core.metrics import residual_vibration
+    from flexarm_core.scenario import load_scenario
+    runs = {}
+    for key, over in (('ramp', ['reference={type: ramp, target: 1.0, slope: 1.0, t0: 0.1}',
+                                'controller.inversion=none']),
+                      ('poly', ['controller.inversion=none']),
+                      ('beam', ['controller.inversion=beam']),
+                      ('system', ['controller.inversion=system'])):
+        res, _ = load_scenario('ch3_inversion', over + ['duration=3.0']).run()
+        t, tip, mot, ref = res.t, res.theta_t[0], res.theta_m[0], res.reference[:, 0]
+        cross = float(t[np.argmax(ref >= 0.5)])
+        runs[key] = dict(deflection=float(np.max(np.abs(mot - tip))),
+                         tip_lag=float(t[np.argmax(tip >= 0.5)]) - cross,
+                         motor_lag=float(t[np.argmax(mot >= 0.5)]) - cross,
+                         residual=float(residual_vibration(t, tip, 1.2)),
+                         error=float(np.max(np.abs(ref - tip))))
+
+    def small(x: float, fmt: str) -> str:
+        return '< 1e-9' if abs(x) < 1e-9 else format(x, fmt)
+    rig = ("a rig measurement; flexarm's value is its model of the same experiment (single "
+           'mass, no friction, no noise)')
+    src = 'p. 73-76, Fig. 3.{}'
+    r, q, b, y = runs['ramp'], runs['poly'], runs['beam'], runs['system']
+    return [
+        Row('Fig. 3.15 (experiments): the ramp, largest beam deflection (rad)',
+            src.format(15), 'big, near the linear-nonlinear limit (0.2 rad, (3.26))',
+            r['deflection'], note=rig + f'; {r["deflection"] / 0.2:.0%} of the 0.2 rad limit',
+            status='rig', kind='rig'),
+        Row('Fig. 3.15 (experiments): the ramp, lag of the motor angle behind its reference '
+            'at 0.5 rad (s)', src.format(15),
+            "a lag, not negligible (the actuator loop's second order (3.3))", r['motor_lag'],
+            note=rig, status='rig', kind='rig'),
+        Row('Fig. 3.16 (experiments): the 4th-order polynomial without inversion, tip '
+            "oscillation after the move (rad), the ramp's beside", src.format(16),
+            'no benefit from the smoother reference', q['residual'],
+            note=rig + f'; the ramp: {r["residual"]:.3g} rad (the (9, 1600) polynomial '
+                       'accelerates harder than the ramp)', status='rig', kind='rig'),
+        Row('Fig. 3.17 (experiments): beam inversion (3.6), largest tip error abs(θtr − θt) '
+            "(rad) and the tip's lag at 0.5 rad", src.format(17),
+            'outstanding tracking, still some lag',
+            f'{b["error"]:.3g} rad, lag {b["tip_lag"] * 1e3:.0f} ms', note=rig, status='rig',
+            kind='rig'),
+        Row('Fig. 3.18 (experiments): system inversion (3.8), tip oscillation after the move '
+            "(rad) and the tip's lag at 0.5 rad", src.format(18),
+            'oscillation cancelled to a great extent, the lag corrected',
+            f'{small(y["residual"], ".2g")} rad, lag {y["tip_lag"] * 1e3:.0f} ms', note=rig,
+            status='rig', kind='rig'),
+        Row('Fig. 3.19 (experiments): largest tip error abs(θtr − θt) of the ramp / '
+            'polynomial / beam inversion / system inversion (rad)', src.format(19),
+            'ramp and polynomial up to 0.2-0.25, the inversions small (read from the lower '
+            'plot, axis 0-0.25 rad)',
+            ' / '.join(small(x['error'], '.3g') for x in (r, q, b, y)), note=rig, status='rig',
+            kind='rig')]
 
 
 def _ch3_payload_changes(out: Path) -> list[Row]:
@@ -822,10 +891,124 @@ def chapter4(out: Path) -> str:
             'rule (the printed gains make the reconstruction unstable).\n\n')
     sens_rows, sens_more = _ch4_sensitivity(out, p, a, alpha, dlt)
     two_rows, two_more = _ch4_two_mass(out, a, alpha, dlt)
-    return (head + table(rows + sens_rows + two_rows) + extras(more + sens_more + two_more)
+    fig_rows = _ch4_figures(a, alpha, dlt)
+    return (head + table(rows + fig_rows + sens_rows + two_rows)
+            + extras(more + sens_more + two_more)
             + '\n![Figs. 4.7-4.9](ch4_payloads.png)\n'
             + '\n![Figs. 4.10-4.13](ch4_sensitivity.png)\n'
             + '\n![Figs. 4.14-4.15](ch4_two_mass.png)\n')
+
+
+def _ch4_figures(a: float, alpha: float, dlt: float) -> list[Row]:
+    """Figs. 4.5-4.7, 4.9 (simulations) and 4.17 (rig): the claims the text makes of them.
+
+    The loop of Figs. 4.7-4.9 (``duraluminium_ch4``, analog inner loop, exact hold, the
+    pi rad / 1.5 s polynomial from 0.1 s, no saturation: the section's simulations go past
+    the 6 V budget on purpose, "faster trajectories are not physically feasible").  Fig. 4.5
+    runs the nominal move time-scaled to 0.3, 0.5, 1 and 1.5 s (alphaM and deltaM scaled as
+    the time squared and to the fourth: the thesis gives neither), 3 kg.  Fig. 4.17 is the
+    rig at 0.96, 1.56 and 2.96 kg with beta = 0.031, mu = 0.85, simulated with the standard
+    scheme (the rig's split of Re into an offline and a feedback half, Fig. 4.16, is not
+    modelled), 4 s.
+    """
+    from flexarm_core.metrics import settling_time
+    from flexarm_core.scenario import scenario_from_dict
+
+    def run(m: float, ctrl: dict[str, Any], tf: float = 1.5, comp: bool = True,
+            duration: float = 3.0) -> Any:
+        k = 1.5 / tf
+        sc = scenario_from_dict(dict(
+            platform='duraluminium_ch4', payload=m, model={'type': 'single_mass'},
+            sample_time=0.002, duration=duration, hold='exact',
+            reference=dict(type='polynomial', target=np.pi, tf=tf, alpha=alpha * k ** 2,
+                           delta=dlt * k ** 4, t0=0.1),
+            controller=dict(ctrl, a=a, compensate_coupling=comp, inner_loop='analog'),
+            sensors={'encoder': False}))
+        with np.errstate(all='ignore'):
+            return sc.run()[0]
+
+    robust = {'type': 'robust', 'beta': 0.029, 'mu': 0.89}
+    rows = []
+    tfs = (0.3, 0.5, 1.0, 1.5)
+    peaks = [float(np.max(run(3.0, robust, tf).theta_t[0])) for tf in tfs]
+    inside = max(peaks) <= 3.2
+    rows.append(Row('Fig. 4.5: robust, largest tip angle for moves of π rad in 0.3 / 0.5 / 1 / '
+                    '1.5 s, 3 kg (rad)', 'p. 96, Fig. 4.5',
+                    "a good response (the plot's axis tops at 3.2 rad)",
+                    ' / '.join(f'{x:.4g}' for x in peaks),
+                    status='reproduced' if inside else 'differs',
+                    note=_unless(inside, ', '.join(
+                        f'the {tf:g} s move overshoots {(x / np.pi - 1) * 100:.1f} %'
+                        for tf, x in zip(tfs, peaks) if x > 3.2)
+                        + ' (above the axis); the thesis gives no alphaM, deltaM for the '
+                          'faster moves (here the nominal one time-scaled): cause not '
+                          'found')))
+    with_c, without = run(3.0, robust), run(3.0, robust, comp=False)
+    t = with_c.t
+    gap = np.abs(with_c.theta_t[0] - without.theta_t[0])
+    inset = float(np.max(gap[(t >= 1.92) & (t <= 2.04)]))
+    small = inset < 5e-4
+    rows.append(Row('Fig. 4.6: the tip with and without the Γcoup term of the motor loop, '
+                    'largest difference over the inset 1.92-2.04 s, 3 kg (rad)',
+                    'p. 96-97, Fig. 4.6',
+                    'not noticeably affected (the inset spans 3.1415-3.142 rad)', inset,
+                    status='reproduced' if small else 'differs',
+                    note=_unless(small, f'over the whole move it is {np.max(gap):.3g} rad: '
+                                 'with the motor constants the printed Kpm, Kvm imply (Jm = '
+                                 '1.60e-4 kg m² motor side, ../platforms.md) the coupling '
+                                 'torque moves the motor loop more than the thesis saw; its own '
+                                 'Jm is not printed: cause not found')))
+    over, err = [], []
+    for m in (1.0, 2.0, 3.0, 4.0, 5.0):
+        res = run(m, robust)
+        over.append(float(np.max(res.theta_t[0]) / np.pi - 1) * 100)
+        err.append(float(np.max(np.abs(res.theta_t[0] - res.reference[:, 0]))))
+    ok = max(over) < 1.0
+    rows.append(Row('Fig. 4.7: robust, overshoot at 1 / 2 / 3 / 4 / 5 kg (%) [largest tracking '
+                    'error, rad]', 'p. 98, Fig. 4.7',
+                    'nearly negligible (read: under 1 % of the move), all responses very '
+                    'close, excellent tracking',
+                    ' / '.join(f'{x:.2g}' for x in over) + f' [{max(err):.2g}]',
+                    status='reproduced' if ok else 'differs',
+                    note=_unless(ok, 'the robust loop overshoots more than 1 %')))
+    pid = {'type': 'pid', 'form': 'printed', 'kp': 1.033, 'kv': -0.004, 'ki': 31.022,
+           'tau': 1e-4}
+    delays = []
+    for m in (1.0, 2.0, 3.0, 4.0, 5.0):
+        res = run(m, pid)
+        tip, ref = res.theta_t[0], res.reference[:, 0]
+        bounded = bool(np.all(np.isfinite(tip)) and np.max(np.abs(tip)) < 10)
+        delays.append(float(res.t[np.argmax(tip >= np.pi / 2)] - res.t[np.argmax(
+            ref >= np.pi / 2)]) if bounded else float('nan'))
+    grows = bool(np.all(np.isfinite(delays)) and np.all(np.diff(delays) > 0))
+    rows.append(Row('Fig. 4.9: PID (4.37) as printed, delay of the tip behind the reference '
+                    'at π/2, 1 / 2 / 3 / 4 / 5 kg (s)', 'p. 99, Fig. 4.9',
+                    'a delay that increases as the tip mass grows',
+                    ' / '.join(f'{x:.3g}' for x in delays),
+                    status='reproduced' if grows else 'differs',
+                    note=_unless(grows, 'the delay does not grow with every payload step')))
+    rig_ctrl = {'type': 'robust', 'beta': 0.031, 'mu': 0.85}
+    over, ss, ts = [], [], []
+    for m in (0.96, 1.56, 2.96):
+        res = run(m, rig_ctrl, duration=4.0)
+        tip = res.theta_t[0]
+        over.append(float(np.max(tip) / np.pi - 1) * 100)
+        ss.append(abs(float(tip[-1]) / np.pi - 1) * 100)
+        ts.append(float(settling_time(res.t, tip, np.pi, 0.0)))
+    rig = ("a rig measurement; flexarm's value is its model of the same loop (standard scheme, "
+           'no friction, no noise)')
+    rows += [
+        Row('Fig. 4.17 (experiments): β = 0.031, μ = 0.85, settling at 0.96 / 1.56 / 2.96 kg '
+            '(s)', 'p. 107, Fig. 4.17', 'the same settling time for the three masses',
+            ' / '.join(f'{x:.4g}' for x in ts), note=rig, status='rig', kind='rig'),
+        Row('Fig. 4.17 (experiments): overshoot at 0.96 / 1.56 / 2.96 kg (%)',
+            'p. 107, Fig. 4.17', 'almost negligible', ' / '.join(f'{x:.2g}' for x in over),
+            note=rig, status='rig', kind='rig'),
+        Row('Fig. 4.17 (experiments): steady-state error at 4 s, 0.96 / 1.56 / 2.96 kg (% of '
+            'the final position)', 'p. 107, Fig. 4.17', '< 0.1',
+            ' / '.join('< 1e-6' if x < 1e-6 else f'{x:.2g}' for x in ss), note=rig,
+            status='rig', kind='rig')]
+    return rows
 
 
 def _ch4_two_mass(out: Path, a: float, alpha: float, dlt: float
@@ -1355,6 +1538,15 @@ def chapter5(out: Path, seeds: int = 200) -> str:
     fig.tight_layout()
     _save(fig, out / 'ch5_estimates.png')
     plt.close(fig)
+    worst = [float(np.max(np.abs(mean[t >= 0.4] / m - 1))) * 100
+             for (t, mean, std), m in zip(traces, payloads)]
+    rows.append(Row("Fig. 5.5: open loop, largest error of the window's mean estimate from "
+                    '0.4 s to 1 s, 21.34 … 199.92 g (% of the payload) [thesis setup]',
+                    'p. 127, Figs. 5.4-5.5', 'always below 4 %',
+                    ' / '.join(f'{x:.3g}' for x in worst),
+                    status='reproduced' if max(worst) < 4.0 else 'differs',
+                    note=_unless(max(worst) < 4.0, 'the mean leaves the 4 % band at the tip '
+                                 "acceleration's zero crossings (Fig. 5.6)")))
     rows += _ch5_acceptance_times(accepted_at, payloads)
     rows += _ch5_open_loop(out, runs, traces_2mode, payloads)
     rows += _ch5_pd_against_adaptive(out, payloads)
@@ -1635,6 +1827,7 @@ def _ch5_pd_against_adaptive(out: Path, payloads: list[float]) -> list[Row]:
         why.append("longer than the nominal PD's at "
                    + ', '.join(f'{m * 1e3:.2f} g' for m, a, b in zip(payloads, ts_ad, ts_pd)
                                if a > b + 1e-9))
+    rows += _ch5_commands(payloads)
     rows.append(Row('Fig. 5.12: adaptive PD, settling over the payloads (s) [spread / mean]',
                     'p. 135, Fig. 5.12', 'reduced and nearly the same for every mass',
                     ', '.join(f'{x:.3g}' for x in ts_ad) + f' [{spread * 100:.1f} %]',
@@ -1660,6 +1853,65 @@ def _ch5_pd_against_adaptive(out: Path, payloads: list[float]) -> list[Row]:
     fig.tight_layout()
     _save(fig, out / 'ch5_pd_adaptive.png')
     plt.close(fig)
+    return rows
+
+
+def _ch5_commands(payloads: list[float]) -> list[Row]:
+    """Figs. 5.11 and 5.13: the command of the nominal and the adaptive PD over 21-200 g.
+
+    The runs of Figs. 5.10-5.12 without the gauge noise (the thesis' signals are noisy, and
+    a noise draw would decide a peak): the command's range, and for the nominal PD the
+    time of its slow hump (the largest value after 0.1 s of a 50 ms moving average), the
+    feature the text calls "slightly delayed in time for the bigger masses".  The plot
+    ranges are read from the figures' y axes (Fig. 5.11: -0.1 … 0.25 V, Fig. 5.13:
+    -0.5 … 1 V over 0-10 s).
+    """
+    from flexarm_core.scenario import scenario_from_dict
+    cmd = {}
+    for name, ctrl in (('nominal PD', {'type': 'pid', 'kp': -0.7963, 'kv': 0.07447,
+                                       'tau': 0.05}),
+                       ('adaptive PD', {'type': 'adaptive', 'tau': 0.05,
+                                        'estimator': {'model': 'single_mass', 'wf': 10.0}})):
+        sc = scenario_from_dict(dict(
+            platform='carbon_fibre', km='thesis', payload=0.06082, payloads=payloads,
+            batch=1, model={'type': 'single_mass'}, sample_time=0.002, duration=4.0,
+            v_max=20.0, reference=dict(type='step', target=1.0),
+            controller=dict(ctrl, a=0.02, compensate_coupling=True)))
+        res, _ = sc.run()
+        cmd[name] = (res.t, np.asarray(res.command))
+    t, v = cmd['nominal PD']
+    late = t >= 0.1
+    smooth = np.array([np.convolve(row, np.ones(25) / 25, 'same') for row in v])
+    hump = [float(t[np.argmax(np.where(late, row, -np.inf))]) for row in smooth]
+    later = bool(np.all(np.diff(hump) > 0))
+    grams = ' / '.join(f'{m * 1e3:.2f}' for m in payloads)
+    rows = [Row(f"Fig. 5.11: nominal PD, time of the command's hump after 0.1 s at {grams} g "
+                '(s) [noise-free]', 'p. 134, Fig. 5.11',
+                'very similar for all masses, slightly delayed in time for the bigger masses',
+                ' / '.join(f'{x:.3g}' for x in hump),
+                status='reproduced' if later else 'differs',
+                note=_unless(later, 'the hump does not come later for every heavier mass'))]
+    for name, fig, lo, hi in (('nominal PD', '5.11', -0.1, 0.25),
+                              ('adaptive PD', '5.13', -0.5, 1.0)):
+        t, v = cmd[name]
+        late = t >= 0.1
+        inside = bool(v.min() >= lo and v.max() <= hi)
+        k = np.unravel_index(np.argmax(v), v.shape)
+        rows.append(Row(
+            f'Fig. {fig}: {name}, range of the command over the payloads (V) [noise-free; '
+            'after 0.1 s]', f'p. 134-137, Fig. {fig}',
+            f"{lo:g} … {hi:g} (the plot's y axis)",
+            f'{v.min():.3g} … {v.max():.3g} [{v[:, late].min():.3g} … '
+            f'{v[:, late].max():.3g}]', status='reproduced' if inside else 'differs',
+            note=_unless(inside,
+                         f'the largest command is {v[k]:.3g} V at {payloads[k[0]] * 1e3:.2f} g, '
+                         f't = {t[k[1]]:.3g} s: '
+                         + ("the 1 rad step of Table 5.7's runs meets the PD on its first "
+                            'sample' if t[k[1]] < 0.1 else
+                            "the gains switch to the accepted estimate's there (the thesis' "
+                            'switch has no bumpless transfer)')
+                         + "; outside the plot's axis, and the thesis does not say which "
+                           'reference or signal its plot shows: cause not found')))
     return rows
 
 
