@@ -257,7 +257,7 @@ def test_the_tracking_window_trips_when_the_references_range_over_2_s_leaves_the
     from flexarm_core.safety import DivergenceMonitor
     lim = _monitor_limits()
     dt = 0.002
-    span = round(DivergenceMonitor.LAG_WINDOW / dt)
+    span = round(2.0 / dt)          # the documented window: 2 s, past ZVD's 1.93 s
     ref = np.clip(np.arange(3000) * dt, 0.0, 1.0)
     want = next(k for k in range(len(ref))
                 if ref[max(0, k - span + 1):k + 1].min() > lim.tracking_error)
@@ -398,6 +398,10 @@ def test_the_age_rule_counts_each_cause_and_the_oldest_command_applied():
     assert rule.oldest_applied == 2
     rule.record('fresh')                              # no age given: age 0
     assert rule.oldest_applied == 2
+    fresh = CommandAge(2)
+    assert fresh.oldest_applied == 0                  # nothing applied yet
+    fresh.record('fresh')
+    assert fresh.oldest_applied == 0
 
 
 def test_the_bad_fraction_is_over_the_last_window_samples_only():
@@ -437,7 +441,7 @@ def test_the_reference_range_is_the_min_and_max_over_exactly_the_last_2_s():
     from flexarm_core.safety import DivergenceMonitor
     rng = np.random.default_rng(7)
     dt = 0.01                                         # a 200-sample window
-    span = round(DivergenceMonitor.LAG_WINDOW / dt)
+    span = round(2.0 / dt)          # the documented window: 2 s, past ZVD's 1.93 s
     ref = np.cumsum(rng.normal(0.0, 0.01, 1500))
     ref[600:700] = ref[599]                           # ties in the window
     ref[900:1200] = ref[899] + np.linspace(0.0, 3.0, 300)    # a ramp up, then down: the
