@@ -25,7 +25,9 @@ and the damped half period T = pi / w_d:
   period, |phasor| <= Vtol imposed as its projections on 16 directions (a polygon inside the
   circle) at 61 frequencies of the band, the fewest grid steps found by bisection
   (feasibility grows with the duration).  The design is within one grid step of the
-  shortest such sequence.
+  shortest such sequence.  Of the sequences of that length, the one with the least mean
+  delay sum(A_i t_i) (a second programme): without it the solver returns whichever vertex
+  of the feasible set it meets first, which depends on its version and algorithm.
 * Several modes: the convolution of one shaper per mode (:func:`convolve`); its vibration
   phasor is the product of the factors', so V = V_1 V_2 at every frequency (undamped;
   with damping each factor at its own design damping).
@@ -224,7 +226,7 @@ def design_shaper(kind: str, frequency: float, damping: float = 0.0, vtol: float
 
 def design_si(frequency: float, damping: float = 0.0, vtol: float = 0.05,
               insensitivity: float = 0.4, grid: int = SI_GRID, angles: int = 16,
-              points: int = 61) -> Shaper:
+              points: int = 61, method: str = 'highs') -> Shaper:
     """The specified-insensitivity shaper: V <= ``vtol`` over f (1 -+ I/2), shortest.
 
     Parameters
@@ -240,6 +242,9 @@ def design_si(frequency: float, damping: float = 0.0, vtol: float = 0.05,
     grid, angles, points : int
         Impulse grid steps per damped period, directions of the polygon that bounds the
         phasor, frequencies of the band the bound is imposed at (module docstring).
+    method : str
+        scipy's ``linprog`` method ('highs', 'highs-ds', 'highs-ipm'): the least-mean-delay
+        programme has one optimum, so each gives the same shaper.
 
     Raises
     ------
@@ -257,14 +262,15 @@ def design_si(frequency: float, damping: float = 0.0, vtol: float = 0.05,
     phi = 2 * np.pi * np.arange(angles) / angles
     bound = v * math.cos(math.pi / angles)                # the polygon inside |P| <= v
 
-    def solve(n: int) -> Array | None:
+    def solve(n: int, cost: Array | None = None) -> Array | None:
         t = h * np.arange(n + 1)
         e = np.exp(z * w * (t - t[-1]))
         c, s_ = e * np.cos(w * sq * t), e * np.sin(w * sq * t)       # (points, n + 1)
         rows = (c[:, None, :] * np.cos(phi)[None, :, None]
                 + s_[:, None, :] * np.sin(phi)[None, :, None]).reshape(-1, n + 1)
-        res = linprog(np.zeros(n + 1), A_ub=rows, b_ub=np.full(len(rows), bound),
-                      A_eq=np.ones((1, n + 1)), b_eq=[1.0], bounds=(0, None), method='highs')
+        res = linprog(np.zeros(n + 1) if cost is None else cost, A_ub=rows,
+                      b_ub=np.full(len(rows), bound), A_eq=np.ones((1, n + 1)), b_eq=[1.0],
+                      bounds=(0, None), method=method)
         return res.x if res.status == 0 else None
 
     hi, found = grid // 2, None                          # the ZV's half period first
@@ -284,6 +290,11 @@ def design_si(frequency: float, damping: float = 0.0, vtol: float = 0.05,
             lo = mid
         else:
             hi, found = mid, x
+    # among the sequences of the shortest length, the least mean delay (in grid steps)
+    found = solve(hi, np.arange(hi + 1, dtype=float))
+    if found is None:                                    # pragma: no cover (feasible above)
+        raise ConfigError('the least-delay programme failed at a feasible length',
+                          key='insensitivity')
     keep = found > 1e-9
     keep[0] = True                                      # the sequence starts at t = 0
     amps = found[keep]

@@ -230,6 +230,21 @@ def test_an_si_shaper_holds_its_tolerance_over_its_band_and_is_the_shortest_that
         design_si(1.0, 0.0, 0.05, 0.0)
 
 
+@pytest.mark.parametrize('frequency, damping, band',
+                         [(1.0, 0.0, 0.4), (0.9, 0.05, 0.6), (1.2, 0.02, 1.0)])
+def test_an_si_shaper_is_the_one_optimum_whatever_the_lp_algorithm(frequency, damping, band):
+    # the shortest length has many feasible sequences (a zero objective returned three
+    # different ones from HiGHS' simplex, dual simplex and interior point); the least mean
+    # delay among them is one vertex: every algorithm finds the same impulses, so the design
+    # (and the compare page) does not depend on the scipy/HiGHS release
+    from flexarm_core.shaping import design_si
+    got = [design_si(frequency, damping, 0.05, band, method=m)
+           for m in ('highs', 'highs-ds', 'highs-ipm')]
+    for other in got[1:]:
+        np.testing.assert_array_equal(other.times, got[0].times)
+        np.testing.assert_allclose(other.amplitudes, got[0].amplitudes, rtol=0, atol=1e-9)
+
+
 def test_a_convolved_shaper_leaves_the_product_of_its_factors_vibrations():
     # the phasor of a convolution is the product of the factors' phasors: V = V1 V2 for
     # undamped modes, at every frequency; both design modes have V = 0
