@@ -335,7 +335,8 @@ class IdentificationResult:
     ----------
     values : dict of str to Estimate
         ``natural_frequency`` (rad/s), ``damping_ratio``, ``damping`` (xi, 1/s),
-        ``stiffness`` (c, N m/rad), ``payload`` (kg), ``jm`` (kg m^2) and ``nu`` (N m s),
+        ``stiffness`` (c, N m/rad), ``payload`` (kg; the tip mass, see ``beam``),
+        ``effective_payload`` (kg, the single-mass (2.41) one), ``jm`` (kg m^2) and ``nu`` (N m s),
         ``coulomb`` (N m) on the motor side, ``km`` (N m/V), ``gauge_gain`` (V per N m),
         ``gauge_per_rad`` (k_g, V/rad), ``gauge_offset`` (V).
     fit : dict
@@ -345,6 +346,10 @@ class IdentificationResult:
         Values the excitation did not make identifiable, and other doubts.
     anchor : str
         ``km`` or ``payload``.
+    notes : list of str
+        How a value was read (the payload's beam correction).
+    beam : str
+        The beam assumption (:data:`BEAMS`).
     """
 
     values: dict[str, Estimate]
@@ -352,6 +357,8 @@ class IdentificationResult:
     warnings: list[str]
     anchor: str
     base: Platform
+    notes: list[str] = field(default_factory=list)
+    beam: str = 'distributed'
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready mapping."""
@@ -359,7 +366,8 @@ class IdentificationResult:
         fit = {name: {k: (v if not isinstance(v, float) or math.isfinite(v) else None)
                       for k, v in d.items()} for name, d in self.fit.items()}
         out.update({'fit': fit, 'warnings': list(self.warnings), 'anchor': self.anchor,
-                    'base_platform': self.base.name})
+                    'base_platform': self.base.name, 'beam': self.beam,
+                    'notes': list(self.notes)})
         return out
 
 
@@ -489,9 +497,56 @@ COULOMB_SIGMAS = 3.0
 frictionless arm gets 0 there but for 0.27 % of records; at 2 it was about 5 %)."""
 
 
+BEAMS = ('distributed', 'massless')
+"""What the beam's mass does in :func:`identify`: a real beam's (``distributed``: the base's
+link mass, density x area x length, enters through the clamped beam's first mode) or none
+(``massless``: the single-mass model (2.41) itself, e.g. a simulated single-mass plant)."""
+
+
+def clamped_frequency(stiffness: float, beam_mass: float, length: float,
+                      tip_mass: float) -> float:
+    """First natural frequency (rad/s) of a beam clamped at the hub with a tip mass.
+
+    The distributed Euler-Bernoulli beam of :mod:`flexarm_core.models.distributed` with an
+    infinite hub inertia: E Iz = c l / 3 (2.38), linear density m_b / l.  With the motor
+    held by its loop the gauge rings at this frequency; for a massless beam it is the
+    single-mass sqrt(c / (m l^2)) (2.41), and the effective single-mass payload of a beam
+    of mass m_b is c / (omega^2 l^2): m plus about 0.24 m_b.
+    """
+    from flexarm_core.models.distributed import mode_frequencies
+    if beam_mass <= 0.0:
+        return math.sqrt(stiffness / (tip_mass * length ** 2))
+    return float(mode_frequencies(stiffness * length / 3.0, beam_mass / length, length,
+                                  math.inf, tip_mass, 0.0, 1)[1][0])
+
+
+def tip_mass_for(stiffness: float, beam_mass: float, length: float, omega: float) -> float:
+    """The tip mass (kg) whose clamped beam (:func:`clamped_frequency`) rings at ``omega``.
+
+    Raises
+    ------
+    InfeasibleError
+        When no positive tip mass does (the beam alone rings slower than ``omega``).
+    """
+    from scipy.optimize import brentq
+    m_eff = stiffness / (omega ** 2 * length ** 2)
+    if beam_mass <= 0.0:
+        return m_eff
+
+    def gap(m: float) -> float:
+        return clamped_frequency(stiffness, beam_mass, length, m) - omega
+    lo = 1e-6 * max(m_eff, beam_mass)
+    if gap(lo) <= 0.0:
+        raise InfeasibleError('identification payload',
+                              f'the beam alone ({beam_mass * 1e3:.3g} g) rings below the '
+                              f'identified {omega:.4g} rad/s: no tip mass fits')
+    return float(brentq(gap, lo, m_eff, xtol=1e-12, rtol=1e-12))
+
+
 def identify(data: ExperimentData, base: Platform, payload: float | None = None,
              damping_mode: str = 'absolute', cutoff: float | None = None,
-             motor_cutoff: float | None = None, max_delay: int = 0) -> IdentificationResult:
+             motor_cutoff: float | None = None, max_delay: int = 0,
+             beam: str = 'distributed') -> IdentificationResult:
     """Identify the single-mass arm of ``data`` (see the module docstring for the method).
 
     Parameters
@@ -518,11 +573,20 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
         most :data:`MAX_DELAY_S` in samples; when the best is the limit and the fit still
         improves one sample further, ``fit.motor.delay_beyond_limit`` is set and a warning
         says so.
+    beam : str
+        One of :data:`BEAMS`.  ``distributed`` (a real arm): the regressions give the
+        single-mass effective payload c / (omega^2 l^2) (``effective_payload``), and
+        ``payload`` is the tip mass whose clamped distributed beam of the base's mass rings
+        at the identified frequency (:func:`tip_mass_for`; about 0.24 m_b less); with a
+        weighed ``payload`` the stiffness is the one that rings at that frequency with it.
+        ``massless``: the payload is the effective one (2.41).  ``notes`` says which.
 
     Returns
     -------
     IdentificationResult
     """
+    if beam not in BEAMS:
+        raise ConfigError(f'must be one of {", ".join(BEAMS)}, got {beam!r}', key='beam')
     if damping_mode not in ('absolute', 'relative'):
         raise ConfigError(f"must be 'absolute' or 'relative', got {damping_mode!r}",
                           key='damping_mode')
@@ -542,6 +606,7 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
                               '10 encoder counts): the experiment must include motor moves')
     ell = base.link.length
     nr = base.actuator.nr
+    beam_mass = base.link.mass if beam == 'distributed' else 0.0
     warnings: list[str] = []
     from scipy.signal import welch
     g0 = data.gauge - np.mean(data.gauge)
@@ -655,15 +720,23 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
         c = b * k_g
         s_c = abs(c) * math.hypot(s_b / b, rel_k)
         values['km'] = Estimate(base.actuator.km, 0.0, given=True)
-        m = c / (w2 * length2)
-        s_m = abs(m) * math.hypot(s_c / c, s_w2 / w2)
-        values['payload'] = Estimate(m, s_m)
+        m_eff = c / (w2 * length2)
+        s_m = abs(m_eff) * math.hypot(s_c / c, s_w2 / w2)
+        m = m_eff
+        if beam_mass > 0.0 and c > 0.0 and m_eff > 0.0:
+            m = tip_mass_for(c, beam_mass, ell, w0)
+        values['payload'] = Estimate(m, s_m)         # the shift is exact: the same error
+        values['effective_payload'] = Estimate(m_eff, s_m)
     else:
         # c = w0^2 m l^2 (2.41); b gv = Km nr V - J theta_m'' - nu theta_m' - tau_c sgn
         anchor = 'payload'
         m = positive(payload, 'payload')
-        c = w2 * m * length2
-        s_c = s_w2 * m * length2
+        c = w2 * m * length2                          # (2.41): massless beam
+        if beam_mass > 0.0:
+            # omega scales as sqrt(E Iz) at fixed masses: the c whose beam rings at w0
+            c *= (w0 / clamped_frequency(c, beam_mass, ell, m)) ** 2
+        m_eff = c / (w2 * length2)
+        s_c = s_w2 * m_eff * length2
         b = c / k_g
         s_b = abs(b) * math.hypot(s_c / c, rel_k)
         delay, (bm, cm, fit_motor) = best_delay(lambda vm: hac_regression(
@@ -675,6 +748,17 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
                                  for sd, v in zip(np.sqrt(np.diag(cm)), (kk, j_l, nu_l, tc_l)))
         values['km'] = Estimate(kk / nr, s_kk / nr)
         values['payload'] = Estimate(m, 0.0, given=True)
+        values['effective_payload'] = Estimate(m_eff, s_w2 / w2 * m_eff)
+    notes = []
+    if beam_mass > 0.0:
+        notes.append(f'payload: the tip mass under a distributed beam of {beam_mass * 1e3:.4g} g '
+                     f'(the base platform {base.name}: link density x area x length), its '
+                     'clamped first mode at the identified frequency; the single-mass (2.41) '
+                     f'effective payload is {m_eff * 1e3:.4g} g ({(m_eff - m) * 1e3:+.3g} g, '
+                     f'{(m_eff - m) / beam_mass:.3f} m_b); --beam massless reports that one')
+    else:
+        notes.append('payload: the single-mass (2.41) effective payload (a massless beam: '
+                     '--beam massless, or a base link without mass)')
     values['natural_frequency'] = Estimate(w0, s_w0)
     values['damping_ratio'] = Estimate(zeta, s_zeta)
     values['damping'] = Estimate(xi, s_xi)
@@ -722,7 +806,7 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
             warnings.append(f"{name} equation fitted on {d['independent_samples']:.0f} "
                             f'independent samples (< {MIN_INDEPENDENT}: the record is short for '
                             f"its {d['cutoff']:.3g} Hz low-pass): {names[name]} are not reliable")
-    return IdentificationResult(values, fit, warnings, anchor, base)
+    return IdentificationResult(values, fit, warnings, anchor, base, notes, beam)
 
 
 def identified_platform(result: IdentificationResult, name: str, source: str = ''
@@ -768,7 +852,8 @@ def identified_platform(result: IdentificationResult, name: str, source: str = '
                    'deflection': base.limits.deflection,
                    'saturation_time': base.limits.saturation_time},
         'identification': {**{k: e.as_dict() for k, e in result.values.items()},
-                           'anchor': result.anchor, 'fit': result.as_dict()['fit'],
+                           'anchor': result.anchor, 'beam': result.beam,
+                           'fit': result.as_dict()['fit'], 'notes': list(result.notes),
                            'warnings': list(result.warnings)},
     }
     if link.yield_strength:

@@ -126,7 +126,7 @@ def _identify(args: argparse.Namespace) -> int:
         raise ConfigError(str(exc)) from None
     base = _base_platform(args, custom)
     res = identify(exp, base, payload=args.payload, damping_mode=args.damping_mode,
-                   max_delay=args.max_delay)
+                   max_delay=args.max_delay, beam=args.beam)
     res.warnings.extend(notes)
     report = res.as_dict()
     if args.out:
@@ -153,7 +153,8 @@ def _identify(args: argparse.Namespace) -> int:
         print(json.dumps(report, indent=2))
     else:
         units = {'natural_frequency': 'rad/s', 'damping_ratio': '', 'damping': '1/s',
-                 'stiffness': 'N m/rad', 'payload': 'kg', 'jm': 'kg m^2', 'nu': 'N m s',
+                 'stiffness': 'N m/rad', 'payload': 'kg', 'effective_payload': 'kg',
+                 'jm': 'kg m^2', 'nu': 'N m s',
                  'coulomb': 'N m', 'km': 'N m/V', 'gauge_gain': 'V/(N m)',
                  'gauge_per_rad': 'V/rad', 'gauge_offset': 'V'}
         print(f'{args.bag}: base platform {base.name}, anchor {res.anchor}')
@@ -164,6 +165,8 @@ def _identify(args: argparse.Namespace) -> int:
         for name, f in res.fit.items():
             print(f"  {name} fit {f['fit_percent']:.2f} % over {f['samples']} samples, "
                   f"low-pass {f['cutoff']:.3g} Hz")
+        for n in res.notes:
+            print(f'  note: {n}')
         for w in res.warnings:
             print(f'  warning: {w}')
         if args.out:
@@ -189,6 +192,11 @@ def register(sub: Any) -> None:
                    'samples)')
     p.add_argument('--out', metavar='FILE.yaml', help='write the identified platform file')
     p.add_argument('--force', action='store_true', help='overwrite an existing --out file')
+    p.add_argument('--beam', choices=('distributed', 'massless'), default='distributed',
+                   help="the beam's mass: distributed (a real arm, default: payload is the "
+                        'tip mass, corrected for the beam of the base platform) or massless '
+                        '(the single-mass model (2.41): payload is the effective one, as a '
+                        'simulated single-mass plant has it)')
     p.add_argument('--name', help='platform name in --out (default: the file stem)')
     p.add_argument('--json', action='store_true', help='print one JSON object')
     p.set_defaults(func=_identify)

@@ -325,7 +325,7 @@ def test_the_arm_is_identified_from_a_bag_recorded_through_the_bridge(env, probe
     assert len(k) > 0.8 * int(23.7 / 0.002) and np.all(k < len(rec['command']))
     np.testing.assert_allclose(st['motor_effort'], rec['command'][k], rtol=1e-6, atol=1e-9)
     capsys.readouterr()
-    assert flexarm(['identify', str(bag), '--json']) == 0
+    assert flexarm(['identify', str(bag), '--json', '--beam', 'massless']) == 0
     found = json.loads(capsys.readouterr().out)
     # the base comes from the scenario the recorder noted; the anchor is its km
     assert found['anchor'] == 'km' and found['base_platform'] == 'carbon_fibre'
@@ -347,7 +347,7 @@ def test_the_arm_is_identified_from_a_bag_recorded_through_the_bridge(env, probe
     assert flexarm(['simulate', IDENTIFY, '--set', 'noise.strain_variance=0', '--bag',
                     str(quiet)]) == 0
     capsys.readouterr()
-    assert flexarm(['identify', str(quiet), '--json']) == 0
+    assert flexarm(['identify', str(quiet), '--json', '--beam', 'massless']) == 0
     method = json.loads(capsys.readouterr().out)
     text = ' '.join(found['warnings'])
     for key, true in (('payload', s.payload), ('stiffness', p.link.stiffness),

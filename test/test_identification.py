@@ -54,9 +54,10 @@ def _bag(tmp_path, overrides, name='bag'):
     return out
 
 
-def _identify(capsys, bag, *extra):
+def _identify(capsys, bag, *extra, beam='massless'):
+    # the simulated plants of these bags are single-mass (2.41): their beam has no mass
     capsys.readouterr()
-    assert flexarm(['identify', str(bag), '--json', *extra]) == 0
+    assert flexarm(['identify', str(bag), '--json', '--beam', beam, *extra]) == 0
     return json.loads(capsys.readouterr().out)
 
 
@@ -394,7 +395,7 @@ def test_reported_standard_errors_are_never_below_the_spread_of_repeated_noisy_f
     for b in range(n):
         data = ExperimentData(res.t, res.measured_theta_m[b],
                               res.measured_g_coup[b] * cal.gain + cal.offset, res.command[b])
-        for key, est in identify(data, sc.platform).values.items():
+        for key, est in identify(data, sc.platform, beam='massless').values.items():
             if not est.given:
                 found.setdefault(key, []).append((est.value, est.std))
     ratios = {}
@@ -482,3 +483,30 @@ def test_coulomb_friction_goes_into_the_file_only_above_three_standard_errors():
     for value, written in ((2.9e-4, 0.0), (3.1e-4, 3.1e-4), (-5e-4, 0.0)):
         res.values['coulomb'] = Estimate(value, 1e-4)
         assert identified_platform(res, 'x')['actuator']['coulomb'] == written, value
+
+
+def test_on_a_distributed_beam_the_payload_is_the_tip_mass_and_the_effective_one_is_named(
+        tmp_path, capsys):
+    # the plant of a real arm: the carbon beam (6.9 g) distributed, two modes.  The
+    # single-mass reading c / (w0^2 l^2) is the effective payload, about 0.24 m_b heavier
+    # (measured +1.96 g, 12 of its standard errors); corrected through the clamped beam's
+    # first mode the payload is the tip mass within 4 standard errors, and with the tip mass
+    # weighed the stiffness and the motor constants are (massless: c 87 and jm 13 standard
+    # errors off)
+    overrides = ['noise.strain_variance=1e-5', 'model={type: distributed, modes: 2}']
+    sc = load_scenario(SCENARIO, overrides)
+    bag = _bag(tmp_path, overrides)
+    truth = _truth(sc)
+    found = _identify(capsys, bag, beam='distributed')
+    assert found['beam'] == 'distributed'
+    _assert_within(found, {'payload': truth['payload']})
+    m_b = sc.platform.link.mass
+    extra = found['effective_payload']['value'] - found['payload']['value']
+    assert 0.2 * m_b < extra < 0.3 * m_b                  # Rayleigh's 33/140 = 0.236
+    assert any('effective payload' in n for n in found['notes'])
+    massless = _identify(capsys, bag)
+    assert abs(massless['payload']['value'] - truth['payload']) > 4 * massless['payload']['std']
+    weighed = _identify(capsys, bag, '--payload', str(sc.payload), beam='distributed')
+    _assert_within(weighed, {k: truth[k] for k in ('stiffness', 'jm', 'nu', 'km')})
+    flat = _identify(capsys, bag, '--payload', str(sc.payload))
+    assert abs(flat['stiffness']['value'] - truth['stiffness']) > 4 * flat['stiffness']['std']
