@@ -1768,19 +1768,7 @@ def _ch5_pd_against_adaptive(out: Path, payloads: list[float]) -> list[Row]:
     The closed loop of Table 5.7 (a step of 1 rad, strain noise of variance 1e-5, one seed,
     the estimator's filter on and the relative acceptance rule for the adaptive PD).
     """
-    from flexarm_core.scenario import scenario_from_dict
-    runs = {}
-    for name, ctrl in (('nominal PD', {'type': 'pid', 'kp': -0.7963, 'kv': 0.07447,
-                                       'tau': 0.05}),
-                       ('adaptive PD', {'type': 'adaptive', 'tau': 0.05,
-                                        'estimator': {'model': 'single_mass', 'wf': 10.0}})):
-        sc = scenario_from_dict(dict(
-            platform='carbon_fibre', km='thesis', payload=0.06082, payloads=payloads,
-            batch=1, model={'type': 'single_mass'}, sample_time=0.002, duration=4.0,
-            v_max=20.0, reference=dict(type='step', target=1.0),
-            controller=dict(ctrl, a=0.02, compensate_coupling=True),
-            noise={'strain_variance': 1e-5, 'seed': 11}))
-        runs[name] = sc.run()
+    runs = _ch5_pd_runs(payloads, {'strain_variance': 1e-5, 'seed': 11})
     rows: list[Row] = []
     (_, met_pd), (_, met_ad) = runs['nominal PD'], runs['adaptive PD']
     over_pd = np.asarray(met_pd['overshoot']) * 100
@@ -1856,6 +1844,28 @@ def _ch5_pd_against_adaptive(out: Path, payloads: list[float]) -> list[Row]:
     return rows
 
 
+def _ch5_pd_runs(payloads: list[float], noise: dict[str, Any] | None) -> dict[str, Any]:
+    """The nominal and the adaptive PD on Table 5.7's step of 1 rad, every payload once.
+
+    The nominal PD has Table 5.6's gains at 60.82 g.  Returns name -> (result, metrics);
+    ``noise`` is the scenario's noise mapping (None: no noise).
+    """
+    from flexarm_core.scenario import scenario_from_dict
+    runs = {}
+    for name, ctrl in (('nominal PD', {'type': 'pid', 'kp': -0.7963, 'kv': 0.07447,
+                                       'tau': 0.05}),
+                       ('adaptive PD', {'type': 'adaptive', 'tau': 0.05,
+                                        'estimator': {'model': 'single_mass', 'wf': 10.0}})):
+        spec = dict(platform='carbon_fibre', km='thesis', payload=0.06082, payloads=payloads,
+                    batch=1, model={'type': 'single_mass'}, sample_time=0.002, duration=4.0,
+                    v_max=20.0, reference=dict(type='step', target=1.0),
+                    controller=dict(ctrl, a=0.02, compensate_coupling=True))
+        if noise is not None:
+            spec['noise'] = noise
+        runs[name] = scenario_from_dict(spec).run()
+    return runs
+
+
 def _ch5_commands(payloads: list[float]) -> list[Row]:
     """Figs. 5.11 and 5.13: the command of the nominal and the adaptive PD over 21-200 g.
 
@@ -1866,19 +1876,8 @@ def _ch5_commands(payloads: list[float]) -> list[Row]:
     ranges are read from the figures' y axes (Fig. 5.11: -0.1 … 0.25 V, Fig. 5.13:
     -0.5 … 1 V over 0-10 s).
     """
-    from flexarm_core.scenario import scenario_from_dict
-    cmd = {}
-    for name, ctrl in (('nominal PD', {'type': 'pid', 'kp': -0.7963, 'kv': 0.07447,
-                                       'tau': 0.05}),
-                       ('adaptive PD', {'type': 'adaptive', 'tau': 0.05,
-                                        'estimator': {'model': 'single_mass', 'wf': 10.0}})):
-        sc = scenario_from_dict(dict(
-            platform='carbon_fibre', km='thesis', payload=0.06082, payloads=payloads,
-            batch=1, model={'type': 'single_mass'}, sample_time=0.002, duration=4.0,
-            v_max=20.0, reference=dict(type='step', target=1.0),
-            controller=dict(ctrl, a=0.02, compensate_coupling=True)))
-        res, _ = sc.run()
-        cmd[name] = (res.t, np.asarray(res.command))
+    cmd = {name: (res.t, np.asarray(res.command))
+           for name, (res, _) in _ch5_pd_runs(payloads, None).items()}
     t, v = cmd['nominal PD']
     late = t >= 0.1
     smooth = np.array([np.convolve(row, np.ones(25) / 25, 'same') for row in v])

@@ -67,8 +67,10 @@ TABLE_5_1 = np.array([20.66, 59.54, 98.16, 148.16, 197.55])      # g, p. 127
 
 
 def _thesis_setup_estimates(carbon, gauge=1.0, stiffness=1.0):
-    """Table 5.1's estimates (g): no filter, 40 estimates, std < 1 g, the gauge's torque
-    reading and the estimator's c scaled by the given factors."""
+    """Table 5.1's estimates (g) in the thesis setup: no filter, 40 estimates, std < 1 g.
+
+    The gauge's torque reading and the estimator's c are scaled by the given factors.
+    """
     model = EstimatorModel.single_mass(carbon.link.length, carbon.link.stiffness * stiffness)
     out = []
     for m in PAYLOADS:
