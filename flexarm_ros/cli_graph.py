@@ -221,8 +221,15 @@ def _topic_hz(args: argparse.Namespace) -> int:
     try:
         cls = _resolve_type(s, args.topic, args.type, args.spin_time)
         times: list[float] = []
-        s.node.create_subscription(cls, args.topic, lambda _m: times.append(time.monotonic()),
-                                   _qos(args.qos_reliability))
+        sub = s.node.create_subscription(cls, args.topic,
+                                         lambda _m: times.append(time.monotonic()),
+                                         _qos(args.qos_reliability))
+        # the duration counts from the match with a publisher: a new reader on a loaded
+        # machine can take seconds to be matched (CI: a 3 s measurement saw nothing), and
+        # the rate of a topic is not "no messages" because discovery was slow
+        wait = time.monotonic() + args.spin_time + 10.0
+        while not stop and sub.get_publisher_count() == 0 and time.monotonic() < wait:
+            s.spin(0.05)
         end = time.monotonic() + args.duration if args.duration else math.inf
         nxt = time.monotonic() + 1.0
         while not stop and time.monotonic() < end:
@@ -374,7 +381,8 @@ def register(sub: Any) -> None:
             p.add_argument('--timeout', type=float, default=0.0, help='s; 0 = until Ctrl-C')
         else:
             p.add_argument('--window', '-w', type=int, default=10000)
-            p.add_argument('--duration', type=float, default=0.0, help='s; 0 = until Ctrl-C')
+            p.add_argument('--duration', type=float, default=0.0,
+                           help='s from the match with a publisher; 0 = until Ctrl-C')
         p.set_defaults(func=func)
     p = tsub.add_parser('pub', help='publish a message')
     p.add_argument('topic')
