@@ -453,3 +453,13 @@ def test_the_reference_range_is_the_min_and_max_over_exactly_the_last_2_s():
         w = ref[max(0, k - span + 1):k + 1]
         assert mon.distance == max(w.min() - tip[k], tip[k] - w.max(), 0.0), k
     assert not mon.update(0.0, 0.0, False, None) and mon.distance == 0.0
+
+
+def test_the_input_bound_is_1e6_inclusive_and_a_new_monitor_is_0_from_any_reference():
+    # the documented bound: |x| <= 1e6 is a value, anything beyond it garbage
+    from flexarm_core.safety import DivergenceMonitor, HoldLast, INPUT_BOUND
+    assert INPUT_BOUND == 1e6
+    h = HoldLast()
+    assert h.good(1e6) and h.good(-1e6) and h.good(999999.5)
+    assert not h.good(1e6 + 0.5) and not h.good(-1e6 - 0.5)
+    assert DivergenceMonitor(_limits(), 0.002).distance == 0.0
