@@ -326,6 +326,25 @@ def test_params_files_in_the_ros2_form_are_applied(graph, ros_env):
     assert got.stdout.strip() == 'Double value is: 0.07447'
 
 
+def test_the_derivative_filter_is_a_parameter_even_when_the_scenario_is_another_controllers(
+        graph, ros_env):
+    # ros2 launch sim.launch.yaml controller:=adaptive runs the adaptive controller on the
+    # robust scenario: its tau (the core's default, the sample time 0.002 s) must be there
+    # to tune (found missing with the real ros2 param set)
+    graph.start('adaptive_controller', f'scenario:={SCENARIO}', ns='/arm4')
+
+    def cli(*words):
+        return subprocess.run([sys.executable, '-m', 'flexarm_ros.cli', 'param', *words,
+                               '--timeout', '30'], env=ros_env, capture_output=True,
+                              text=True, timeout=90)
+    got = cli('get', '/arm4/adaptive_controller', 'tau')
+    assert got.returncode == 0, got.stderr
+    assert got.stdout.strip() == 'Double value is: 0.002'
+    assert cli('set', '/arm4/adaptive_controller', 'tau', '0.04').returncode == 0
+    assert cli('get', '/arm4/adaptive_controller', 'tau').stdout.strip() == \
+        'Double value is: 0.04'
+
+
 def test_node_list_prints_the_running_nodes_by_full_name_but_not_itself(graph, ros_env):
     graph.start('trajectory_server', f'scenario:={SCENARIO}', ns='/arm3')
     deadline = time.monotonic() + 120

@@ -96,6 +96,10 @@ class ControllerNode(FlexarmNode):
             # them at their defaults (``ros2 param set`` must find them)
             for key in TUNABLE.get(kind, ()):
                 cfg.setdefault(key, DEFAULTS[kind][key])
+        if kind in ('pid', 'adaptive'):
+            # the derivative filter's time constant is a gain like the others: declared
+            # whether or not the scenario gives it (the core's default: the sample time)
+            cfg.setdefault('tau', float(self.scenario.sample_time))
         self.estimator_source = 'topic'
         self.payload: float | None = None          # last payload estimate received
         if kind == 'pid':
