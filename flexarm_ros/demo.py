@@ -114,10 +114,12 @@ def _part(out: Path, name: str, scenario: Path, controller: str, realtime: bool,
                   'wait_for_subscribers:=4', 'wait_for_command_subscribers:=2',
                   f'record_path:={out / (name + ".npz")}')
     try:
-        t0 = time.monotonic()
+        t0, shown = time.monotonic(), 0
         while plant.poll() is None:
             time.sleep(0.5)
-            print(f'  {name}: running ({time.monotonic() - t0:.0f} s)', flush=True)
+            if int(time.monotonic() - t0) > shown:        # a line a second, not two
+                shown = int(time.monotonic() - t0)
+                print(f'  {name}: running ({shown} s)', flush=True)
             if time.monotonic() - t0 > 300:
                 raise RuntimeError(f'{name}: the plant did not finish in 300 s')
     finally:
