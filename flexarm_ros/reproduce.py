@@ -597,7 +597,6 @@ def chapter4(out: Path) -> str:
                                              motor_time_constants)
     from flexarm_core.models.lumped import clamped_frequencies, single_mass_model, two_mass_model
     from flexarm_core.platforms import load_platform
-    from flexarm_core.scenario import scenario_from_dict
     from flexarm_core.trajectory import (ArmLimits, delta_min, material_limit, peak_voltage,
                                          PolynomialTrajectory)
     p = load_platform('duraluminium_ch4')
@@ -851,15 +850,7 @@ def chapter4(out: Path) -> str:
     for ax, (name, ctrl) in zip(axes, ctrls.items()):
         tips, finals = [], []
         for m in (1.0, 2.0, 3.0, 4.0, 5.0):
-            sc = scenario_from_dict(dict(
-                platform='duraluminium_ch4', payload=m, model={'type': 'single_mass'},
-                sample_time=0.002, duration=3.0, hold='exact',
-                reference=dict(type='polynomial', target=np.pi, tf=1.5, alpha=alpha,
-                               delta=dlt, t0=0.1),
-                controller=dict(ctrl, a=a, compensate_coupling=True, inner_loop='analog'),
-                sensors={'encoder': False}))
-            with np.errstate(all='ignore'):
-                res, _ = sc.run()
+            res = _ch4_move(m, ctrl, a, alpha, dlt)
             th = res.theta_t[0]
             ax.plot(res.t, np.clip(th, -1, 5), label=f'{m:g} kg')
             if np.all(np.isfinite(th)) and np.max(np.abs(th)) < 10:
@@ -899,6 +890,27 @@ def chapter4(out: Path) -> str:
             + '\n![Figs. 4.14-4.15](ch4_two_mass.png)\n')
 
 
+def _ch4_move(m: float, ctrl: dict[str, Any], a: float, alpha: float, dlt: float,
+              tf: float = 1.5, compensate: bool = True, duration: float = 3.0) -> Any:
+    """Section 4.6's pi rad move on ``duraluminium_ch4`` at ``m`` kg under ``ctrl``.
+
+    Analog inner loop of time constant ``a``, exact hold, no encoder; the polynomial
+    (``alpha``, ``dlt``) of the 1.5 s move time-scaled to ``tf`` (alphaM as the time
+    squared, deltaM to the fourth), from 0.1 s.  Returns the simulation result.
+    """
+    from flexarm_core.scenario import scenario_from_dict
+    k = 1.5 / tf
+    sc = scenario_from_dict(dict(
+        platform='duraluminium_ch4', payload=m, model={'type': 'single_mass'},
+        sample_time=0.002, duration=duration, hold='exact',
+        reference=dict(type='polynomial', target=np.pi, tf=tf, alpha=alpha * k ** 2,
+                       delta=dlt * k ** 4, t0=0.1),
+        controller=dict(ctrl, a=a, compensate_coupling=compensate, inner_loop='analog'),
+        sensors={'encoder': False}))
+    with np.errstate(all='ignore'):
+        return sc.run()[0]
+
+
 def _ch4_figures(a: float, alpha: float, dlt: float) -> list[Row]:
     """Figs. 4.5-4.7, 4.9 (simulations) and 4.17 (rig): the claims the text makes of them.
 
@@ -912,20 +924,10 @@ def _ch4_figures(a: float, alpha: float, dlt: float) -> list[Row]:
     modelled), 4 s.
     """
     from flexarm_core.metrics import settling_time
-    from flexarm_core.scenario import scenario_from_dict
 
     def run(m: float, ctrl: dict[str, Any], tf: float = 1.5, comp: bool = True,
             duration: float = 3.0) -> Any:
-        k = 1.5 / tf
-        sc = scenario_from_dict(dict(
-            platform='duraluminium_ch4', payload=m, model={'type': 'single_mass'},
-            sample_time=0.002, duration=duration, hold='exact',
-            reference=dict(type='polynomial', target=np.pi, tf=tf, alpha=alpha * k ** 2,
-                           delta=dlt * k ** 4, t0=0.1),
-            controller=dict(ctrl, a=a, compensate_coupling=comp, inner_loop='analog'),
-            sensors={'encoder': False}))
-        with np.errstate(all='ignore'):
-            return sc.run()[0]
+        return _ch4_move(m, ctrl, a, alpha, dlt, tf, comp, duration)
 
     robust = {'type': 'robust', 'beta': 0.029, 'mu': 0.89}
     rows = []
