@@ -725,7 +725,9 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
         m = m_eff
         if beam_mass > 0.0 and c > 0.0 and m_eff > 0.0:
             m = tip_mass_for(c, beam_mass, ell, w0)
-        values['payload'] = Estimate(m, s_m)         # the shift is exact: the same error
+        # m_eff - m (the beam's participating mass) hardly moves with c and w0: the
+        # tip mass carries the effective mass's standard error
+        values['payload'] = Estimate(m, s_m)
         values['effective_payload'] = Estimate(m_eff, s_m)
     else:
         # c = w0^2 m l^2 (2.41); b gv = Km nr V - J theta_m'' - nu theta_m' - tau_c sgn
@@ -751,11 +753,14 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
         values['effective_payload'] = Estimate(m_eff, s_w2 / w2 * m_eff)
     notes = []
     if beam_mass > 0.0:
-        notes.append(f'payload: the tip mass under a distributed beam of {beam_mass * 1e3:.4g} g '
-                     f'(the base platform {base.name}: link density x area x length), its '
-                     'clamped first mode at the identified frequency; the single-mass (2.41) '
+        read = ('payload: the tip mass that, on' if anchor == 'km' else
+                'stiffness: the one at which the weighed tip mass, on')
+        notes.append(f'{read} a distributed beam of {beam_mass * 1e3:.4g} g (the base '
+                     f'platform {base.name}: link density x area x length), rings at the '
+                     'identified frequency in the clamped first mode; the single-mass (2.41) '
                      f'effective payload is {m_eff * 1e3:.4g} g ({(m_eff - m) * 1e3:+.3g} g, '
-                     f'{(m_eff - m) / beam_mass:.3f} m_b); --beam massless reports that one')
+                     f'{(m_eff - m) / beam_mass:.3f} m_b); --beam massless reads the '
+                     'single-mass model instead')
     else:
         notes.append('payload: the single-mass (2.41) effective payload (a massless beam: '
                      '--beam massless, or a base link without mass)')

@@ -14,7 +14,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from flexarm_core.errors import ConfigError
 from flexarm_core.validate import non_negative_int, positive
 
 
@@ -277,9 +276,7 @@ class CommandAge:
         self.counts = dict.fromkeys(self.CAUSES, 0)
         self.oldest_applied = 0
         self._recent: deque[bool] = deque()
-        self._window = non_negative_int(window, 'window')
-        if self._window < 1:
-            raise ConfigError(f'must be an integer >= 1, got {window!r}', key='window')
+        self._window = non_negative_int(window, 'window', low=1)
         self._n_bad = 0
 
     def classify(self, k: int, answered: int | None) -> str:

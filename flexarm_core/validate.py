@@ -50,11 +50,11 @@ def in_range(value: Any, key: str, lo: float, hi: float, source: str | None = No
     return out
 
 
-def non_negative_int(value: Any, key: str, source: str | None = None) -> int:
-    """``value`` as an int >= 0 (not a bool), or a ConfigError naming ``key``."""
+def non_negative_int(value: Any, key: str, source: str | None = None, low: int = 0) -> int:
+    """``value`` as an int >= ``low`` (not a bool), or a ConfigError naming ``key``."""
     import numbers
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 0:
-        raise ConfigError(f'must be an integer >= 0, got {value!r}', source, key)
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
+        raise ConfigError(f'must be an integer >= {low}, got {value!r}', source, key)
     return int(value)
 
 

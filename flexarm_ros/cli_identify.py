@@ -22,7 +22,7 @@ import numpy as np
 import yaml
 
 from flexarm_core.errors import ConfigError
-from flexarm_core.identification import ExperimentData
+from flexarm_core.identification import BEAMS, ExperimentData
 
 TOPICS = ('joint_states', 'strain_gauge/raw', 'motor_command/applied_stamped')
 """The topics identification reads (relative to the bag's namespace)."""
@@ -192,7 +192,7 @@ def register(sub: Any) -> None:
                    'samples)')
     p.add_argument('--out', metavar='FILE.yaml', help='write the identified platform file')
     p.add_argument('--force', action='store_true', help='overwrite an existing --out file')
-    p.add_argument('--beam', choices=('distributed', 'massless'), default='distributed',
+    p.add_argument('--beam', choices=BEAMS, default=BEAMS[0],
                    help="the beam's mass: distributed (a real arm, default: payload is the "
                         'tip mass, corrected for the beam of the base platform) or massless '
                         '(the single-mass model (2.41): payload is the effective one, as a '

@@ -502,11 +502,15 @@ def test_on_a_distributed_beam_the_payload_is_the_tip_mass_and_the_effective_one
     _assert_within(found, {'payload': truth['payload']})
     m_b = sc.platform.link.mass
     extra = found['effective_payload']['value'] - found['payload']['value']
-    assert 0.2 * m_b < extra < 0.3 * m_b                  # Rayleigh's 33/140 = 0.236
-    assert any('effective payload' in n for n in found['notes'])
+    # Rayleigh's 33/140 of the beam for a heavy tip (m / m_b = 8.8 here: the exact clamped
+    # participation measured 0.2359, 0.08 % above it) and the identified c's error (+0.55 %): 2 %
+    assert extra / m_b == pytest.approx(33 / 140, rel=0.02)
+    assert any(n.startswith('payload: the tip mass') and 'effective payload' in n
+               for n in found['notes'])
     massless = _identify(capsys, bag)
     assert abs(massless['payload']['value'] - truth['payload']) > 4 * massless['payload']['std']
     weighed = _identify(capsys, bag, '--payload', str(sc.payload), beam='distributed')
     _assert_within(weighed, {k: truth[k] for k in ('stiffness', 'jm', 'nu', 'km')})
+    assert any(n.startswith('stiffness: ') for n in weighed['notes'])
     flat = _identify(capsys, bag, '--payload', str(sc.payload))
     assert abs(flat['stiffness']['value'] - truth['stiffness']) > 4 * flat['stiffness']['std']

@@ -431,7 +431,7 @@ def test_the_bad_fraction_is_over_the_last_window_samples_only():
 @pytest.mark.parametrize('window', [0, -1, 2.5, True])
 def test_the_age_rule_refuses_a_window_that_is_not_a_positive_integer(window):
     from flexarm_core.safety import CommandAge
-    with pytest.raises(ValueError, match='window'):
+    with pytest.raises(ValueError, match='window: must be an integer >= 1'):
         CommandAge(3, window=window)
 
 
