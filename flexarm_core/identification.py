@@ -178,39 +178,101 @@ MARGIN_VOLTAGE = 0.8
 feedback needs the rest)."""
 MARGIN_DEFLECTION = 0.5
 """... and at most this fraction of the platform's deflection limit."""
+STIFFNESS_ERROR = 0.2
+"""The experiment is planned for a stiffness anywhere within this fraction of the base
+platform's (the arm is not identified yet): its peaks are the worst over the band."""
+BAND_POINTS = 161
+"""Stiffnesses the band is sampled at.  The ringing of twelve undamped moves adds with a
+phase that moves by ``0.5 STIFFNESS_ERROR w0 t / (BAND_POINTS - 1)`` between neighbours, 0.05
+rad at w0 = 30 rad/s over 25 s: the sampled worst is within 0.1 % of the band's worst."""
 
 
 def predicted_peaks(ref: IdentificationReference, platform: Platform, payload: float,
-                    dt: float = 1e-3) -> dict[str, float]:
+                    dt: float = 1e-3, model: str = 'single_mass',
+                    stiffness_error: float = STIFFNESS_ERROR) -> dict[str, float]:
     """Peak deflection (rad) and voltage (V) the experiment asks of the arm.
 
-    The motor is assumed to follow the reference exactly; the undamped single-mass beam
-    (2.41) then deflects by delta'' + w0^2 delta = theta_r'' (solved exactly with the
-    acceleration held over steps of ``dt``), and the motor equation (2.1) needs
-    ``V = (J theta_r'' + nu theta_r' + c delta) / (Km nr)``.
+    The motor is assumed to follow the reference exactly; the undamped beam (no damping: the
+    ringing of every move is kept, the worst case) then deflects by
+
+        delta'' + (alpha delta + beta delta^3) / cos^2(gamma delta) = theta_r''
+
+    the tip equation (2.67) with delta = theta_m - theta_t: the single-mass beam (2.41),
+    alpha = w0^2, beta = gamma = 0 (solved exactly with the acceleration held over steps of
+    ``dt``), or with ``model='nonlinear'`` the platform's large-deflection law (Table 2.6,
+    scaled to ``payload``; classical RK4 at ``dt``).  The stiffness (alpha, beta) is taken
+    at :data:`BAND_POINTS` factors over ``1 -+ stiffness_error`` and the peaks are the worst
+    over the band; the motor equation (2.1) needs ``V = (J theta_r'' + nu theta_r' +
+    G_coup) / (Km nr)`` with G_coup = m l^2 (alpha delta + ...).
+
+    Returns
+    -------
+    dict
+        ``deflection`` (rad) and ``voltage`` (V), the worst over the band;
+        ``deflection_nominal`` at the platform's stiffness; ``stiffness_factor`` where the
+        deflection is worst; ``duration`` (s).
     """
+    if model not in ('single_mass', 'nonlinear'):
+        raise ConfigError(f"must be 'single_mass' or 'nonlinear', got {model!r}",
+                          key='model.type')
+    if not 0.0 <= stiffness_error < 1.0:
+        raise ConfigError(f'must be in [0, 1), got {stiffness_error!r}', key='stiffness_error')
     act = platform.actuator
-    c = platform.link.stiffness
-    w0 = platform.omega0(payload)
+    ml2 = payload * platform.link.length ** 2
+    factors = np.unique(np.concatenate([
+        np.linspace(1.0 - stiffness_error, 1.0 + stiffness_error, BAND_POINTS), [1.0]]))
+    if model == 'nonlinear':
+        from flexarm_core.models.nonlinear import nonlinear_model
+        nl = nonlinear_model(platform, payload)
+        alpha, beta, gamma = nl.alpha * factors, nl.beta * factors, nl.gamma
+    else:
+        alpha, beta, gamma = platform.omega0(payload) ** 2 * factors, 0.0 * factors, 0.0
     t = np.arange(ref.t0, ref.duration + dt, dt)      # at rest before the first move
     d = ref.derivatives(t)
     acc = d[:, 2]
-    # exact discretisation of the oscillator driven by a piecewise-constant acceleration
-    cw, sw = math.cos(w0 * dt), math.sin(w0 * dt)
-    phi = np.array([[cw, sw / w0], [-w0 * sw, cw]])
-    gam = np.array([(1.0 - cw) / w0 ** 2, sw / w0])
-    x = np.zeros(2)
-    delta = np.empty(len(t))
-    for k in range(len(t)):
-        delta[k] = x[0]
-        x = phi @ x + gam * acc[k]
-    volts = (act.j_link * acc + act.nu_link * d[:, 1] + c * delta) / act.torque_gain
-    return {'deflection': float(np.max(np.abs(delta))), 'voltage': float(np.max(np.abs(volts))),
+    n, b = len(t), len(factors)
+    delta = np.empty((n, b))
+    if model == 'single_mass':
+        # exact discretisation of the oscillators driven by a piecewise-constant acceleration
+        w0 = np.sqrt(alpha)
+        cw, sw = np.cos(w0 * dt), np.sin(w0 * dt)
+        x, v = np.zeros(b), np.zeros(b)
+        g0, g1 = (1.0 - cw) / w0 ** 2, sw / w0
+        for k in range(n):
+            delta[k] = x
+            x, v = cw * x + sw / w0 * v + g0 * acc[k], -w0 * sw * x + cw * v + g1 * acc[k]
+    else:
+        mid = ref.derivatives(t + dt / 2)[:, 2]
+        acc_next = np.append(acc[1:], ref.derivatives(t[-1:] + dt)[:, 2])
+
+        def f(x: Array, a: float) -> Array:
+            return a - (alpha * x + beta * x ** 3) / np.cos(gamma * x) ** 2
+        x, v = np.zeros(b), np.zeros(b)
+        for k in range(n):
+            delta[k] = x
+            k1x, k1v = v, f(x, acc[k])
+            k2x, k2v = v + dt / 2 * k1v, f(x + dt / 2 * k1x, mid[k])
+            k3x, k3v = v + dt / 2 * k2v, f(x + dt / 2 * k2x, mid[k])
+            k4x, k4v = v + dt * k3v, f(x + dt * k3x, acc_next[k])
+            x = x + dt / 6 * (k1x + 2 * k2x + 2 * k3x + k4x)
+            v = v + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+    torque = ml2 * (alpha * delta + beta * delta ** 3) / np.cos(gamma * delta) ** 2
+    volts = (act.j_link * acc[:, None] + act.nu_link * d[:, 1, None] + torque) \
+        / act.torque_gain
+    peak = np.max(np.abs(delta), axis=0)
+    worst = int(np.argmax(peak))
+    return {'deflection': float(peak[worst]), 'voltage': float(np.max(np.abs(volts))),
+            'deflection_nominal': float(peak[int(np.argmin(np.abs(factors - 1.0)))]),
+            'stiffness_factor': float(factors[worst]),
             'duration': float(ref.duration - ref.t0)}
 
 
-def check_feasible(ref: IdentificationReference, platform: Platform, payload: float) -> None:
+def check_feasible(ref: IdentificationReference, platform: Platform, payload: float,
+                   model: str = 'single_mass') -> None:
     """Refuse an experiment beyond the platform's limits, naming the bound.
+
+    The peaks of :func:`predicted_peaks` (``model``: the scenario's beam, single-mass or
+    nonlinear), the worst over a stiffness within :data:`STIFFNESS_ERROR` of the platform's.
 
     Raises
     ------
@@ -219,18 +281,20 @@ def check_feasible(ref: IdentificationReference, platform: Platform, payload: fl
         :data:`MARGIN_VOLTAGE` v_max, ``identification deflection`` when the beam would
         deflect more than :data:`MARGIN_DEFLECTION` of ``limits.deflection``.
     """
-    peaks = predicted_peaks(ref, platform, payload)
+    peaks = predicted_peaks(ref, platform, payload, model=model)
+    band = (f'(the worst over a stiffness of {1 - STIFFNESS_ERROR:g}-{1 + STIFFNESS_ERROR:g} x '
+            f"the platform's, at {peaks['stiffness_factor']:.3g} x)")
     v_lim = MARGIN_VOLTAGE * platform.actuator.v_max
     if peaks['voltage'] > v_lim:
         raise InfeasibleError(
             'identification voltage', f"the moves need {peaks['voltage']:.3g} V > "
-            f'{MARGIN_VOLTAGE:g} v_max = {v_lim:.3g} V: lower reference.amplitude or lengthen '
-            'reference.move_times')
+            f'{MARGIN_VOLTAGE:g} v_max = {v_lim:.3g} V {band}: lower reference.amplitude or '
+            'lengthen reference.move_times')
     d_lim = MARGIN_DEFLECTION * platform.limits.deflection
     if peaks['deflection'] > d_lim:
         raise InfeasibleError(
             'identification deflection', f"the beam would deflect {peaks['deflection']:.3g} rad"
-            f' > {MARGIN_DEFLECTION:g} limits.deflection = {d_lim:.3g} rad: lower '
+            f' {band} > {MARGIN_DEFLECTION:g} limits.deflection = {d_lim:.3g} rad: lower '
             'reference.amplitude')
 
 
@@ -257,7 +321,9 @@ def identification_reference(cfg: dict[str, Any], scenario: Any, source: str | N
             seed=seed)
     except ConfigError as exc:
         raise ConfigError(str(exc), source) from None
-    check_feasible(ref, scenario.platform, scenario.payload)
+    kind = scenario.model_spec.get('type', 'single_mass')
+    check_feasible(ref, scenario.platform, scenario.payload,
+                   'nonlinear' if kind in ('nonlinear', 'nonlinear_chain') else 'single_mass')
     return ref
 
 

@@ -26,12 +26,12 @@ SCENARIO = str(ROOT / 'config' / 'scenarios' / 'identify_carbon.yaml')
 XI = 0.0458         # 1/s: the scenario's beam damping (Table 2.6's xi)
 SETTINGS = {        # the experiment per platform: the scenario, or overrides a slower or
     'carbon_fibre': [],                             # heavier arm needs
-    'glass_fibre': ['platform=glass_fibre', 'reference.amplitude=0.06', 'reference.rest=4',
-                    'duration=54'],
+    'glass_fibre': ['platform=glass_fibre', 'reference.amplitude=0.04', 'reference.rest=4',
+                    'reference.moves=6', 'duration=28'],
     'duraluminium': ['platform=duraluminium', 'reference.amplitude=0.05',
                      'reference.move_times=[0.4, 0.8, 1.2]', 'duration=32'],
-    'duraluminium_ch4': ['platform=duraluminium_ch4', 'reference.amplitude=0.05',
-                         'reference.move_times=[0.4, 0.8, 1.2]', 'duration=32'],
+    'duraluminium_ch4': ['platform=duraluminium_ch4', 'reference.amplitude=0.04',
+                         'reference.move_times=[0.6, 1.2, 1.8]', 'duration=34'],
 }
 
 
@@ -307,6 +307,69 @@ def test_the_experiment_stays_inside_the_platform_limits_or_names_the_bound():
         load_scenario(SCENARIO, ['reference.moves=1'])
     with pytest.raises(ConfigError, match=r'reference.move_times\[1\]'):
         load_scenario(SCENARIO, ['reference.move_times=[0.2, -1]'])
+
+
+def _brute_deflection(ref, alpha, beta=0.0, gamma=0.0):
+    """Peak |delta| of delta'' + (alpha d + beta d^3) / cos^2(gamma d) = theta_r'', solve_ivp."""
+    from scipy.integrate import solve_ivp
+
+    def f(t, x):
+        acc = ref.derivatives(np.array([t]))[0, 2]
+        return [x[1], acc - (alpha * x[0] + beta * x[0] ** 3) / np.cos(gamma * x[0]) ** 2]
+    t = np.arange(ref.t0, ref.duration, 1e-3)
+    sol = solve_ivp(f, (t[0], t[-1]), [0.0, 0.0], t_eval=t, rtol=1e-10, atol=1e-12,
+                    max_step=0.01, method='DOP853')
+    return float(np.max(np.abs(sol.y[0])))
+
+
+def test_the_experiment_is_planned_for_the_worst_stiffness_within_20_percent():
+    # the arm is not identified yet: its stiffness may be 20 % off the base platform's, and
+    # the undamped ringing of the moves adds with a phase set by the stiffness.  The planned
+    # peak is the worst over the band, checked against an independent integration (scipy's
+    # DOP853 at 1e-10) at the planned worst and at the band's ends
+    ref = IdentificationReference(amplitude=0.065, moves=12)
+    p = load_platform('carbon_fibre')
+    m = p.payload.nominal
+    peaks = predicted_peaks(ref, p, m)
+    w2 = p.link.stiffness / (m * p.link.length ** 2)
+    f = peaks['stiffness_factor']
+    assert 0.8 <= f <= 1.2
+    np.testing.assert_allclose(peaks['deflection'], _brute_deflection(ref, w2 * f), rtol=1e-3)
+    for edge in (0.8, 1.2, 1.0):
+        assert _brute_deflection(ref, w2 * edge) <= peaks['deflection'] * (1 + 1e-3)
+    np.testing.assert_allclose(peaks['deflection_nominal'], _brute_deflection(ref, w2),
+                               rtol=1e-3)
+    # a stiffness 20 % off moves the planned peak far from the nominal one (the reason for
+    # the band): here by more than 20 %
+    assert peaks['deflection'] > 1.2 * peaks['deflection_nominal']
+    # the amplitude the nominal check alone let through (0.08: 0.209 rad nominal) is refused,
+    # naming the band
+    with pytest.raises(InfeasibleError, match=r'identification deflection.*0\.8-1\.2 x'):
+        load_scenario(SCENARIO, ['reference.amplitude=0.08'])
+
+
+def test_a_nonlinear_arm_is_planned_with_its_own_large_deflection_law():
+    # the glass arm's (2.67) (Table 2.6) stiffens with the deflection; planned with it, the
+    # peak is the integrated law's (DOP853), and the simulated experiment on the nonlinear
+    # plant stays under it; the linear prediction would have planned far less
+    from flexarm_core.models.nonlinear import nonlinear_model
+    p = load_platform('glass_fibre')
+    m = p.payload.nominal
+    ref = IdentificationReference(amplitude=0.04, moves=6, rest=1.5)
+    nl_peaks = predicted_peaks(ref, p, m, model='nonlinear', stiffness_error=0.0)
+    lin = predicted_peaks(ref, p, m, stiffness_error=0.0)
+    nl = nonlinear_model(p, m)
+    np.testing.assert_allclose(nl_peaks['deflection'],
+                               _brute_deflection(ref, nl.alpha, nl.beta, nl.gamma), rtol=1e-3)
+    assert nl_peaks['deflection'] > 1.5 * lin['deflection']
+    sc = load_scenario(SCENARIO, ['platform=glass_fibre', 'model={type: nonlinear}',
+                                  'reference.amplitude=0.04', 'reference.moves=6',
+                                  'duration=12'])
+    res, _ = sc.run()
+    defl = np.max(np.abs(res.outputs['theta_m'][0] - res.outputs['theta_t'][0]))
+    band = predicted_peaks(sc.build_reference(), p, m, model='nonlinear')
+    assert defl <= band['deflection']
+    assert defl > lin['deflection']
 
 
 def test_the_experiment_reference_is_smooth_and_its_derivatives_are_consistent():

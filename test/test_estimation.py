@@ -1,0 +1,338 @@
+"""The payload estimator's pieces checked against mechanics and its documented rules.
+
+Written for the survivors of the mutation run on flexarm_core/estimation.py
+(benchmarks/mutation.py): the models of (5.30) and (5.33) against the statics of a
+cantilever, the discrete estimator on signals whose backward differences are exact, the
+acceptance rules at their boundaries, and the scenario mapping's defaults and refusals.
+Both paths of the estimator (a batch of one on floats, the batched arrays) are run where
+they differ.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.signal import lfilter
+
+from flexarm_core.errors import ConfigError
+from flexarm_core.estimation import (default_wf, estimator_from_config, EstimatorConfig,
+                                     EstimatorModel, PayloadEstimator, tip_estimate)
+from flexarm_core.platforms import load_platform
+
+DT = 0.002
+BATCHES = [1, 3]        # the float path of a batch of one, and the batched arrays
+
+
+def _cantilever(ei, length, masses, positions, s):
+    """Root moment G and rigid-rotation-free deflections of a massless cantilever.
+
+    A massless Euler-Bernoulli beam clamped on the hub, which turns by theta_m = 1, with
+    point masses at ``positions``; at the complex frequency ``s`` the masses' inertial
+    forces load the beam through its flexibility coefficients (Maxwell: a point load P at
+    b deflects the beam at x <= b by P x^2 (3 b - x) / (6 E I)).  Returns G, the moment the
+    beam exerts on the hub (sum of x_i times the force on mass i), and the masses'
+    absolute positions.
+    """
+    x = np.asarray(positions, dtype=float)
+    n = len(x)
+    a = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            lo, hi = min(x[i], x[j]), max(x[i], x[j])
+            a[i, j] = lo ** 2 * (3 * hi - lo) / (6 * ei)
+    m = np.diag(masses)
+    y = np.linalg.solve(np.eye(n) + s ** 2 * a @ m, x * 1.0)     # y = x theta_m - A P
+    g = s ** 2 * np.sum(x * np.asarray(masses) * y)
+    return g, y
+
+
+def _ratio(model, theta_m, g, s):
+    num = sum((am * theta_m + ag * g) * s ** j
+              for j, (am, ag) in enumerate(zip(model.a_m, model.a_g)))
+    den = sum((bm * theta_m + bg * g) * s ** j
+              for j, (bm, bg) in enumerate(zip(model.b_m, model.b_g)))
+    return num / den
+
+
+@pytest.mark.parametrize('s', [0.3j, 2 + 1j, 5.0, 17j, 40 - 3j])
+def test_the_two_mass_model_reads_the_tip_mass_of_a_cantilever_with_a_mass_at_mid_span(s):
+    # (5.33): whatever the frequency, N/D is the tip mass of the beam carrying m1 at l/2
+    ei, length, m1, tip = 0.31, 0.71, 0.021, 0.053
+    g, _ = _cantilever(ei, length, [m1, tip], [length / 2, length], s)
+    model = EstimatorModel.two_mass(ei, length, m1)
+    ratio = _ratio(model, 1.0, g, s)
+    np.testing.assert_allclose(ratio.real, tip, rtol=1e-9)
+    assert abs(ratio.imag) < 1e-9 * tip
+    assert model.order == 4
+
+
+@pytest.mark.parametrize('s', [0.3j, 2 + 1j, 9.0])
+def test_the_single_mass_model_reads_the_tip_mass_of_a_cantilever(s):
+    # (5.30) with the root stiffness c = 3 E I / l of a massless cantilever
+    ei, length, tip = 0.31, 0.71, 0.053
+    g, y = _cantilever(ei, length, [tip], [length], s)
+    model = EstimatorModel.single_mass(length, 3 * ei / length)
+    np.testing.assert_allclose(_ratio(model, 1.0, g, s).real, tip, rtol=1e-9)
+    assert model.order == 2
+
+
+def test_the_tip_estimate_is_the_tip_angle_of_the_cantilever():
+    # (2.68) theta_te = theta_m - G / c: on the loaded beam (a real s: real signals), the
+    # tip's angle y / l
+    ei, length, tip = 0.31, 0.71, 0.053
+    g, y = _cantilever(ei, length, [tip], [length], 9.0)
+    np.testing.assert_allclose(tip_estimate(1.0, g, 3 * ei / length), y[0] / length,
+                               rtol=1e-12)
+    np.testing.assert_allclose(tip_estimate([1, 2], [0, 0], 3), [1.0, 2.0], rtol=0)
+
+
+@pytest.mark.parametrize('build, bad', [
+    (lambda v: EstimatorModel.two_mass(v, 0.7, 0.02), 'ei'),
+    (lambda v: EstimatorModel.two_mass(0.3, v, 0.02), 'length'),
+    (lambda v: EstimatorModel.two_mass(0.3, 0.7, v), 'm1'),
+    (lambda v: EstimatorModel.single_mass(v, 1.0), 'length'),
+    (lambda v: EstimatorModel.single_mass(0.7, v), 'stiffness'),
+    (lambda v: tip_estimate(0.1, 0.2, v), 'stiffness'),
+])
+def test_a_model_refuses_a_non_positive_constant_naming_it(build, bad):
+    with pytest.raises(ValueError, match=rf'^{bad}: '):
+        build(0.0)
+
+
+def _quadratic_stream(est, n, a=0.5, g0=0.02, t=True, first=None):
+    """theta_m = a t^2, G = g0: every backward second difference is exactly 2 a."""
+    st = None
+    for k in range(n):
+        tk = k * DT
+        th, g = a * tk ** 2, g0
+        if k == 0 and first is not None:
+            th, g = first
+        st = est.update(np.full(est.batch, th), np.full(est.batch, g), tk if t else None)
+    return st
+
+
+@pytest.mark.parametrize('batch', BATCHES)
+def test_on_exact_differences_each_estimate_is_g_over_l2_times_the_acceleration(batch):
+    # (5.30) without a filter: D = l^2 (2 a - 0), N = g0, so m = g0 / (2 a l^2) exactly
+    length, a, g0 = 0.7, 0.5, 0.02
+    est = PayloadEstimator(EstimatorModel.single_mass(length, 1.3), EstimatorConfig(DT),
+                           batch)
+    st = _quadratic_stream(est, 50, a, g0)
+    np.testing.assert_allclose(st.estimate, g0 / (2 * a * length ** 2), rtol=1e-9)
+    assert np.all(st.skipped['small_denominator'] == 0)
+    assert np.all(st.skipped['non_finite'] == 0)
+
+
+@pytest.mark.parametrize('batch', BATCHES)
+def test_without_stamps_the_acceptance_time_counts_samples_of_dt(batch):
+    # t omitted: sample k is at k dt; the same stream stamped gives the same time
+    cfg = EstimatorConfig(DT, window=5, rule='printed')
+    times = []
+    for stamped in (True, False):
+        est = PayloadEstimator(EstimatorModel.single_mass(0.7, 1.3), cfg, batch)
+        st = _quadratic_stream(est, 40, t=stamped)
+        times.append(st.time_accepted)
+    assert np.all(np.isfinite(times[0]))
+    np.testing.assert_array_equal(times[0], times[1])
+    # the stamps handed in are used as given (an offset clock moves the time with it)
+    est = PayloadEstimator(EstimatorModel.single_mass(0.7, 1.3), cfg, batch)
+    for k in range(40):
+        st = est.update(np.full(batch, 0.5 * (k * DT) ** 2), np.full(batch, 0.02),
+                        100.0 + k * DT)
+    np.testing.assert_allclose(st.time_accepted, times[0] + 100.0, rtol=0, atol=1e-9)
+    # accepted on the first sample whose window of 5 is full: 5 estimates after warm-up
+    k_acc = int(round(times[0][0] / DT))
+    est = PayloadEstimator(EstimatorModel.single_mass(0.7, 1.3), cfg, batch)
+    st = _quadratic_stream(est, k_acc)
+    assert not st.accepted[0]
+    st = est.update(np.full(batch, 0.5 * (k_acc * DT) ** 2), np.full(batch, 0.02))
+    assert st.accepted[0]
+    assert int(np.sum(np.isfinite(st.estimate))) == batch
+
+
+@pytest.mark.parametrize('batch', BATCHES)
+def test_a_non_finite_first_sample_is_read_as_zero_and_counted(batch):
+    cfg = EstimatorConfig(DT)
+    model = EstimatorModel.single_mass(0.7, 1.3)
+    a = PayloadEstimator(model, cfg, batch)
+    b = PayloadEstimator(model, cfg, batch)
+    sa = _quadratic_stream(a, 12, first=(math.nan, math.nan))
+    sb = _quadratic_stream(b, 12, first=(0.0, 0.0))
+    np.testing.assert_array_equal(sa.estimate, sb.estimate)
+    assert np.all(sa.skipped['non_finite'] == 1) and np.all(sb.skipped['non_finite'] == 0)
+
+
+@pytest.mark.parametrize('batch', BATCHES)
+def test_a_zero_denominator_is_skipped_even_with_no_fraction_asked(batch):
+    # den_fraction 0: a D of exactly 0 (the motor at rest and no torque, after a motion) is
+    # still skipped and counted, never divided by
+    est = PayloadEstimator(EstimatorModel.single_mass(0.7, 1.3),
+                           EstimatorConfig(DT, den_fraction=0.0), batch)
+    _quadratic_stream(est, 10)
+    for k in range(10):
+        st = est.update(np.full(batch, 1.0), np.full(batch, 0.0), (10 + k) * DT)
+    assert np.all(np.isnan(st.estimate))
+    assert np.all(st.skipped['small_denominator'] >= 5)
+
+
+@pytest.mark.parametrize('batch', BATCHES)
+def test_the_printed_rule_never_accepts_a_zero_mass(batch):
+    # G = 0: every estimate is exactly 0, std 0 < sigma_m, but no payload of 0 kg
+    est = PayloadEstimator(EstimatorModel.single_mass(0.7, 1.3),
+                           EstimatorConfig(DT, window=4, rule='printed'), batch)
+    st = _quadratic_stream(est, 30, g0=0.0)
+    np.testing.assert_array_equal(st.estimate, 0.0)
+    assert not np.any(st.accepted)
+    assert np.all(np.isnan(st.payload))
+
+
+NOISE = np.random.default_rng(3).standard_normal(40) * 1e-9
+
+
+def _noisy(est, n):
+    """theta_m = t^2 / 2 and G = 0.02 N m plus a fixed noise: estimates that differ."""
+    st, ests = None, []
+    for k in range(n):
+        tk = k * DT
+        st = est.update(np.full(est.batch, 0.5 * tk ** 2), np.full(est.batch, 0.02 + NOISE[k]),
+                        tk)
+        ests.append(st.estimate[0])
+    return st, np.asarray(ests)
+
+
+def _at(limit_of, value):
+    """A limit whose product with the window's scale is exactly ``value`` (a few ulps off)."""
+    x = value / limit_of
+    for _ in range(8):
+        if x * limit_of == value:
+            return x
+        x = math.nextafter(x, math.inf if x * limit_of < value else 0.0)
+    raise AssertionError('no limit gives the std exactly')
+
+
+@pytest.mark.parametrize('batch', BATCHES)
+@pytest.mark.parametrize('rule', ['printed', 'relative'])
+def test_a_window_whose_std_equals_the_limit_is_not_accepted(batch, rule):
+    # "until the standard deviation falls below a limit" (p. 110): strictly below
+    window = 6
+    model = EstimatorModel.single_mass(0.7, 1.3)
+    _, ests = _noisy(PayloadEstimator(model, EstimatorConfig(DT, window=window), batch), 40)
+    first = np.flatnonzero(np.isfinite(ests))[:window]
+    w = ests[first]
+    std, mean = float(np.std(w)), float(np.mean(w))
+    assert std > 0
+    key, scale = ('sigma_m', 1.0) if rule == 'printed' else ('rel_tol', abs(mean))
+    equal = _at(scale, std)
+    n = int(first[-1]) + 1           # the sample that fills the window
+    st, _ = _noisy(PayloadEstimator(model, EstimatorConfig(DT, window=window, rule=rule,
+                                                           **{key: equal}), batch), n)
+    np.testing.assert_allclose(st.std, std, rtol=1e-12)
+    assert not np.any(st.accepted)
+    above = math.nextafter(equal, math.inf)
+    st, _ = _noisy(PayloadEstimator(model, EstimatorConfig(DT, window=window, rule=rule,
+                                                           **{key: above}), batch), n)
+    assert np.all(st.accepted)
+    np.testing.assert_allclose(st.payload, mean, rtol=1e-12)
+
+
+@pytest.mark.parametrize('batch', BATCHES)
+def test_the_beam_correction_takes_a_quarter_of_the_beam_mass(batch):
+    # section 5.5.1: m = m_e - m_b / 4
+    model = EstimatorModel.single_mass(0.7, 1.3)
+    plain = _quadratic_stream(PayloadEstimator(model, EstimatorConfig(DT, window=5),
+                                               batch), 30)
+    corr = _quadratic_stream(PayloadEstimator(
+        model, EstimatorConfig(DT, window=5, beam_mass=0.01), batch), 30)
+    np.testing.assert_allclose(corr.payload, plain.payload - 0.0025, rtol=1e-12)
+
+
+def test_the_filter_is_a_cascade_of_first_order_lags_primed_at_the_first_sample():
+    # (5.36)-(5.37): F(z) = ((1 - e) z / (z - e))^r, r = 2 for (5.30), e = exp(-wf T);
+    # checked against scipy's lfilter from the first sample's rest
+    wf = 10.0
+    e = math.exp(-wf * DT)
+    est = PayloadEstimator(EstimatorModel.single_mass(0.7, 1.3), EstimatorConfig(DT, wf=wf))
+    x = np.concatenate([np.full(5, 0.3), np.linspace(0.3, 1.0, 40)])
+    out = np.array([est._filter(np.array([v, -v]))[0] for v in x])
+    y = x.copy()
+    for _ in range(2):
+        y = lfilter([1 - e], [1, -e], y, zi=[e * x[0]])[0]
+    np.testing.assert_allclose(out, y, rtol=1e-12)
+
+
+def test_a_held_sample_under_the_filter_is_the_last_filtered_value():
+    # a non-finite sample repeats the last filtered input: the output of the cascade then
+    # moves only by the filter's own lag, as if the previous filtered value came in
+    wf = 10.0
+    model = EstimatorModel.single_mass(0.7, 1.3)
+    ests = []
+    for batch in BATCHES:
+        est = PayloadEstimator(model, EstimatorConfig(DT, wf=wf), batch)
+        for k in range(30):
+            tk = k * DT
+            bad = k == 20
+            st = est.update(np.full(batch, math.nan if bad else 0.5 * tk ** 2),
+                            np.full(batch, 0.02), tk)
+        ests.append(st.estimate[0])
+        assert st.skipped['non_finite'][0] == 1
+    np.testing.assert_allclose(ests[0], ests[1], rtol=1e-9)
+
+
+def test_default_wf_is_half_a_decade_above_the_frequency():
+    np.testing.assert_allclose(default_wf(10.0), 10.0 * 10 ** 0.5, rtol=1e-15)
+    with pytest.raises(ValueError, match='^omega_max: '):
+        default_wf(0.0)
+
+
+@pytest.fixture(scope='module')
+def carbon():
+    return load_platform('carbon_fibre')
+
+
+def test_an_empty_estimator_mapping_gives_the_documented_defaults(carbon):
+    # the thesis' sigma_m = 1e-3 kg and initial -2 kg (p. 110); flexarm's window of 100,
+    # the relative rule at 15 %, 10 % of the largest denominator, no beam correction, the
+    # single-mass model on the platform's beam, wf half a decade above the lightest
+    # payload's natural frequency sqrt(c / (m l^2))
+    est = estimator_from_config({}, carbon, DT)
+    cfg = est.config
+    assert (cfg.window, cfg.sigma_m, cfg.rule, cfg.rel_tol, cfg.den_fraction, cfg.beam_mass,
+            cfg.initial, cfg.dt) == (100, 1e-3, 'relative', 0.15, 0.1, 0.0, -2.0, DT)
+    link = carbon.link
+    w_low = math.sqrt(link.stiffness / (carbon.payload.min * link.length ** 2))
+    np.testing.assert_allclose(cfg.wf, 10 ** 0.5 * w_low, rtol=1e-12)
+    assert est.model.name == 'single_mass'
+    np.testing.assert_allclose(est.model.b_m[2], link.length ** 2, rtol=1e-15)
+    np.testing.assert_allclose(est.model.b_g[2], -link.length ** 2 / link.stiffness,
+                               rtol=1e-15)
+    # a payload range given: the lightest of it
+    est = estimator_from_config({}, carbon, DT, payload_range=(0.05, 0.3))
+    w = math.sqrt(link.stiffness / (0.05 * link.length ** 2))
+    np.testing.assert_allclose(est.config.wf, 10 ** 0.5 * w, rtol=1e-12)
+
+
+def test_every_estimator_key_is_read(carbon):
+    cfg = dict(model='two_mass', wf=None, window=7, sigma_m=2e-3, rule='printed',
+               rel_tol=0.2, den_fraction=0.05, beam_correction=True)
+    est = estimator_from_config(cfg, carbon, DT)
+    c = est.config
+    assert (c.wf, c.window, c.sigma_m, c.rule, c.rel_tol, c.den_fraction) == \
+        (None, 7, 2e-3, 'printed', 0.2, 0.05)
+    assert c.beam_mass == carbon.link.mass
+    # two masses: the beam's mass split, half of it at mid-span (section 5.3.2)
+    ref = EstimatorModel.two_mass(carbon.link.ei, carbon.link.length, carbon.link.mass / 2)
+    assert est.model == ref
+    est = estimator_from_config({'wf': 25}, carbon, DT)
+    assert est.config.wf == 25.0 and isinstance(est.config.wf, float)
+
+
+@pytest.mark.parametrize('cfg, key', [
+    ({'model': 'three_mass'}, 'estimator.model'),
+    ({'windw': 10}, 'windw'),
+    ({'window': 1}, 'estimator.window'),
+    ({'rule': 'loose'}, 'estimator.rule'),
+    ({'den_fraction': 1.0}, 'estimator.den_fraction'),
+])
+def test_a_bad_estimator_mapping_is_refused_naming_the_key(carbon, cfg, key):
+    with pytest.raises(ConfigError, match=key):
+        estimator_from_config(cfg, carbon, DT)
