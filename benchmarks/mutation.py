@@ -1,8 +1,13 @@
-"""Mutation testing of the core's safety, metrics, shaping and estimation modules (cosmic-ray).
+"""Mutation testing of the core's safety, metrics, shaping and estimation modules.
 
-Each module is mutated by cosmic-ray (PyPI ``cosmic-ray``: operators replacing comparisons,
-arithmetic, constants, ``break``/``continue`` ...) in a scratch copy of the tree, one
-mutant at a time, and its tests run against each; a mutant is killed when a test fails.
+Each module is mutated in a scratch copy of the tree, one mutant at a time, and its tests
+run against each; a mutant is killed when a test fails.  Two tools from PyPI:
+``--tool cosmic-ray`` (default: operators replacing comparisons, arithmetic, constants,
+``break``/``continue`` ...; a new pytest process per mutant, 5-25 s each here) and
+``--tool mutmut`` (mutmut 3: every mutant compiled into the module behind a switch, the
+tests forked from one warm process and only those that cover the mutated function run:
+0.5-2 s a mutant, what makes shaping's and estimation's thousand-odd mutants an hour's run
+on this machine).
 Prints, per module, the kill rate and every surviving mutant (file, line, operator), for
 the README.  Mutants inside type annotations of a module with ``from __future__ import
 annotations`` are equivalent (the annotation is a string nobody evaluates): they are marked
@@ -10,11 +15,15 @@ skipped before the run and counted apart.  cosmic-ray runs from its own environm
 (``--cosmic-ray``, default: a venv made in the scratch directory); the tests run with this
 interpreter.
 
-    python benchmarks/mutation.py [--modules metrics safety ...] [--json]
+    python benchmarks/mutation.py [--modules metrics safety ...] [--tool mutmut] [--json]
+
+mutmut's figures: "survived" mutants are listed with their diff; "no tests" (a function no
+selected test calls) are counted as survivors.
 """
 
 import argparse
 import json
+import os
 from pathlib import Path
 import shutil
 import subprocess
@@ -40,7 +49,8 @@ TARGETS = {
                                           'reference_trips_but_a_lag_within_the_window_does_'
                                           'not']),
     'shaping': ('flexarm_core/shaping.py', ['test/test_shaping.py', 'test/test_mutants.py']),
-    'estimation': ('flexarm_core/estimation.py', ['test/test_payload.py']),
+    'estimation': ('flexarm_core/estimation.py', ['test/test_payload.py',
+                                                  'test/test_estimation.py']),
 }
 
 
@@ -120,23 +130,84 @@ def run(module: str, cr: Path, scratch: Path) -> dict:
         else:
             m = job['mutations'][0]
             survivors.append({'line': m['start_pos'][0], 'operator': m['operator_name'],
-                              'occurrence': m['occurrence']})
+                              'occurrence': m['occurrence'], 'diff': result.get('diff')})
     return {'module': path, 'mutants': total, 'killed': killed, 'annotation': annotation,
             'kill_rate': killed / total if total else float('nan'),
             'survivors': sorted(survivors, key=lambda s: s['line'])}
+
+
+def mutmut_venv(scratch: Path) -> Path:
+    """A venv with mutmut that sees this interpreter's packages; its ``mutmut``."""
+    env_dir = scratch / 'mm-venv'
+    venv.EnvBuilder(with_pip=True).create(env_dir)
+    site = next((env_dir / 'lib').glob('python*/site-packages'))
+    here = [p for p in sys.path if p.endswith('site-packages')]
+    (site / 'zz_flexarm.pth').write_text('\n'.join(here) + '\n')
+    subprocess.run([str(env_dir / 'bin' / 'python'), '-m', 'pip', 'install', '-q',
+                    'mutmut>=3.3'], check=True)
+    return env_dir / 'bin' / 'mutmut'
+
+
+def run_mutmut(module: str, mm: Path, scratch: Path) -> dict:
+    """:func:`run` with mutmut 3 (survivors with their diffs)."""
+    path, tests = TARGETS[module]
+    tree = scratch / f'mm-{module}'
+    files = subprocess.run(['git', 'ls-files'], cwd=ROOT, check=True, capture_output=True,
+                           text=True).stdout.split()
+    for f in files:
+        dst = tree / f
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / f, dst)
+    with open(tree / 'setup.cfg', 'a') as cfg:
+        cfg.write('\n[mutmut]\nsource_paths = flexarm_core\n'
+                  f'only_mutate = {path}\n'
+                  'pytest_add_cli_args_test_selection =\n'
+                  + ''.join(f'    {t}\n' for t in tests)
+                  + 'pytest_add_cli_args = -p no:cacheprovider -p no:randomly\n'
+                  'also_copy =\n    docs\n    config\n')
+    env = dict(os.environ, FLEXARM_SHARE=str(tree))
+    subprocess.run([str(mm), 'run', '--max-children', '1'], cwd=tree, env=env, check=True,
+                   stdout=subprocess.DEVNULL)
+    out = subprocess.run([str(mm), 'results', '--all', 'true'], cwd=tree, env=env,
+                         check=True, capture_output=True, text=True).stdout
+    total = killed = 0
+    survivors = []
+    for line in out.splitlines():
+        name, _, status = line.strip().rpartition(': ')
+        if not name:
+            continue
+        if status in ('skipped', 'not checked'):
+            continue
+        total += 1
+        if status in ('killed', 'timeout', 'segfault'):
+            killed += 1
+            continue
+        diff = subprocess.run([str(mm), 'show', name], cwd=tree, env=env, capture_output=True,
+                              text=True).stdout
+        survivors.append({'name': name, 'status': status,
+                          'diff': '\n'.join(x for x in diff.splitlines()
+                                            if x[:2] in ('- ', '+ '))})
+    return {'module': path, 'mutants': total, 'killed': killed, 'annotation': 0,
+            'kill_rate': killed / total if total else float('nan'), 'survivors': survivors}
 
 
 def main() -> None:
     """Run the chosen modules and print the figures."""
     ap = argparse.ArgumentParser()
     ap.add_argument('--modules', nargs='*', default=list(TARGETS), choices=list(TARGETS))
+    ap.add_argument('--tool', choices=('cosmic-ray', 'mutmut'), default='cosmic-ray')
     ap.add_argument('--cosmic-ray', help='the cosmic-ray executable (default: a new venv)')
+    ap.add_argument('--mutmut', help='the mutmut executable (default: a new venv)')
     ap.add_argument('--json', action='store_true')
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as d:
         scratch = Path(d)
-        cr = Path(args.cosmic_ray) if args.cosmic_ray else cosmic_ray(scratch)
-        out = [run(m, cr, scratch) for m in args.modules]
+        if args.tool == 'mutmut':
+            mm = Path(args.mutmut) if args.mutmut else mutmut_venv(scratch)
+            out = [run_mutmut(m, mm, scratch) for m in args.modules]
+        else:
+            cr = Path(args.cosmic_ray) if args.cosmic_ray else cosmic_ray(scratch)
+            out = [run(m, cr, scratch) for m in args.modules]
     if args.json:
         print(json.dumps(out, indent=2))
         return
@@ -145,7 +216,10 @@ def main() -> None:
               f"({100 * r['kill_rate']:.1f} %; {r['annotation']} more in type annotations, "
               'never evaluated, not run)')
         for s in r['survivors']:
-            print(f"  survived: line {s['line']} {s['operator']} #{s['occurrence']}")
+            if 'line' in s:
+                print(f"  survived: line {s['line']} {s['operator']} #{s['occurrence']}")
+            else:
+                print(f"  {s['status']}: {s['name']}\n    " + s['diff'].replace('\n', '\n    '))
 
 
 if __name__ == '__main__':

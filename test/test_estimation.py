@@ -151,15 +151,24 @@ def test_without_stamps_the_acceptance_time_counts_samples_of_dt(batch):
 
 
 @pytest.mark.parametrize('batch', BATCHES)
-def test_a_non_finite_first_sample_is_read_as_zero_and_counted(batch):
-    cfg = EstimatorConfig(DT)
+@pytest.mark.parametrize('wf', [None, 10.0])
+def test_a_non_finite_first_sample_is_read_as_zero_and_counted(batch, wf):
+    # the first estimate still holds the first sample (and the filter all of them): every
+    # estimate from the start equals the stream's whose first sample is 0
+    cfg = EstimatorConfig(DT, wf=wf)
     model = EstimatorModel.single_mass(0.7, 1.3)
-    a = PayloadEstimator(model, cfg, batch)
-    b = PayloadEstimator(model, cfg, batch)
-    sa = _quadratic_stream(a, 12, first=(math.nan, math.nan))
-    sb = _quadratic_stream(b, 12, first=(0.0, 0.0))
-    np.testing.assert_array_equal(sa.estimate, sb.estimate)
-    assert np.all(sa.skipped['non_finite'] == 1) and np.all(sb.skipped['non_finite'] == 0)
+    runs = []
+    for first in ((math.nan, math.nan), (0.0, 0.0)):
+        est = PayloadEstimator(model, cfg, batch)
+        ests = []
+        for k in range(12):
+            th, g = (0.5 * (k * DT) ** 2 + 1e-3, 0.02) if k else first
+            st = est.update(np.full(batch, th), np.full(batch, g), k * DT)
+            ests.append(st.estimate.copy())
+        runs.append((np.array(ests), st.skipped['non_finite']))
+    assert np.count_nonzero(np.isfinite(runs[1][0][:, 0])) >= 8
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    assert np.all(runs[0][1] == 1) and np.all(runs[1][1] == 0)
 
 
 @pytest.mark.parametrize('batch', BATCHES)
@@ -321,14 +330,15 @@ def test_every_estimator_key_is_read(carbon):
     assert c.beam_mass == carbon.link.mass
     # two masses: the beam's mass split, half of it at mid-span (section 5.3.2)
     ref = EstimatorModel.two_mass(carbon.link.ei, carbon.link.length, carbon.link.mass / 2)
-    assert est.model == ref
+    assert est.model == ref and est.model.name == 'two_mass'
     est = estimator_from_config({'wf': 25}, carbon, DT)
     assert est.config.wf == 25.0 and isinstance(est.config.wf, float)
 
 
 @pytest.mark.parametrize('cfg, key', [
     ({'model': 'three_mass'}, 'estimator.model'),
-    ({'windw': 10}, 'windw'),
+    ({'windw': 10}, r'estimator\.windw.*unknown key'),
+    ({'model': 'three_mass'}, r"must be 'single_mass' or 'two_mass', got 'three_mass'"),
     ({'window': 1}, 'estimator.window'),
     ({'rule': 'loose'}, 'estimator.rule'),
     ({'den_fraction': 1.0}, 'estimator.den_fraction'),
@@ -336,3 +346,104 @@ def test_every_estimator_key_is_read(carbon):
 def test_a_bad_estimator_mapping_is_refused_naming_the_key(carbon, cfg, key):
     with pytest.raises(ConfigError, match=key):
         estimator_from_config(cfg, carbon, DT)
+
+
+@pytest.mark.parametrize('field, value, words', [
+    ('dt', 0.0, r'^estimator\.dt: '),
+    ('wf', -1.0, r'^estimator\.wf: '),
+    ('window', 1, r'estimator\.window.*must be an integer >= 2, got 1'),
+    ('window', 2.5, r'estimator\.window.*2\.5'),
+    ('sigma_m', 0.0, r'^estimator\.sigma_m: '),
+    ('rel_tol', 0.0, r'^estimator\.rel_tol: '),
+    ('rule', 'loose', r"estimator\.rule.*must be 'relative' or 'printed', got 'loose'"),
+    ('den_fraction', 1.0, r'estimator\.den_fraction.*must be in \[0, 1\), got 1\.0'),
+    ('den_fraction', -0.1, r'estimator\.den_fraction'),
+    ('beam_mass', -0.01, r'^estimator\.beam_mass: '),
+])
+def test_a_bad_estimator_setting_is_refused_naming_the_field_and_the_bound(field, value, words):
+    with pytest.raises(ValueError, match=words):
+        EstimatorConfig(**{'dt': DT, field: value})
+
+
+def test_the_smallest_window_and_fraction_are_accepted():
+    # the bounds themselves: a window of 2 estimates (a standard deviation needs two), a
+    # fraction of 0 (skip only a zero denominator)
+    cfg = EstimatorConfig(DT, window=2, den_fraction=0.0, beam_mass=0.0)
+    assert (cfg.window, cfg.den_fraction) == (2, 0.0)
+
+
+@pytest.mark.parametrize('batch', BATCHES)
+def test_the_skip_counts_are_integers(batch):
+    est = PayloadEstimator(EstimatorModel.single_mass(0.7, 1.3), EstimatorConfig(DT), batch)
+    st = _quadratic_stream(est, 6, first=(math.nan, 0.0))
+    for key, count in st.skipped.items():
+        assert count.dtype.kind == 'i', key
+    assert int(st.skipped['non_finite'][0]) == 1
+
+
+def test_a_first_order_model_filters_with_one_stage():
+    # (5.34): r = the highest power of s in N and D; a model of order 1 (N = theta_m,
+    # D = G'), one first-order lag: against lfilter
+    wf = 10.0
+    e = math.exp(-wf * DT)
+    model = EstimatorModel('custom', (1.0,), (0.0,), (0.0,), (0.0, 1.0))
+    assert model.order == 1
+    est = PayloadEstimator(model, EstimatorConfig(DT, wf=wf))
+    x = np.concatenate([np.full(3, 0.2), np.linspace(0.2, 1.0, 30)])
+    out = np.array([est._filter(np.array([v, v]))[0] for v in x])
+    y = lfilter([1 - e], [1, -e], x, zi=[e * x[0]])[0]
+    np.testing.assert_allclose(out, y, rtol=1e-12)
+
+
+@pytest.mark.parametrize('batch', BATCHES)
+def test_a_term_on_the_motor_angle_alone_is_kept(batch):
+    # a model N = theta_m, D = G'' (no term mixes both): theta_m = 0.3 and G = a t^2 give
+    # m = 0.3 / (2 a) exactly
+    model = EstimatorModel('custom', (1.0,), (0.0,), (0.0,), (0.0, 0.0, 1.0))
+    est = PayloadEstimator(model, EstimatorConfig(DT), batch)
+    for k in range(20):
+        st = est.update(np.full(batch, 0.3), np.full(batch, 0.25 * (k * DT) ** 2), k * DT)
+    np.testing.assert_allclose(st.estimate, 0.3 / (2 * 0.25), rtol=1e-9)
+
+
+def test_a_batch_of_two_runs_each_column_on_its_own():
+    # the columns are independent arms: each equals its own batch-of-one run
+    model = EstimatorModel.single_mass(0.7, 1.3)
+    cfg = EstimatorConfig(DT, wf=10.0, window=5)
+    pair = PayloadEstimator(model, cfg, 2)
+    ones = [PayloadEstimator(model, cfg, 1) for _ in range(2)]
+    for k in range(60):
+        tk = k * DT
+        th = np.array([0.5 * tk ** 2, 0.2 * tk ** 2])
+        g = np.array([0.02, 0.05])
+        sp = pair.update(th, g, tk)
+        so = [o.update(th[i:i + 1], g[i:i + 1], tk) for i, o in enumerate(ones)]
+    for i in range(2):
+        np.testing.assert_allclose(sp.estimate[i], so[i].estimate[0], rtol=1e-9)
+        np.testing.assert_allclose(sp.payload[i], so[i].payload[0], rtol=1e-9)
+    assert sp.estimate[0] != pytest.approx(sp.estimate[1], rel=0.1)
+
+
+def test_a_batch_of_one_takes_plain_scalars():
+    model = EstimatorModel.single_mass(0.7, 1.3)
+    a = PayloadEstimator(model, EstimatorConfig(DT))
+    b = PayloadEstimator(model, EstimatorConfig(DT))
+    for k in range(10):
+        tk = k * DT
+        sa = a.update(0.5 * tk ** 2, 0.02, tk)                 # 0-d inputs
+        sb = b.update(np.array([0.5 * tk ** 2]), np.array([0.02]), tk)
+    np.testing.assert_array_equal(sa.estimate, sb.estimate)
+
+
+def test_integer_samples_are_read_as_the_numbers_they_are():
+    # a batched estimator with its filter on, fed integers (a hand-made message): the same
+    # estimates as the same values in floating point
+    model = EstimatorModel.single_mass(0.7, 1.3)
+    cfg = EstimatorConfig(DT, wf=10.0)
+    a, b = PayloadEstimator(model, cfg, 2), PayloadEstimator(model, cfg, 2)
+    for k in range(30):
+        th, g = np.array([k * k, 2 * k * k]), np.array([3, 5])
+        sa = a.update(th, g, k * DT)
+        sb = b.update(th.astype(float), g.astype(float), k * DT)
+    np.testing.assert_allclose(sa.estimate, sb.estimate, rtol=1e-12)
+    assert np.all(np.isfinite(sb.estimate))
