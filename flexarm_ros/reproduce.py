@@ -429,8 +429,7 @@ def _ch3_nominal_experiments() -> list[Row]:
                          residual=float(residual_vibration(t, tip, 1.2)),
                          error=float(np.max(np.abs(ref - tip))))
 
-    def small(x: float, fmt: str) -> str:
-        return '< 1e-9' if abs(x) < 1e-9 else format(x, fmt)
+    small = _small
     rig = ("a rig measurement; flexarm's value is its model of the same experiment (single "
            'mass, no friction, no noise)')
     src = 'p. 73-76, Fig. 3.{}'
@@ -1792,6 +1791,18 @@ def _ch5_pd_against_adaptive(out: Path, payloads: list[float]) -> list[Row]:
                          + "; the rig's second-mode spillover at 21.34 g (p. 138) is outside "
                            'the single-mass model (compare.md: the distributed beam)',
                     kind='rig'))
+    improved = bool(np.max(over_ad) < 0.5 * np.max(over_pd))
+    rows.append(Row('Fig. 5.16 (experiments): adaptive PD, overshoot over 21.34-199.92 g (%) '
+                    '[nominal PD: largest]', 'p. 139, Fig. 5.16, p. 141',
+                    "the PD's efficiency vastly improved by the adaptive PD (against Fig. "
+                    '5.15), supported by the simulations',
+                    ' / '.join(f'{v:.3g}' for v in over_ad)
+                    + f' [{float(np.max(over_pd)):.3g}]', status='rig',
+                    note="measured on the thesis' rig (the figure prints no figure of merit: "
+                         "the claim is p. 141's); flexarm's simulation of the same loop "
+                         + ('overshoots less than half the nominal PD at its worst' if improved
+                            else 'does not halve the worst overshoot of the nominal PD'),
+                    kind='rig'))
     slower = bool(ts_pd[0] > ts_pd[1])
     rows.append(Row(f'Fig. 5.10: nominal PD, settling at {payloads[0] * 1e3:.2f} g / '
                     f'{payloads[1] * 1e3:.2f} g (s)', 'p. 134, Fig. 5.10',
@@ -1971,6 +1982,7 @@ def chapter6(out: Path) -> str:
     plt = _plt()
     fig, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
     store: dict[tuple[str, str, str], Any] = {}
+    nl_err: dict[tuple[str, str], float] = {}
     cases = (('wave-absorb, X1 = tip position (interpretation: the camera)',
               {'mode': 'absorb', 'x1': 'tip_sensor'}, axes[0]),
              ('wave-absorb, X1 = strain-gauge tip estimate',
@@ -1990,6 +2002,8 @@ def chapter6(out: Path) -> str:
                 if ax is not None and damping == 'relative':
                     ax.plot(res.t, res.theta_t[0], label=lab)
                 err = float(m['steady_state_error'][0])
+                if damping == 'relative':
+                    nl_err[ctrl.get('x1', 'force'), lab] = err
                 q = f'{name}, {reading}, {lab}: steady-state error (rad)'
                 if 'force' in name:
                     rows.append(Row(q, 'p. 158, Fig. 6.15', '0', err, below=1e-6, note=note))
@@ -2019,12 +2033,16 @@ def chapter6(out: Path) -> str:
             'cameras to verify manoeuvres; the ROS graph has only the strain-gauge '
             'estimate, computed beside it).  Figs. 6.1-6.5 and 6.13 are schemes and block '
             'diagrams (the controllers of flexarm_core/control/wave.py implement them).  '
-            'Section 6.6 (Figs. 6.18-6.25) is the experiments on the rig: not reproduced '
-            "here (no rows; flexarm's rig path is the hardware bridge and the rig "
-            'emulator, docs/safety.md).\n\n')
+            "Section 6.6 (Figs. 6.18-6.25) is the experiments on the rig: each figure's claim "
+            '(read from the text and the legends: the traces are not in the text) is a row of '
+            "status rig with flexarm's simulation of the same experiment beside it, never "
+            'counted as reproduced; the rig runs do not print their references, so the '
+            "simulations take those of the thesis' simulation figures (named in each row).\n\n")
+    keep: dict[str, Any] = {}
     rows += _ch6_linear(out)
-    rows += _ch6_force(out, scenario)
+    rows += _ch6_force(out, scenario, keep)
     rows += _ch6_waves(out, scenario, store)
+    rows += _ch6_rig(scenario, nl_err, keep['fig_6_14'])
     return (head + table(rows) + '\n![Figs. 6.10, 6.15](ch6_nonlinear.png)\n'
             + '\n![Figs. 6.6-6.8](ch6_linear.png)\n'
             + '\n![Figs. 6.14, 6.17](ch6_force.png)\n'
@@ -2166,7 +2184,8 @@ def _ch6_waves(out: Path, scenario: Callable[..., Any],
     return rows
 
 
-def _ch6_force(out: Path, scenario: Callable[..., Any]) -> list[Row]:
+def _ch6_force(out: Path, scenario: Callable[..., Any],
+               keep: dict[str, Any] | None = None) -> list[Row]:
     """Figs. 6.14 and 6.17: force waves (6.8) on the nonlinear glass arm, relative damping.
 
     Fig. 6.14: the wave impedance Z at 2, √2, 1, 1/√2 and 1/2 times √(k m), 43.76 g.
@@ -2189,8 +2208,9 @@ def _ch6_force(out: Path, scenario: Callable[..., Any]) -> list[Row]:
         shown = res.t <= 10.0
         axes[0].plot(res.t[shown], res.theta_t[0][shown], label=f'Z = {lab}')
     i = factors.index(2 ** -0.5)
-    faster = [j for j in range(len(factors)) if settle[j] < settle[i]]
-    ok = settle[i] <= 1.02 * min(settle) and all(over[i] < over[j] for j in faster)
+    ok = _best_of(settle, over, i)
+    if keep is not None:
+        keep['fig_6_14'] = (settle, over, errs)
     rows = [Row('Fig. 6.14: force waves, settling (s) / overshoot (%) at Z = 2, √2, 1, 1/√2, '
                 '1/2 × √(k m), 43.76 g, step (interpretation: the reference is not printed)',
                 'p. 158, Fig. 6.14',
@@ -2234,6 +2254,156 @@ def _ch6_force(out: Path, scenario: Callable[..., Any]) -> list[Row]:
     return rows
 
 
+def _small(x: float, fmt: str) -> str:
+    """``x`` in ``fmt``, or "< 1e-9" below round-off's reach (a value the build decides)."""
+    return '< 1e-9' if abs(x) < 1e-9 else format(x, fmt)
+
+
+def _best_of(settle: list[float], over: list[float], i: int) -> bool:
+    """Whether choice ``i`` is the best (the reading of Figs. 6.6 and 6.14).
+
+    Within 2 % of the least settling time, overshooting less than every choice that settles
+    faster.
+    """
+    faster = [j for j in range(len(settle)) if settle[j] < settle[i]]
+    return settle[i] <= 1.02 * min(settle) and all(over[i] < over[j] for j in faster)
+
+
+def _best_note(settle: list[float], over: list[float], i: int, names: list[str],
+               best_name: str) -> str:
+    """Whether choice ``i`` is the best (:func:`_best_of`), and if not which settles first."""
+    if _best_of(settle, over, i):
+        return f'the best is {best_name}, as the text says'
+    j = int(np.argmin(settle))
+    return (f'the fastest to settle is {names[j]} × √(k m) ({settle[j]:.3g} s, '
+            f'{over[j]:.2f} % overshoot); {best_name} takes {settle[i]:.3g} s with '
+            f'{over[i]:.2f} %: not the best here (cause not found; the reference of the rig '
+            'runs is not printed)')
+
+
+def _ch6_rig(scenario: Callable[..., Any], nl_err: dict[tuple[str, str], float],
+             fig_6_14: tuple[list[float], list[float], list[float]]) -> list[Row]:
+    """Section 6.6: the rig experiments (Figs. 6.18-6.25), flexarm's simulation beside each.
+
+    Linear system (6.6.1, the carbon arm, "mt = 60 g"): wave absorb at five dampers
+    c = 1/2, 1/√2, 1, √2, 2 × √(k m) (Fig. 6.18) and c = √(k m) at 44-200 g (Fig. 6.19);
+    force waves at five impedances Z (Fig. 6.20) and the best Z at 44-200 g (Fig. 6.21).
+    The rig's reference is not printed: the 1 rad in 1 s ramp of Figs. 6.6-6.8.  Nonlinear
+    system (6.6.2, the glass arm, 44 g): wave absorb and force waves on ramps of slope
+    s = 1/10, 1/4, 1/2, 2 rad/s and the step to 1 rad (Figs. 6.22-6.23), force waves at five
+    Z (Fig. 6.24: the experiment of Fig. 6.14, its simulation reused) and Z designed for
+    44 g at 44 / 60 / 101 g (Fig. 6.25); the references of Figs. 6.10 and 6.15, 25 s, the
+    damping relative (the interpretation of chapter 6's rows).  Each row is ``rig``.
+    """
+    rig = ("rig (the figure's traces are not in the text: its claim is read from the text "
+           "and its legend); flexarm's simulation of the same experiment, ")
+    factors = (0.5, 2 ** -0.5, 1.0, 2 ** 0.5, 2.0)
+    names = '1/2, 1/√2, 1, √2, 2'
+    rows: list[Row] = []
+
+    def metrics(met: Any) -> tuple[float, float, float]:
+        return (float(met['settling_time'][0]), float(met['overshoot'][0]) * 100,
+                abs(float(met['steady_state_error'][0])))
+
+    payloads = (0.044, 0.06, 0.1, 0.15, 0.2)
+    small = _small
+    for fig, fig_m, mode, key, best_i, best_name in (
+            ('6.18', '6.19', 'absorb', 'c_factor', 2, '√(k m)'),
+            ('6.20', '6.21', 'force', 'z_factor', 1, '√(k m / 2)')):
+        ms = [metrics(_ch6_carbon({'mode': mode, key: f}, 0.06)[1]) for f in factors]
+        settle, over = [m[0] for m in ms], [m[1] for m in ms]
+        what = 'damper c of G1(s)' if mode == 'absorb' else 'wave impedance Z'
+        rows.append(Row(
+            f'Fig. {fig} (rig): {"wave absorb" if mode == "absorb" else "force waves"}, carbon '
+            f'arm, 60 g, {what} = {names} × √(k m): settling (s) / overshoot (%)',
+            f'p. 161, Fig. {fig}', f'best at {"c" if mode == "absorb" else "Z"} = {best_name}, '
+            'as in simulation', ', '.join(f'{a:.3g} / {b:.2f}' for a, b in zip(settle, over)),
+            status='rig', kind='rig',
+            note=rig + '1 rad in 1 s ramp: ' + _best_note(settle, over, best_i, names.split(
+                ', '), best_name)))
+        best_f = factors[best_i]
+        mp = [metrics(_ch6_carbon({'mode': mode, key: best_f, 'model_payload': 0.06}, m)[1])
+              for m in payloads]
+        worst = max(m[2] for m in mp)
+        rows.append(Row(
+            f'Fig. {fig_m} (rig): '
+            f'{"wave absorb" if mode == "absorb" else "force waves"} at '
+            f'{"c" if mode == "absorb" else "Z"} = {best_name} designed for 60 g, carbon arm at '
+            '44 / 60 / 100 / 150 / 200 g: settling (2 %, s), largest steady-state error (rad)',
+            f'p. 161, Fig. {fig_m}',
+            'robust to the payload, as expected from simulations',
+            ' / '.join(f'{m[0]:.3g}' for m in mp) + f'; {small(worst, ".2g")}',
+            status='rig', kind='rig',
+            note=rig + ('every payload comes to rest on the target' if worst < 1e-3 else
+                        'a payload does not reach the target (cause not found)')))
+    slopes = ('p = 0.1', 'p = 0.25', 'p = 0.5', 'p = 2', 'step')
+    for x1 in ('tip_sensor', 'force'):
+        for lab, slope in (('p = 0.25', 0.25), ('p = 2', 2.0)):
+            ctrl = {'mode': 'force'} if x1 == 'force' else {'mode': 'absorb', 'x1': x1}
+            nl_err[x1, lab] = float(scenario(ctrl, dict(type='ramp', target=1.0, slope=slope),
+                                             'relative').run()[1]['steady_state_error'][0])
+    ab = [abs(nl_err['tip_sensor', lab]) for lab in slopes]
+    fo = [abs(nl_err['force', lab]) for lab in slopes]
+    grows = all(b > a for a, b in zip(ab, ab[1:]))
+    rows.append(Row(
+        'Fig. 6.22 (rig): wave absorb, nonlinear glass arm, 44 g, s = 1/10, 1/4, 1/2, 2 rad/s and '
+        'the step: steady-state error (rad)', 'p. 163, Fig. 6.22',
+        'wave absorb is not appropriate with geometrical nonlinearities (the error of '
+        'Fig. 6.10); the second mode is excited by the step and s = 2',
+        ' / '.join(small(v, '.2g') for v in ab), status='rig', kind='rig',
+        note=(rig + 'X1 = the tip position: an error that grows with the slope '
+              + ('as the text says' if grows else 'does not grow with s')
+              + "; the second mode is not in flexarm's nonlinear model (2.67), one mode, "
+              'so its spillover is not simulated')))
+    i2 = slopes.index('p = 2')
+    better = fo[i2] < 0.1 * ab[i2]
+    rows.append(Row(
+        'Fig. 6.23 (rig): force waves, nonlinear glass arm, 44 g, the same references: '
+        'steady-state error (rad), s = 2: force / absorb', 'p. 163, Fig. 6.23',
+        'force control reaches the target accurately at s = 2 while wave absorb does not; '
+        'the step excites the second mode', ' / '.join(small(v, '.2g') for v in fo)
+        + f'; s = 2: {small(fo[i2], ".2g")} / {small(ab[i2], ".2g")}',
+        status='rig', kind='rig',
+        note=rig + ('force waves end on the target where wave absorb does not'
+                    if better else 'force waves do not end closer than wave absorb')))
+    settle, over, _ = fig_6_14
+    z_order = (2.0, 2 ** 0.5, 1.0, 2 ** -0.5, 0.5)         # Fig. 6.14's order
+    rows.append(Row(
+        'Fig. 6.24 (rig): force waves, nonlinear glass arm, 44 g, Z = 2, √2, 1, 1/√2, 1/2 × '
+        '√(k m): settling (s) / overshoot (%)', 'p. 164, Fig. 6.24',
+        'best at Z = √(k m / 2), as in simulation and on the linear rig',
+        ', '.join(f'{a:.3g} / {b:.2f}' for a, b in zip(settle, over)), status='rig',
+        kind='rig', note=rig + "Fig. 6.14's runs (the step): " + _best_note(
+            settle, over, z_order.index(2 ** -0.5), ['2', '√2', '1', '1/√2', '1/2'],
+            '√(k m / 2)')))
+    mp = [metrics(scenario({'mode': 'force', 'z_factor': 2 ** -0.5, 'model_payload': 0.044},
+                           dict(type='step', target=1.0), 'relative', payload=m).run()[1])
+          for m in (0.044, 0.06, 0.101)]
+    worst = max(m[2] for m in mp)
+    rows.append(Row(
+        'Fig. 6.25 (rig): force waves at Z = √(k m / 2) designed for 44 g, nonlinear glass arm '
+        'at 44 / 60 / 101 g, the step: settling (2 %, s) / overshoot (%); largest '
+        'steady-state error (rad)', 'p. 164, Fig. 6.25',
+        'robust to the tip mass between the nominal 44 g and 101 g',
+        ', '.join(f'{m[0]:.3g} / {m[1]:.2f}' for m in mp) + f'; {small(worst, ".2g")}',
+        status='rig', kind='rig',
+        note=rig + ('every mass comes to rest on the target' if worst < 1e-3 else
+                    'a mass does not reach the target (cause not found)')))
+    return rows
+
+
+def _ch6_carbon(ctrl: dict[str, Any], m: float = 0.06082, **extra: Any) -> Any:
+    """Section 6.3.1's run: the single-mass carbon arm, the 1 rad in 1 s ramp, 8 s (absorb)."""
+    from flexarm_core.scenario import scenario_from_dict
+    sc = scenario_from_dict(dict(
+        platform='carbon_fibre', km='thesis', payload=m, model={'type': 'single_mass'},
+        sample_time=0.002, duration=8.0, sensors={'encoder': False},
+        reference=dict(type='ramp', target=1.0, slope=1.0, t0=0.1),
+        controller=dict({'mode': 'absorb', **ctrl}, type='wave', compensate_coupling=True,
+                        a=ctrl.get('a', 0.02)), **extra))
+    return sc.run()
+
+
 def _ch6_linear(out: Path) -> list[Row]:
     """Figs. 6.6-6.8: wave absorb on the linear carbon arm (section 6.3.1).
 
@@ -2241,16 +2411,7 @@ def _ch6_linear(out: Path) -> list[Row]:
     0.5, 1, 1.41 and 2 sqrt(k m) (Fig. 6.6), c = sqrt(k m) at 20-200 g (Fig. 6.8), and the
     ideal actuator M(s) = 1 against the motor loop (Fig. 6.7).
     """
-    from flexarm_core.scenario import scenario_from_dict
-
-    def run(ctrl: dict[str, Any], m: float = 0.06082, **extra: Any) -> Any:
-        sc = scenario_from_dict(dict(
-            platform='carbon_fibre', km='thesis', payload=m, model={'type': 'single_mass'},
-            sample_time=0.002, duration=8.0, sensors={'encoder': False},
-            reference=dict(type='ramp', target=1.0, slope=1.0, t0=0.1),
-            controller=dict(ctrl, type='wave', mode='absorb', compensate_coupling=True,
-                            a=ctrl.get('a', 0.02)), **extra))
-        return sc.run()
+    run = _ch6_carbon
     plt = _plt()
     fig, axes = plt.subplots(3, 1, figsize=(8, 10), sharex=True)
     factors = (0.5, 1.0, 1.41, 2.0)
@@ -2260,10 +2421,7 @@ def _ch6_linear(out: Path) -> list[Row]:
         settle.append(float(met['settling_time'][0]))
         over.append(float(met['overshoot'][0]) * 100)
         axes[0].plot(res.t, res.theta_t[0], label=f'c = {cf:g} √(k m)')
-    i1 = factors.index(1.0)
-    best = min(settle)
-    faster = [j for j in range(len(factors)) if settle[j] < settle[i1]]
-    ok = settle[i1] <= 1.02 * best and all(over[i1] < over[j] for j in faster)
+    ok = _best_of(settle, over, factors.index(1.0))
     rows = [Row('Fig. 6.6: wave absorb, settling (s) / overshoot (%) at c = 0.5 / 1 / 1.41 / 2 '
                 '√(k m), 60.82 g', 'p. 149, Fig. 6.6',
                 'best (small overshoot, low settling) at c = √(k m)',
