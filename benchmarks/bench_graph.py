@@ -16,6 +16,13 @@ Measured in the same run, for ratios: ROS-NOTES' 3-process 3-hop rclpy loop
 loaded (the machine's own late ticks, a floor for the missed fraction).
 
     python benchmarks/bench_graph.py [--json]
+    python benchmarks/bench_graph.py --variance N [--json]
+
+``--variance N``: only the quiet realtime run across processes at SCHED_FIFO 40, N times
+with the nodes' startup heap frozen (``gc.freeze``, the default) and N times without
+(``FLEXARM_GC_FREEZE=0``), alternating, each with the bare loop's late ticks and the CPU
+steal of its own minute: the spread of the no-fresh-command fraction run to run, and
+whether the cyclic garbage collector's full passes are its cause.
 """
 
 import argparse
@@ -39,7 +46,8 @@ ROOT = Path(__file__).resolve().parent.parent
 SC = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
 
 
-def _launch(tmp: Path, mode: str, duration: float, launch: str, priority: int = 0) -> dict:
+def _launch(tmp: Path, mode: str, duration: float, launch: str, priority: int = 0,
+            gc_freeze: bool = True) -> dict:
     """Run the graph; ``launch`` is processes | single-dds | single (intra-process)."""
     out = tmp / f'{mode}_{launch}_{priority}.npz'
     nodes = [{'exec': n, 'params': {'scenario': SC, 'play_scenario': True,
@@ -54,6 +62,8 @@ def _launch(tmp: Path, mode: str, duration: float, launch: str, priority: int = 
     desc = tmp / 'graph.launch.yaml'
     desc.write_text(launch_text(nodes))
     env = localhost_env(DOMAIN)
+    if not gc_freeze:
+        env['FLEXARM_GC_FREEZE'] = '0'
     cmd = [sys.executable, '-m', 'flexarm_ros.cli', 'launch', str(desc)]
     if launch != 'processes':
         cmd.append('--single-process')
@@ -152,13 +162,47 @@ def hop_loop(n: int) -> float:
     return float(out.stdout.split()[-1])
 
 
+def variance(tmp: Path, n: int) -> list[dict]:
+    """``n`` quiet FIFO-40 realtime runs with the heap frozen and ``n`` without, alternating."""
+    runs = []
+    for i in range(2 * n):
+        freeze = i % 2 == 0
+        late = tick_baseline(0.002, 5.0)
+        before = cpu_times()
+        rec = _launch(tmp, 'realtime', 20.0, 'processes', 40, gc_freeze=freeze)
+        figures = realtime_figures(rec, 0.002)
+        runs.append({'run': i // 2, 'gc_freeze': freeze, **figures,
+                     'cpu_steal_fraction': steal_fraction(before, cpu_times()),
+                     'bare_loop_late_tick_fraction': late})
+    return runs
+
+
 def main() -> None:
     """Run the configurations and print the figures."""
     ap = argparse.ArgumentParser()
     ap.add_argument('--json', action='store_true')
+    ap.add_argument('--variance', type=int, default=0, metavar='N',
+                    help='only the quiet FIFO-40 run, N times with and N without gc.freeze')
     args = ap.parse_args()
+    if args.variance < 0:
+        ap.error('--variance: must be >= 0')
     out = {}
     global DOMAIN
+    if args.variance:
+        with reserved_domain() as DOMAIN, tempfile.TemporaryDirectory() as d:
+            runs = variance(Path(d), args.variance)
+        if args.json:
+            print(json.dumps(runs, indent=2))
+            return
+        for r in runs:
+            print('  '.join(f'{k} {v:.4g}' if isinstance(v, float) else f'{k} {v}'
+                            for k, v in r.items()))
+        for freeze in (True, False):
+            nf = [r['not_fresh_fraction'] for r in runs if r['gc_freeze'] == freeze]
+            zv = [r['zero_volt_fraction'] for r in runs if r['gc_freeze'] == freeze]
+            print(f'gc_freeze {freeze}: 0 V {min(zv):.2%} .. {max(zv):.2%}, '
+                  f'not fresh {min(nf):.2%} .. {max(nf):.2%} over {len(nf)} runs')
+        return
     with reserved_domain() as DOMAIN, tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         out['reference_3hop_loop_processes_steps_per_s'] = hop_loop(1500)

@@ -336,12 +336,12 @@ def test_every_estimator_key_is_read(carbon):
 
 
 @pytest.mark.parametrize('cfg, key', [
-    ({'model': 'three_mass'}, 'estimator.model'),
-    ({'windw': 10}, r'estimator\.windw.*unknown key'),
+    ({'model': 'three_mass'}, r'^estimator\.model: '),
+    ({'windw': 10}, r'^estimator\.windw: unknown key'),
     ({'model': 'three_mass'}, r"must be 'single_mass' or 'two_mass', got 'three_mass'"),
-    ({'window': 1}, 'estimator.window'),
-    ({'rule': 'loose'}, 'estimator.rule'),
-    ({'den_fraction': 1.0}, 'estimator.den_fraction'),
+    ({'window': 1}, r'^estimator\.window: '),
+    ({'rule': 'loose'}, r'^estimator\.rule: '),
+    ({'den_fraction': 1.0}, r'^estimator\.den_fraction: '),
 ])
 def test_a_bad_estimator_mapping_is_refused_naming_the_key(carbon, cfg, key):
     with pytest.raises(ConfigError, match=key):
@@ -351,13 +351,13 @@ def test_a_bad_estimator_mapping_is_refused_naming_the_key(carbon, cfg, key):
 @pytest.mark.parametrize('field, value, words', [
     ('dt', 0.0, r'^estimator\.dt: '),
     ('wf', -1.0, r'^estimator\.wf: '),
-    ('window', 1, r'estimator\.window.*must be an integer >= 2, got 1'),
-    ('window', 2.5, r'estimator\.window.*2\.5'),
+    ('window', 1, r'^estimator\.window: must be an integer >= 2, got 1'),
+    ('window', 2.5, r'^estimator\.window: .*2\.5'),
     ('sigma_m', 0.0, r'^estimator\.sigma_m: '),
     ('rel_tol', 0.0, r'^estimator\.rel_tol: '),
-    ('rule', 'loose', r"estimator\.rule.*must be 'relative' or 'printed', got 'loose'"),
-    ('den_fraction', 1.0, r'estimator\.den_fraction.*must be in \[0, 1\), got 1\.0'),
-    ('den_fraction', -0.1, r'estimator\.den_fraction'),
+    ('rule', 'loose', r"^estimator\.rule: must be 'relative' or 'printed', got 'loose'"),
+    ('den_fraction', 1.0, r'^estimator\.den_fraction: must be in \[0, 1\), got 1\.0'),
+    ('den_fraction', -0.1, r'^estimator\.den_fraction: '),
     ('beam_mass', -0.01, r'^estimator\.beam_mass: '),
 ])
 def test_a_bad_estimator_setting_is_refused_naming_the_field_and_the_bound(field, value, words):
