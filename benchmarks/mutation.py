@@ -48,7 +48,8 @@ TARGETS = {
                                           'test/test_deadline.py::test_a_tip_that_leaves_its_'
                                           'reference_trips_but_a_lag_within_the_window_does_'
                                           'not']),
-    'shaping': ('flexarm_core/shaping.py', ['test/test_shaping.py', 'test/test_mutants.py']),
+    'shaping': ('flexarm_core/shaping.py', ['test/test_shaping.py', 'test/test_mutants.py',
+                                            'test/test_shaping_edges.py']),
     'estimation': ('flexarm_core/estimation.py', ['test/test_payload.py',
                                                   'test/test_estimation.py']),
 }
@@ -164,10 +165,13 @@ def run_mutmut(module: str, mm: Path, scratch: Path) -> dict:
                   'pytest_add_cli_args_test_selection =\n'
                   + ''.join(f'    {t}\n' for t in tests)
                   + 'pytest_add_cli_args = -p no:cacheprovider -p no:randomly\n'
-                  'also_copy =\n    docs\n    config\n')
+                  'also_copy =\n    docs\n    config\n    flexarm_ros\n    launch\n')
     env = dict(os.environ, FLEXARM_SHARE=str(tree))
-    subprocess.run([str(mm), 'run', '--max-children', '1'], cwd=tree, env=env, check=True,
-                   stdout=subprocess.DEVNULL)
+    done = subprocess.run([str(mm), 'run', '--max-children', '1'], cwd=tree, env=env,
+                          capture_output=True, text=True)
+    if done.returncode != 0:
+        sys.exit(f'mutmut run failed ({done.returncode}):\n' + done.stdout[-3000:]
+                 + done.stderr[-3000:])
     out = subprocess.run([str(mm), 'results', '--all', 'true'], cwd=tree, env=env,
                          check=True, capture_output=True, text=True).stdout
     total = killed = 0

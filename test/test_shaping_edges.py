@@ -1,0 +1,115 @@
+"""Input shapers at their edges: the shaped signal, the JSON form, convolution, plant modes.
+
+Written for the survivors of the mutation run on flexarm_core/shaping.py
+(benchmarks/mutation.py).  Expected values come from the shapers' closed forms (Singhose:
+ZV amplitudes 1 / (1 + K), K / (1 + K) at 0 and half the damped period, K = exp(-z pi /
+sqrt(1 - z^2)); ZV convolved with itself is ZVD) and from the documented JSON keys.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from flexarm_core.errors import ConfigError
+from flexarm_core.models.builders import build_model
+from flexarm_core.platforms import load_platform
+from flexarm_core.shaping import (closed_loop_modes, convolve, design_shaper,
+                                  plant_modes_shaper)
+
+F, Z = 2.5, 0.05
+
+
+def _zv_closed_form(f, z):
+    k = math.exp(-z * math.pi / math.sqrt(1 - z * z))
+    return np.array([1, k]) / (1 + k), np.array([0.0, 1 / (2 * f * math.sqrt(1 - z * z))])
+
+
+def test_a_shaped_ramp_is_the_sum_of_the_delayed_weighted_ramps():
+    # sum A_i u(t - t_i), the delay rounded to samples, u held at its first value before 0
+    dt = 0.002
+    amps, times = _zv_closed_form(F, Z)
+    sh = design_shaper('zv', F, Z)
+    u = 0.3 + np.arange(600) * dt
+    k = int(round(times[1] / dt))
+    expected = amps[0] * u + amps[1] * np.concatenate([np.full(k, u[0]), u[:-k]])
+    np.testing.assert_allclose(sh.shape(u, dt), expected, rtol=1e-14, atol=1e-15)
+
+
+def test_an_integer_signal_is_shaped_as_the_numbers_it_holds():
+    dt = 0.002
+    sh = design_shaper('zvd', F, Z)
+    u = np.arange(400)                       # integers, as a hand-made list gives them
+    np.testing.assert_allclose(sh.shape(u, dt), sh.shape(u.astype(float), dt), rtol=0)
+    assert sh.shape([0, 1, 2], dt).dtype == np.float64
+
+
+def test_the_json_form_carries_every_documented_key():
+    amps, times = _zv_closed_form(F, Z)
+    d = design_shaper('zv', F, Z).as_dict()
+    assert set(d) == {'type', 'amplitudes', 'times', 'frequency', 'damping', 'vtol',
+                      'duration'}
+    assert d['type'] == 'zv' and d['frequency'] == F and d['damping'] == Z
+    assert d['vtol'] == 0.0
+    np.testing.assert_allclose(d['amplitudes'], amps, rtol=1e-14)
+    np.testing.assert_allclose(d['times'], times, rtol=1e-14)
+    np.testing.assert_allclose(d['duration'], times[-1], rtol=1e-14)
+    si = design_shaper('si', F, Z, vtol=0.05, insensitivity=0.4).as_dict()
+    assert si['band'] == 0.4 and si['vtol'] == 0.05
+    two = convolve(design_shaper('zv', F, Z), design_shaper('zv', 7.0, 0.01)).as_dict()
+    assert two['modes'] == [[F, Z], [7.0, 0.01]]
+    assert two['type'] == 'zv*zv'
+
+
+def test_zv_convolved_with_itself_is_zvd():
+    # coincident impulses merge: (A1 + A2 D)^2 = ZVD's three impulses
+    zv, zvd = design_shaper('zv', F, Z), design_shaper('zvd', F, Z)
+    both = convolve(zv, zv)
+    np.testing.assert_allclose(both.times, zvd.times, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(both.amplitudes, zvd.amplitudes, rtol=1e-12)
+
+
+def test_a_convolution_keeps_the_first_factors_tolerance_and_band():
+    si = design_shaper('si', F, Z, vtol=0.03, insensitivity=0.5)
+    out = convolve(si, design_shaper('zv', 6.0, 0.0))
+    assert (out.vtol, out.band, out.frequency, out.damping) == (0.03, 0.5, F, Z)
+
+
+def test_convolving_nothing_is_refused_naming_the_shaper():
+    with pytest.raises(ConfigError, match='^shaper: needs at least one shaper$'):
+        convolve()
+
+
+@pytest.fixture(scope='module')
+def carbon():
+    return load_platform('carbon_fibre')
+
+
+def test_plant_modes_use_the_motor_constant_given(carbon):
+    model = build_model(carbon, 0.06082, {'type': 'two_mass'})
+    for km in (None, 0.25):
+        sh = plant_modes_shaper('zv', model, carbon, km=km)
+        modes = closed_loop_modes(model, carbon, 0.02, km)
+        assert [sh.frequency] + [m[0] for m in sh.modes] == \
+            pytest.approx([m[0] for m in modes[:2]], rel=1e-12)
+    f_plat = plant_modes_shaper('zv', model, carbon).frequency
+    assert plant_modes_shaper('zv', model, carbon, km=0.25).frequency != \
+        pytest.approx(f_plat, rel=1e-6)
+
+
+def test_plant_mode_ei_shapers_tolerate_5_percent_by_default(carbon):
+    # Singhose's EI: V <= 5 % by default
+    model = build_model(carbon, 0.06082, {'type': 'two_mass'})
+    assert plant_modes_shaper('ei', model, carbon).vtol == 0.05
+
+
+def test_plant_modes_of_a_model_without_them_are_refused_naming_modes(carbon):
+    single = build_model(carbon, 0.06082, {'type': 'single_mass'})
+    with pytest.raises(ConfigError, match=r'^modes: 2 modes, but the single_mass model has 1 '
+                                          r'vibratory mode\(s\): use a two_mass or '
+                                          r'distributed model$'):
+        plant_modes_shaper('zv', single, carbon)
+    glass = load_platform('glass_fibre')
+    nonlinear = build_model(glass, 0.04376, {'type': 'nonlinear'})
+    with pytest.raises(ConfigError, match='^modes: 2 modes need a linear plant model: '):
+        plant_modes_shaper('zv', nonlinear, glass)
