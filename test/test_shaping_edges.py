@@ -113,3 +113,29 @@ def test_plant_modes_of_a_model_without_them_are_refused_naming_modes(carbon):
     nonlinear = build_model(glass, 0.04376, {'type': 'nonlinear'})
     with pytest.raises(ConfigError, match='^modes: 2 modes need a linear plant model: '):
         plant_modes_shaper('zv', nonlinear, glass)
+
+
+def test_plant_mode_si_shapers_take_the_tolerance_and_band_given(carbon):
+    model = build_model(carbon, 0.06082, {'type': 'two_mass'})
+    default = plant_modes_shaper('si', model, carbon)
+    assert (default.vtol, default.band) == (0.05, 0.4)        # design_shaper's defaults
+    given = plant_modes_shaper('si', model, carbon, vtol=0.03, insensitivity=0.5)
+    assert (given.vtol, given.band) == (0.03, 0.5)
+
+
+@pytest.mark.parametrize('kwargs, words', [
+    ({'a': 0.0}, '^a: '),
+    ({'km': 0.0}, '^km: '),
+])
+def test_closed_loop_modes_refuse_a_bad_constant_naming_it(carbon, kwargs, words):
+    model = build_model(carbon, 0.06082, {'type': 'two_mass'})
+    with pytest.raises(ValueError, match=words):
+        closed_loop_modes(model, carbon, **kwargs)
+
+
+def test_closed_loop_modes_of_a_nonlinear_model_are_refused_naming_its_type():
+    glass = load_platform('glass_fibre')
+    nonlinear = build_model(glass, 0.04376, {'type': 'nonlinear'})
+    with pytest.raises(ConfigError, match='^model: the modes need a linear model, got '
+                                          'NonlinearModel$'):
+        closed_loop_modes(nonlinear, glass)
