@@ -36,6 +36,16 @@ def test_a_shaped_ramp_is_the_sum_of_the_delayed_weighted_ramps():
     np.testing.assert_allclose(sh.shape(u, dt), expected, rtol=1e-14, atol=1e-15)
 
 
+def test_impulses_within_half_a_sample_of_the_start_add_at_the_first_sample():
+    # a delay rounds to whole samples: two impulses both rounding to sample 0 give the
+    # signal itself (their amplitudes sum to 1)
+    from flexarm_core.shaping import Shaper
+    dt = 0.002
+    sh = Shaper('zv', np.array([0.3, 0.7]), np.array([0.0, 0.2 * dt]), F, 0.0)
+    u = np.linspace(0.0, 1.0, 50)
+    np.testing.assert_allclose(sh.shape(u, dt), u, rtol=1e-15, atol=1e-16)
+
+
 def test_an_integer_signal_is_shaped_as_the_numbers_it_holds():
     dt = 0.002
     sh = design_shaper('zvd', F, Z)
