@@ -149,3 +149,75 @@ def test_closed_loop_modes_of_a_nonlinear_model_are_refused_naming_its_type():
     with pytest.raises(ConfigError, match='^model: the modes need a linear model, got '
                                           'NonlinearModel$'):
         closed_loop_modes(nonlinear, glass)
+
+
+def _band(v_of_r, level, span=0.6, points=6001):
+    """Width of the contiguous grid band around r = 1 where V <= level (brute force)."""
+    r = np.linspace(1 - span, 1 + span, points)
+    ok = np.asarray(v_of_r(r)) <= level + 1e-12
+    i0 = points // 2
+    if not ok[i0]:
+        return 0.0
+    bad = np.flatnonzero(~ok)
+    lo = bad[bad < i0].max() + 1 if np.any(bad < i0) else 0
+    hi = bad[bad > i0].min() - 1 if np.any(bad > i0) else points - 1
+    return float(r[hi] - r[lo])
+
+
+@pytest.mark.parametrize('kind, v_of_r', [
+    ('zv', lambda r: np.abs(np.cos(np.pi * r / 2))),          # undamped ZV: |cos(pi r / 2)|
+    ('zvd', lambda r: np.cos(np.pi * r / 2) ** 2),            # undamped ZVD: cos^2
+])
+@pytest.mark.parametrize('level', [0.05, 0.2, 1.0])
+def test_the_insensitivity_is_the_band_of_the_analytic_residual_on_its_grid(
+        kind, v_of_r, level):
+    # on the default grid (+-60 %, 6001 points); level 1 keeps the whole grid: 1.2
+    sh = design_shaper(kind, F, 0.0)
+    expected = _band(v_of_r, level)
+    assert sh.insensitivity(level) == pytest.approx(expected, abs=1e-12)
+    if level == 0.05:
+        assert sh.insensitivity() == pytest.approx(expected, abs=1e-12)    # the default
+        # and the continuous band: (4 / pi) asin(level) for ZV, within a grid step
+        width = {'zv': 4 / np.pi * np.arcsin(0.05), 'zvd': 4 / np.pi * np.arcsin(0.05 ** 0.5)}
+        assert abs(expected - width[kind]) <= 2 * 1.2 / 6000
+    if level == 1.0:
+        assert expected == pytest.approx(1.2, abs=1e-12)
+
+
+def test_an_ei_shaper_has_no_band_below_its_own_tolerance():
+    # EI leaves vtol at its design frequency: under a lower level the centre fails
+    assert design_shaper('ei', F, 0.0, vtol=0.05).insensitivity(0.01) == 0.0
+
+
+def test_an_ei_design_the_solver_cannot_meet_is_refused_naming_the_damping():
+    with pytest.raises(ConfigError, match=r'^damping: no EI shaper for damping 0\.2, vtol '
+                                          r'0\.4: '):
+        design_shaper('ei', F, 0.2, vtol=0.4)
+
+
+def test_an_ei_shaper_is_named_and_keeps_its_tolerance():
+    sh = design_shaper('ei', F, 0.1, vtol=0.07)
+    assert (sh.kind, sh.vtol) == ('ei', 0.07)
+
+
+def test_the_closed_loop_mode_takes_the_platforms_km_unless_given(carbon):
+    from flexarm_core.shaping import closed_loop_mode
+    f_default = closed_loop_mode(carbon, 0.06082)
+    assert f_default == closed_loop_mode(carbon, 0.06082, km=carbon.actuator.km)
+    assert closed_loop_mode(carbon, 0.06082, km=0.25)[0] != pytest.approx(f_default[0],
+                                                                          rel=1e-6)
+    with pytest.raises(ValueError, match='^km: '):
+        closed_loop_mode(carbon, 0.06082, km=0.0)
+    with pytest.raises(ValueError, match='^a: '):
+        closed_loop_mode(carbon, 0.06082, a=0.0)
+
+
+def test_the_closed_loop_modes_of_a_damped_arm_keep_their_damping_in_order(carbon):
+    # a damped beam (xi of (2.63)): its modes are damped, listed by frequency
+    damped = build_model(carbon, 0.06082, {'type': 'two_mass', 'damping': 0.5})
+    modes = closed_loop_modes(damped, carbon)
+    assert len(modes) == 2
+    assert modes[0][0] < modes[1][0]
+    assert all(z > 1e-6 for _, z in modes)
+    undamped = closed_loop_modes(build_model(carbon, 0.06082, {'type': 'two_mass'}), carbon)
+    assert all(z == 0.0 for _, z in undamped)
