@@ -221,3 +221,32 @@ def test_the_closed_loop_modes_of_a_damped_arm_keep_their_damping_in_order(carbo
     assert all(z > 1e-6 for _, z in modes)
     undamped = closed_loop_modes(build_model(carbon, 0.06082, {'type': 'two_mass'}), carbon)
     assert all(z == 0.0 for _, z in undamped)
+
+
+def _singhose_v(amps, times, f, z):
+    """Residual vibration of an impulse sequence (Singhose's definition), one frequency."""
+    w = 2 * np.pi * f
+    wd = w * np.sqrt(1 - z * z)
+    c = np.sum(amps * np.exp(z * w * times) * np.cos(wd * times))
+    s = np.sum(amps * np.exp(z * w * times) * np.sin(wd * times))
+    return np.exp(-z * w * times[-1]) * np.hypot(c, s)
+
+
+def test_the_residual_at_another_damping_is_the_definitions():
+    sh = design_shaper('zv', F, 0.0)
+    for z in (0.0, 0.1, 0.3):
+        for f in (0.8 * F, F, 1.3 * F):
+            np.testing.assert_allclose(sh.residual(f, damping=z),
+                                       _singhose_v(sh.amplitudes, sh.times, f, z),
+                                       rtol=1e-12, atol=1e-15)
+    assert sh.residual(F, damping=0.1) > 1e-3 > sh.residual(F)   # the design damping: 0
+
+
+def test_an_si_shaper_has_a_40_percent_band_by_default():
+    assert design_shaper('si', F, Z).band == 0.4
+
+
+def test_the_closed_loop_mode_refuses_a_non_positive_payload_naming_it(carbon):
+    from flexarm_core.shaping import closed_loop_mode
+    with pytest.raises(ValueError, match='^payload: '):
+        closed_loop_mode(carbon, 0.0)
