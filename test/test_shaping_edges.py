@@ -250,3 +250,23 @@ def test_the_closed_loop_mode_refuses_a_non_positive_payload_naming_it(carbon):
     from flexarm_core.shaping import closed_loop_mode
     with pytest.raises(ValueError, match='^payload: '):
         closed_loop_mode(carbon, 0.0)
+
+
+@pytest.mark.parametrize('kwargs, words', [
+    ({'kind': 'ei', 'frequency': F, 'vtol': 0.5}, '^vtol: '),       # (0, 0.5): open
+    ({'kind': 'si', 'frequency': F, 'vtol': 0.7}, '^vtol: '),
+    ({'kind': 'ei', 'frequency': F, 'vtol': 0.0}, '^vtol: '),
+    ({'kind': 'zv', 'frequency': F, 'damping': 1.0}, '^damping: '),  # [0, 1): open
+])
+def test_a_shaper_tolerance_or_damping_at_its_open_bound_is_refused(kwargs, words):
+    with pytest.raises(ConfigError, match=words):
+        design_shaper(**kwargs)
+
+
+def test_design_si_refuses_a_bad_mode_naming_it_and_defaults_to_a_40_percent_band():
+    from flexarm_core.shaping import design_si
+    with pytest.raises(ValueError, match='^frequency: '):
+        design_si(0.0)
+    with pytest.raises(ValueError, match='^damping: '):
+        design_si(F, 1.0)
+    assert design_si(F, Z).band == 0.4
