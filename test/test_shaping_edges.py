@@ -270,3 +270,23 @@ def test_design_si_refuses_a_bad_mode_naming_it_and_defaults_to_a_40_percent_ban
     with pytest.raises(ValueError, match='^damping: '):
         design_si(F, 1.0)
     assert design_si(F, Z).band == 0.4
+
+
+@pytest.mark.parametrize('z', [0.05, 0.15])
+def test_a_damped_si_shaper_holds_its_tolerance_over_its_band(z):
+    # V <= vtol over f (1 -+ I/2) by Singhose's definition on a grid 65x finer than the
+    # design's 61 points (between them V may exceed vtol by the LP's sampling: 1e-4 here)
+    from flexarm_core.shaping import design_si
+    sh = design_si(F, z, 0.05, 0.4)
+    v = [_singhose_v(sh.amplitudes, sh.times, r * F, z) for r in np.linspace(0.8, 1.2, 4001)]
+    assert max(v) <= 0.05 * (1 + 1e-4)
+
+
+@pytest.mark.parametrize('kwargs, words', [
+    ({'vtol': 0.5}, '^vtol: '), ({'vtol': 0.0}, '^vtol: '), ({'vtol': 0.7}, '^vtol: '),
+    ({'damping': 1.5}, '^damping: '),
+])
+def test_design_si_refuses_a_tolerance_or_damping_out_of_its_open_range(kwargs, words):
+    from flexarm_core.shaping import design_si
+    with pytest.raises(ValueError, match=words):
+        design_si(F, **kwargs)
