@@ -290,3 +290,11 @@ def test_design_si_refuses_a_tolerance_or_damping_out_of_its_open_range(kwargs, 
     from flexarm_core.shaping import design_si
     with pytest.raises(ValueError, match=words):
         design_si(F, **kwargs)
+
+
+@pytest.mark.parametrize('z', [0.0, 0.1])
+def test_si_impulses_are_positive(z):
+    # Singhose's SI shapers are sequences of positive impulses (no overshoot of the command)
+    from flexarm_core.shaping import design_si
+    for band in (0.3, 0.8):
+        assert np.all(design_si(F, z, 0.05, band).amplitudes >= 0.0)
