@@ -90,13 +90,22 @@ print(n)
 """
 
 
-def cosmic_ray(scratch: Path) -> Path:
-    """A venv with cosmic-ray in it; its ``cosmic-ray`` executable."""
-    env_dir = scratch / 'cr-venv'
+def tool_venv(scratch: Path, tool: str, requirement: str, see_here: bool = False) -> Path:
+    """A venv in ``scratch`` with ``requirement`` installed; its ``tool`` executable.
+
+    ``see_here``: the venv also sees this interpreter's packages (mutmut runs the tests in
+    its own process, so it needs the project's dependencies; cosmic-ray runs them with this
+    interpreter).
+    """
+    env_dir = scratch / f'{tool}-venv'
     venv.EnvBuilder(with_pip=True).create(env_dir)
+    if see_here:
+        site = next((env_dir / 'lib').glob('python*/site-packages'))
+        here = [p for p in sys.path if p.endswith('site-packages')]
+        (site / 'zz_flexarm.pth').write_text('\n'.join(here) + '\n')
     subprocess.run([str(env_dir / 'bin' / 'python'), '-m', 'pip', 'install', '-q',
-                    'cosmic-ray>=8.3'], check=True)
-    return env_dir / 'bin' / 'cosmic-ray'
+                    requirement], check=True)
+    return env_dir / 'bin' / tool
 
 
 def run(module: str, cr: Path, scratch: Path) -> dict:
@@ -137,18 +146,6 @@ def run(module: str, cr: Path, scratch: Path) -> dict:
             'survivors': sorted(survivors, key=lambda s: s['line'])}
 
 
-def mutmut_venv(scratch: Path) -> Path:
-    """A venv with mutmut that sees this interpreter's packages; its ``mutmut``."""
-    env_dir = scratch / 'mm-venv'
-    venv.EnvBuilder(with_pip=True).create(env_dir)
-    site = next((env_dir / 'lib').glob('python*/site-packages'))
-    here = [p for p in sys.path if p.endswith('site-packages')]
-    (site / 'zz_flexarm.pth').write_text('\n'.join(here) + '\n')
-    subprocess.run([str(env_dir / 'bin' / 'python'), '-m', 'pip', 'install', '-q',
-                    'mutmut>=3.3'], check=True)
-    return env_dir / 'bin' / 'mutmut'
-
-
 def run_mutmut(module: str, mm: Path, scratch: Path) -> dict:
     """:func:`run` with mutmut 3 (survivors with their diffs)."""
     path, tests = TARGETS[module]
@@ -174,13 +171,14 @@ def run_mutmut(module: str, mm: Path, scratch: Path) -> dict:
                  + done.stderr[-3000:])
     out = subprocess.run([str(mm), 'results', '--all', 'true'], cwd=tree, env=env,
                          check=True, capture_output=True, text=True).stdout
-    total = killed = 0
+    total = killed = not_run = 0
     survivors = []
     for line in out.splitlines():
         name, _, status = line.strip().rpartition(': ')
-        if not name:
+        if not name or status == 'skipped':
             continue
-        if status in ('skipped', 'not checked'):
+        if status == 'not checked':             # an interrupted run: counted apart
+            not_run += 1
             continue
         total += 1
         if status in ('killed', 'timeout', 'segfault'):
@@ -188,10 +186,12 @@ def run_mutmut(module: str, mm: Path, scratch: Path) -> dict:
             continue
         diff = subprocess.run([str(mm), 'show', name], cwd=tree, env=env, capture_output=True,
                               text=True).stdout
+        # the changed lines (a signature's default too: "-def f(x=1)" has no space)
         survivors.append({'name': name, 'status': status,
                           'diff': '\n'.join(x for x in diff.splitlines()
-                                            if x[:2] in ('- ', '+ '))})
+                                            if x[:1] in '-+' and x[:3] not in ('---', '+++'))})
     return {'module': path, 'mutants': total, 'killed': killed, 'annotation': 0,
+            'not_run': not_run,
             'kill_rate': killed / total if total else float('nan'), 'survivors': survivors}
 
 
@@ -207,10 +207,12 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as d:
         scratch = Path(d)
         if args.tool == 'mutmut':
-            mm = Path(args.mutmut) if args.mutmut else mutmut_venv(scratch)
+            mm = (Path(args.mutmut) if args.mutmut else
+                  tool_venv(scratch, 'mutmut', 'mutmut>=3.3', see_here=True))
             out = [run_mutmut(m, mm, scratch) for m in args.modules]
         else:
-            cr = Path(args.cosmic_ray) if args.cosmic_ray else cosmic_ray(scratch)
+            cr = (Path(args.cosmic_ray) if args.cosmic_ray else
+                  tool_venv(scratch, 'cosmic-ray', 'cosmic-ray>=8.3'))
             out = [run(m, cr, scratch) for m in args.modules]
     if args.json:
         print(json.dumps(out, indent=2))
@@ -219,6 +221,8 @@ def main() -> None:
         print(f"{r['module']}: {r['killed']} of {r['mutants']} mutants killed "
               f"({100 * r['kill_rate']:.1f} %; {r['annotation']} more in type annotations, "
               'never evaluated, not run)')
+        if r.get('not_run'):
+            print(f"  {r['not_run']} mutants not run (an interrupted run): the rate is partial")
         for s in r['survivors']:
             if 'line' in s:
                 print(f"  survived: line {s['line']} {s['operator']} #{s['occurrence']}")

@@ -447,3 +447,11 @@ def test_integer_samples_are_read_as_the_numbers_they_are():
         sb = b.update(th.astype(float), g.astype(float), k * DT)
     np.testing.assert_allclose(sa.estimate, sb.estimate, rtol=1e-12)
     assert np.all(np.isfinite(sb.estimate))
+
+
+def test_an_estimator_is_one_arm_unless_a_batch_is_asked():
+    # a node's estimator: its state arrays hold one arm
+    est = PayloadEstimator(EstimatorModel.single_mass(0.7, 1.3), EstimatorConfig(DT))
+    assert est.batch == 1
+    st = est.update(0.0, 0.0, 0.0)
+    assert st.estimate.shape == (1,) and st.skipped['warm_up'].shape == (1,)
