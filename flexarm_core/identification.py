@@ -182,9 +182,11 @@ STIFFNESS_ERROR = 0.2
 """The experiment is planned for a stiffness anywhere within this fraction of the base
 platform's (the arm is not identified yet): its peaks are the worst over the band."""
 BAND_POINTS = 161
-"""Stiffnesses the band is sampled at.  The ringing of twelve undamped moves adds with a
-phase that moves by ``0.5 STIFFNESS_ERROR w0 t / (BAND_POINTS - 1)`` between neighbours, 0.05
-rad at w0 = 30 rad/s over 25 s: the sampled worst is within 0.1 % of the band's worst."""
+"""Stiffnesses the band is sampled at.  The ringing of the undamped moves adds with a phase
+that moves by ``w0 t STIFFNESS_ERROR / (BAND_POINTS - 1)`` between neighbours (w0 goes as the
+square root of the stiffness): 0.2-0.7 rad over the shipped experiments' 22-33 s.  Against
+1601 points on the four platforms' experiments of docs/identification.md, the sampled worst
+deflection is within 0.14 % and the voltage within 0.002 %."""
 
 
 def predicted_peaks(ref: IdentificationReference, platform: Platform, payload: float,

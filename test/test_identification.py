@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 import yaml
 
+from flexarm_core import identification
 from flexarm_core.errors import ConfigError, InfeasibleError
 from flexarm_core.identification import (ExperimentData, hac_regression,
                                          IdentificationReference, identify, predicted_peaks)
@@ -322,7 +323,7 @@ def _brute_deflection(ref, alpha, beta=0.0, gamma=0.0):
     return float(np.max(np.abs(sol.y[0])))
 
 
-def test_the_experiment_is_planned_for_the_worst_stiffness_within_20_percent():
+def test_the_experiment_is_planned_for_the_worst_stiffness_within_20_percent(monkeypatch):
     # the arm is not identified yet: its stiffness may be 20 % off the base platform's, and
     # the undamped ringing of the moves adds with a phase set by the stiffness.  The planned
     # peak is the worst over the band, checked against an independent integration (scipy's
@@ -339,6 +340,10 @@ def test_the_experiment_is_planned_for_the_worst_stiffness_within_20_percent():
         assert _brute_deflection(ref, w2 * edge) <= peaks['deflection'] * (1 + 1e-3)
     np.testing.assert_allclose(peaks['deflection_nominal'], _brute_deflection(ref, w2),
                                rtol=1e-3)
+    # the band's 161 points find its worst: ten times denser moves it by under 0.5 %
+    monkeypatch.setattr(identification, 'BAND_POINTS', 1601)
+    dense = predicted_peaks(ref, p, m)
+    assert (1 - 1e-9) * peaks['deflection'] <= dense['deflection'] <= 1.005 * peaks['deflection']
     # a stiffness 20 % off moves the planned peak far from the nominal one (the reason for
     # the band): here by more than 20 %
     assert peaks['deflection'] > 1.2 * peaks['deflection_nominal']
