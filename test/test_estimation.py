@@ -210,13 +210,17 @@ def _noisy(est, n):
 
 
 def _at(limit_of, value):
-    """A limit whose product with the window's scale is exactly ``value`` (a few ulps off)."""
+    """The largest limit whose product with the window's scale is at most ``value``.
+
+    Exactly ``value`` where a float gives it (always for the printed rule's scale 1), else
+    the last one under it: either way the next float up exceeds ``value``.
+    """
     x = value / limit_of
-    for _ in range(8):
-        if x * limit_of == value:
-            return x
-        x = math.nextafter(x, math.inf if x * limit_of < value else 0.0)
-    raise AssertionError('no limit gives the std exactly')
+    while x * limit_of > value:
+        x = math.nextafter(x, 0.0)
+    while math.nextafter(x, math.inf) * limit_of <= value:
+        x = math.nextafter(x, math.inf)
+    return x
 
 
 @pytest.mark.parametrize('batch', BATCHES)
@@ -231,7 +235,7 @@ def test_a_window_whose_std_equals_the_limit_is_not_accepted(batch, rule):
     std, mean = float(np.std(w)), float(np.mean(w))
     assert std > 0
     key, scale = ('sigma_m', 1.0) if rule == 'printed' else ('rel_tol', abs(mean))
-    equal = _at(scale, std)
+    equal = _at(scale, std)                 # std < limit fails here, passes one float up
     n = int(first[-1]) + 1           # the sample that fills the window
     st, _ = _noisy(PayloadEstimator(model, EstimatorConfig(DT, window=window, rule=rule,
                                                            **{key: equal}), batch), n)
