@@ -146,8 +146,8 @@ def run(module: str, cr: Path, scratch: Path) -> dict:
             'survivors': sorted(survivors, key=lambda s: s['line'])}
 
 
-def run_mutmut(module: str, mm: Path, scratch: Path) -> dict:
-    """:func:`run` with mutmut 3 (survivors with their diffs)."""
+def run_mutmut(module: str, mm: Path, scratch: Path, children: int = 1) -> dict:
+    """:func:`run` with mutmut 3 (survivors with their diffs), ``children`` mutants at once."""
     path, tests = TARGETS[module]
     tree = scratch / f'mm-{module}'
     files = subprocess.run(['git', 'ls-files'], cwd=ROOT, check=True, capture_output=True,
@@ -164,7 +164,7 @@ def run_mutmut(module: str, mm: Path, scratch: Path) -> dict:
                   + 'pytest_add_cli_args = -p no:cacheprovider -p no:randomly\n'
                   'also_copy =\n    docs\n    config\n    flexarm_ros\n    launch\n')
     env = dict(os.environ, FLEXARM_SHARE=str(tree))
-    done = subprocess.run([str(mm), 'run', '--max-children', '1'], cwd=tree, env=env,
+    done = subprocess.run([str(mm), 'run', '--max-children', str(children)], cwd=tree, env=env,
                           capture_output=True, text=True)
     if done.returncode != 0:
         sys.exit(f'mutmut run failed ({done.returncode}):\n' + done.stdout[-3000:]
@@ -202,6 +202,9 @@ def main() -> None:
     ap.add_argument('--tool', choices=('cosmic-ray', 'mutmut'), default='cosmic-ray')
     ap.add_argument('--cosmic-ray', help='the cosmic-ray executable (default: a new venv)')
     ap.add_argument('--mutmut', help='the mutmut executable (default: a new venv)')
+    ap.add_argument('--max-children', type=int, default=1,
+                    help='mutmut: mutants run at once (default 1; a timeout counts as killed, '
+                    'so more than the idle cores inflates the rate)')
     ap.add_argument('--json', action='store_true')
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as d:
@@ -209,7 +212,7 @@ def main() -> None:
         if args.tool == 'mutmut':
             mm = (Path(args.mutmut) if args.mutmut else
                   tool_venv(scratch, 'mutmut', 'mutmut>=3.3', see_here=True))
-            out = [run_mutmut(m, mm, scratch) for m in args.modules]
+            out = [run_mutmut(m, mm, scratch, args.max_children) for m in args.modules]
         else:
             cr = (Path(args.cosmic_ray) if args.cosmic_ray else
                   tool_venv(scratch, 'cosmic-ray', 'cosmic-ray>=8.3'))
