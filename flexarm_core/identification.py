@@ -44,6 +44,10 @@ consistent covariance matrix", Econometrica 55(3), 703-708, 1987), Bartlett weig
 window of 3 / (fc dt) samples; derived values carry them by first-order propagation.
 Where a value's standard error exceeds 10 % of it (or Coulomb friction is within two
 standard errors of zero) a warning says the excitation did not make it identifiable.
+
+Model fit: a cubic stiffness term added to the link regression tests the beam's linearity
+(:func:`linearity_check`), and the gauge spectrum's resonances (:func:`resonances`) show a
+mode the single-mass model leaves out; either gives a warning naming what it found.
 """
 
 from __future__ import annotations
@@ -511,6 +515,87 @@ def hac_regression(x: Array, y: Array, lags: int) -> tuple[Array, Array, float]:
     return beta, cov, fit
 
 
+def linearity_check(x: Array, y: Array, lags: int, i_w2: int, deflection: Array,
+                    quadrature: Array) -> dict[str, float]:
+    """Does the record's beam obey the linear (2.63)?  Two views of the same link regression.
+
+    * The decision: the regression with a cubic stiffness term ``delta^3`` added (the first
+      term a hardening or softening beam adds: (2.67)'s ``(alpha d + beta d^3) /
+      cos^2(gamma d)`` expands to ``alpha d + (beta + alpha gamma^2) d^3 + ...``); on a
+      linear beam its coefficient is 0 to within its (HAC) standard error, ``cubic_t`` is
+      the ratio.
+    * The size, for the message: w0 fitted apart on the samples whose deflection amplitude
+      is under and over the median (the amplitude of a free oscillation at every phase:
+      ``hypot(delta, delta' / w0)``).  A hardening beam rings faster at large amplitude
+      (harmonic balance: w^2 = w0^2 + 3/4 b A^2 for ``delta'' + w0^2 delta + b delta^3 = 0``).
+      The rows of the other half are zeroed, not dropped, so the HAC lags stay lags in time.
+
+    Parameters
+    ----------
+    x : ndarray, shape (N, p)
+        The link regression's regressors; column ``i_w2`` carries -w0^2.
+    y : ndarray, shape (N,)
+        Its output.
+    lags : int
+        HAC window (samples).
+    deflection, quadrature : ndarray, shape (N,)
+        delta (rad) and delta' / w0 (rad), as the gauge measures them.
+
+    Returns
+    -------
+    dict
+        ``cubic_t``; ``split`` (rad: the median amplitude), ``low``/``high`` (w0 under and
+        over it, rad/s) and their standard errors ``low_std``/``high_std``.
+    """
+    scale = float(np.max(np.abs(deflection))) or 1.0
+    b, c, _ = hac_regression(np.column_stack([x, (deflection / scale) ** 3]), y, lags)
+    out: dict[str, float] = {'cubic_t': float(b[-1] / math.sqrt(c[-1, -1])) if c[-1, -1] > 0
+                             else 0.0}
+    amplitude = np.hypot(deflection, quadrature)
+    med = float(np.median(amplitude))
+    out['split'] = med
+    for name, rows in (('low', amplitude <= med), ('high', amplitude > med)):
+        bh, ch, _ = hac_regression(np.where(rows[:, None], x, 0.0), np.where(rows, y, 0.0),
+                                   lags)
+        w2 = -float(bh[i_w2])
+        w = math.sqrt(w2) if w2 > 0 else float('nan')
+        out[name] = w
+        out[f'{name}_std'] = float(math.sqrt(ch[i_w2, i_w2])) / (2.0 * w) if w2 > 0 else math.inf
+    return out
+
+
+def resonances(f: Array, pxx: Array) -> list[dict[str, float]]:
+    """The gauge spectrum's resonances: peaks standing :data:`RESONANCE_PROMINENCE` times
+    over the spectrum's median above 0.2 Hz and holding at least :data:`RESONANCE_POWER` of
+    the gauge's power (not a side lobe of another), each with its share.
+
+    Parameters
+    ----------
+    f, pxx : ndarray, shape (F,)
+        Welch frequencies (Hz) and power spectral density of the tared gauge signal.
+
+    Returns
+    -------
+    list of dict
+        ``frequency`` (Hz) and ``power`` (the fraction of the gauge's variance within the
+        peak's width at half prominence), strongest first.
+    """
+    from scipy.signal import find_peaks
+    band = f > 0.2
+    if not np.any(band) or not np.sum(pxx) > 0:
+        return []
+    floor = float(np.median(pxx[band]))
+    idx, props = find_peaks(pxx, prominence=RESONANCE_PROMINENCE * floor, width=0,
+                            rel_height=0.5)
+    total = float(np.sum(pxx))
+    out = []
+    for i, lo, hi in zip(idx, props['left_ips'], props['right_ips']):
+        part = float(np.sum(pxx[int(math.floor(lo)):int(math.ceil(hi)) + 1])) / total
+        if f[i] > 0.2 and part >= RESONANCE_POWER:
+            out.append({'frequency': float(f[i]), 'power': part})
+    return sorted(out, key=lambda r: -r['power'])
+
+
 def _noise_gain(fc: float, dt: float, order: int) -> float:
     """Variance gain sum(h^2) of low-pass then ``order`` derivatives, for white noise."""
     n = int(round(40.0 / (fc * dt))) | 1
@@ -555,6 +640,18 @@ MIN_INDEPENDENT = 50
 regression's values to be trusted: ten per coefficient."""
 FIT_WARN = 80.0
 """A regression explaining less than this percentage of its output flags its values."""
+NONLINEAR_T = 4.0
+"""|cubic stiffness coefficient| / its standard error above which the beam is reported not
+linear (:func:`linearity_check`): 4 standard errors, the band the tests judge values by
+(on the shipped platforms' linear beams the ratio stayed within 2.1 over twelve records)."""
+SECOND_MODE_POWER = 0.10
+"""A resonance above the link fit's low-pass holding this fraction of the gauge's power is
+reported as a mode the single-mass model leaves out."""
+RESONANCE_PROMINENCE = 100.0
+"""A gauge-spectrum peak standing this many times over the spectrum's median is a
+resonance (:func:`resonances`)."""
+RESONANCE_POWER = 1e-3
+"""... when it holds this fraction of the gauge's power at least."""
 REL_STD_WARN = 0.10
 """A value whose standard error exceeds this fraction of it is reported as not identified."""
 MAX_DELAY_S = 0.5
@@ -630,7 +727,8 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
         ``absolute`` or ``relative`` damping in (2.63) (the regression's theta_m' column).
     cutoff : float, optional
         Low-pass of the link regression (Hz); default 3 times the gauge's spectral peak,
-        at least 2 Hz.
+        at least 2 Hz (the strongest resonance below 0.8 of the Nyquist frequency over 3
+        when a higher mode's peak is above it).
     motor_cutoff : float, optional
         Low-pass of the motor regression (Hz); default from :func:`motor_cutoff_for` with
         the base's encoder resolution.
@@ -681,6 +779,12 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
     f, pxx = welch(g0, fs=fs, nperseg=min(len(g0), int(round(8.0 * fs))))
     band = f > 0.2
     f_peak = float(f[band][np.argmax(pxx[band])]) if np.any(band) else 1.0
+    modes = resonances(f, pxx)
+    usable = [r for r in modes if max(2.0, 3.0 * r['frequency']) < 0.8 * nyq]
+    if cutoff is None and usable and max(2.0, 3.0 * f_peak) >= 0.8 * nyq:
+        # the strongest vibration is too fast for the fit: a higher mode dominates the
+        # gauge (it sees the root's curvature); the single-mass model is the lowest mode's
+        f_peak = usable[0]['frequency']
     fc = positive(cutoff, 'cutoff') if cutoff is not None else max(2.0, 3.0 * f_peak)
     eiv = float('nan')
     if motor_cutoff is None:
@@ -738,6 +842,25 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
     s_off = math.hypot(math.sqrt(cl[i_one, i_one]) / w2, offset * s_w2 / w2)
     zeta = xi / (2.0 * w0)
     s_zeta = math.hypot(s_xi / (2.0 * w0), zeta * s_w0 / w0)       # first order
+    for r in modes:
+        if r['frequency'] > fc and r['power'] >= SECOND_MODE_POWER:
+            warnings.append(
+                f"the gauge rings at {r['frequency']:.3g} Hz too, with {r['power']:.0%} of its "
+                f"power, above the link fit's {fc:.3g} Hz low-pass: a mode the single-mass "
+                f'model leaves out (its values describe the one at {w0 / (2 * math.pi):.3g} '
+                f"Hz; a controller designed from them does not see the {r['frequency']:.3g} "
+                'Hz one)')
+    linear = linearity_check(xl, vg2[keep], lags, i_vg, (vg - offset)[keep] / k_g,
+                             vg1[keep] / (k_g * w0))
+    if abs(linear['cubic_t']) > NONLINEAR_T:
+        warnings.append(
+            'the beam is not linear: a cubic stiffness term in the link equation is '
+            f"{abs(linear['cubic_t']):.1f} standard errors from 0 (> {NONLINEAR_T:g}); "
+            f"fitted apart, w0 is {linear['low']:.4g} +- {linear['low_std']:.2g} rad/s on "
+            f"the deflections under {linear['split']:.3g} rad and {linear['high']:.4g} +- "
+            f"{linear['high_std']:.2g} above: natural_frequency, damping_ratio, stiffness and "
+            "payload average over the record's amplitudes (move less: a smaller "
+            'reference.amplitude keeps the beam in its linear range)')
 
     # motor regression: Km nr V = J theta_m'' + nu theta_m' + tau_c sgn(theta_m') + c delta
     thm = _lowpass(data.theta_m, motor_cutoff, dt)
@@ -862,7 +985,8 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
                         f'the motor fit still improves at {max_delay + 1}; jm, nu, km and the '
                         'payload are biased (raise max_delay)')
     fit = {'link': {'fit_percent': fit_link, 'samples': int(xl.shape[0]), 'cutoff': fc,
-                    'quantisation_ratio': eiv_link},
+                    'quantisation_ratio': eiv_link, 'linearity': linear,
+                    'resonances': modes},
            'motor': {'fit_percent': fit_motor, 'samples': n_moving, 'cutoff': motor_cutoff,
                      'quantisation_ratio': eiv, 'delay': delay,
                      'delay_beyond_limit': beyond[0]}}

@@ -582,3 +582,74 @@ def test_on_a_distributed_beam_the_payload_is_the_tip_mass_and_the_effective_one
     assert any(n.startswith('stiffness: ') for n in weighed['notes'])
     flat = _identify(capsys, bag, '--payload', str(sc.payload))
     assert abs(flat['stiffness']['value'] - truth['stiffness']) > 4 * flat['stiffness']['std']
+
+
+def test_a_beam_driven_past_its_linear_range_is_warned_about_and_a_small_drive_is_not(
+        tmp_path, capsys, monkeypatch):
+    # the glass arm's (2.67) law (Table 2.6) hardens with the deflection: a record made
+    # outside the planner (its deflection check switched off, as a user's own experiment
+    # would be) with 0.2 rad moves deflects the beam 0.3-0.5 rad and the single-mass w0
+    # comes out high by more than four of its standard errors (measured +1.3 %, 4.9); the
+    # linearity check must say so.  At the planner's 0.04 rad the same plant is linear
+    # enough: no warning and w0 within four standard errors of the small-deflection sqrt(alpha)
+    from flexarm_core.models.nonlinear import nonlinear_model
+    monkeypatch.setattr(identification, 'check_feasible', lambda *a, **k: None)
+    base = ['noise.strain_variance=1e-5', 'platform=glass_fibre', 'model={type: nonlinear}']
+    for amplitude, linear in ((0.2, False), (0.04, True)):
+        over = base + [f'reference.amplitude={amplitude}']
+        if linear:
+            over += SETTINGS['glass_fibre'][1:]
+        sc = load_scenario(SCENARIO, over)
+        w_small = math.sqrt(nonlinear_model(sc.platform, sc.payload).alpha)   # (2.67), d -> 0
+        found = _identify(capsys, _bag(tmp_path, over, name=f'a{amplitude}'))
+        w0 = found['natural_frequency']
+        said = [w for w in found['warnings'] if w.startswith('the beam is not linear')]
+        check = found['fit']['link']['linearity']
+        if linear:
+            assert not said, said
+            assert abs(check['cubic_t']) <= identification.NONLINEAR_T
+            assert abs(w0['value'] - w_small) <= 4.0 * w0['std']
+        else:
+            assert abs(w0['value'] - w_small) > 4.0 * w0['std'], 'needs a misleading record'
+            assert len(said) == 1 and 'natural_frequency' in said[0], found['warnings']
+            # hardening: the large deflections ring faster, by more than their errors
+            spread = math.hypot(check['low_std'], check['high_std'])
+            assert check['high'] - check['low'] > 2.0 * spread
+
+
+def test_a_second_mode_that_dominates_the_gauge_is_named_and_the_first_is_still_fitted(
+        tmp_path, capsys):
+    # the chapter 4 duraluminium arm (3 kg payload) with its beam distributed: the root gauge
+    # sees the beam's curvature, and the second mode holds most of its power.  The fit must
+    # take the first mode (it refused the record before: "no beam vibration", the gauge's
+    # peak above the Nyquist limit of the link fit), name the other mode at the distributed
+    # model's own second frequency, and still give the payload and stiffness within four
+    # standard errors (the clamped-beam reading of --beam distributed)
+    from flexarm_core.models.distributed import mode_frequencies
+    over = (['noise.strain_variance=1e-5', 'model={type: distributed, modes: 2}']
+            + SETTINGS['duraluminium_ch4'])
+    sc = load_scenario(SCENARIO, over)
+    found = _identify(capsys, _bag(tmp_path, over), beam='distributed')
+    p, link = sc.platform, sc.platform.link
+    _, omega, _ = mode_frequencies(link.ei, link.mass / link.length, link.length,
+                                   p.actuator.j_link, sc.payload, p.payload.inertia, 2)
+    f2 = float(omega[1]) / (2.0 * math.pi)
+    said = [w for w in found['warnings'] if w.startswith('the gauge rings at')]
+    assert len(said) == 1, found['warnings']
+    # the warning's frequency (three digits) within one Welch bin (0.125 Hz) of the model's
+    assert abs(float(said[0].split()[4]) - f2) <= 0.125 + 0.5, (said, f2)
+    strong = found['fit']['link']['resonances'][0]
+    assert abs(strong['frequency'] - f2) <= 0.125 and strong['power'] > 0.5
+    _assert_within(found, {k: _truth(sc)[k] for k in ('payload', 'stiffness', 'jm', 'nu')})
+
+
+@pytest.mark.parametrize('platform', ['carbon_fibre', 'duraluminium'])
+def test_a_linear_single_mass_arm_gets_no_model_fit_warning(platform, tmp_path, capsys):
+    # on the plants the single-mass model is exact, neither check may fire (three noise
+    # seeds each: the cubic term's ratio measured within 2.1 over twelve records)
+    for seed in (0, 1, 2):
+        over = ['noise.strain_variance=1e-5', f'noise.seed={seed}'] + SETTINGS[platform]
+        found = _identify(capsys, _bag(tmp_path, over, name=f's{seed}'))
+        assert not [w for w in found['warnings'] if w.startswith(('the beam is not linear',
+                                                                  'the gauge rings at'))]
+        assert abs(found['fit']['link']['linearity']['cubic_t']) < identification.NONLINEAR_T
