@@ -14,8 +14,8 @@ import pytest
 from flexarm_core.errors import ConfigError
 from flexarm_core.models.builders import build_model
 from flexarm_core.platforms import load_platform
-from flexarm_core.shaping import (closed_loop_modes, convolve, design_shaper,
-                                  plant_modes_shaper)
+from flexarm_core.shaping import (closed_loop_modes, convolve, design_shaper, design_si,
+                                  plant_modes_shaper, SI_GRID)
 
 F, Z = 2.5, 0.05
 
@@ -298,3 +298,65 @@ def test_si_impulses_are_positive(z):
     from flexarm_core.shaping import design_si
     for band in (0.3, 0.8):
         assert np.all(design_si(F, z, 0.05, band).amplitudes >= 0.0)
+
+
+@pytest.mark.parametrize('band, vtol', [(0.01, 0.05), (0.01, 0.2), (0.05, 0.05), (0.05, 0.2)])
+def test_a_narrow_band_si_shaper_is_as_short_as_positive_impulses_allow(band, vtol):
+    # positive impulses summing to 1 within [0, t] are unit phasors spread over an arc of
+    # omega t, and a convex combination of those is at least cos(omega t / 2) long (the two
+    # end points, halves each, reach it): V <= vtol at the band's lowest frequency
+    # f (1 - I/2) needs t >= acos(vtol) / (pi f (1 - I/2)).  On a narrow band the two-impulse
+    # shaper at that length also holds the upper edge, so it is the optimum.  The LP bounds
+    # P by a 16-sided polygon (it holds where |P| <= vtol cos(pi / 16), fails where
+    # |P| > vtol) and places impulses on a grid of SI_GRID steps a period: the shortest
+    # shaper is the first grid time at or after the bound, between the two circles' ones
+    f = 1.0
+    si = design_si(f, 0.0, vtol, band)
+    low = 1.0 - band / 2.0
+    step = 1.0 / (f * SI_GRID)
+    shortest = math.acos(vtol) / (math.pi * f * low)
+    polygon = math.acos(vtol * math.cos(math.pi / 16)) / (math.pi * f * low)
+    first, last = (math.ceil(x / step - 1e-9) * step for x in (shortest, polygon))
+    assert first - 1e-9 <= si.duration <= last + 1e-9
+    assert np.max(si.residual(f * np.linspace(low, 1.0 + band / 2.0, 201))) <= vtol + 1e-9
+
+
+def _segment_distance(p, q):
+    # the distance from 0 to the segment p-q of the complex plane
+    d = q - p
+    s = min(1.0, max(0.0, -(p.real * d.real + p.imag * d.imag) / abs(d) ** 2))
+    return abs(p + s * d)
+
+
+@pytest.mark.parametrize('z', [0.05, 0.1])
+def test_a_narrow_band_damped_si_shaper_is_as_short_as_two_impulses_allow(z):
+    # with damping the residual of two impulses a, 1 - a at 0 and t is
+    # |a exp(-z w t) + (1 - a) exp(i w_d t)| (the definition's phasor at the last impulse):
+    # the best a gives the distance from 0 to the segment between those two points.  The
+    # shortest t where it reaches vtol (at the band's lowest frequency, the binding edge of a
+    # narrow band) is found by bisection on that geometry, outside the code; the LP's grid
+    # (SI_GRID steps a damped period) and polygon (vtol cos(pi / 16) inside) bracket it
+    f, band, vtol = 1.0, 0.01, 0.05
+    si = design_si(f, z, vtol, band)
+    w = 2 * math.pi * f * (1.0 - band / 2.0)
+    wd = w * math.sqrt(1 - z * z)
+
+    def reaches(t, level):
+        p, q = complex(math.exp(-z * w * t), 0.0), complex(math.cos(wd * t), math.sin(wd * t))
+        return _segment_distance(p, q) <= level
+
+    def shortest(level):
+        # the first t on a 1e-5 T scan, then bisection inside that scan step (the distance
+        # falls to 0 near half a period and rises again: not monotone over a longer span)
+        grid = np.arange(0.3, 0.6, 1e-5) / f
+        k = next(i for i, t in enumerate(grid) if reaches(t, level))
+        lo, hi = grid[k - 1], grid[k]
+        for _ in range(60):
+            t = 0.5 * (lo + hi)
+            lo, hi = (lo, t) if reaches(t, level) else (t, hi)
+        return hi
+
+    step = 1.0 / (f * math.sqrt(1 - z * z) * SI_GRID)
+    first = math.ceil(shortest(vtol) / step - 1e-9) * step
+    last = math.ceil(shortest(vtol * math.cos(math.pi / 16)) / step - 1e-9) * step
+    assert first - 1e-9 <= si.duration <= last + 1e-9
