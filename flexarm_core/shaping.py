@@ -98,8 +98,8 @@ class Shaper:
             raise ConfigError(f'amplitudes {a.shape} and times {t.shape} must be equal 1-D',
                               key='shaper')
         if not np.all(np.isfinite(a)) or abs(a.sum() - 1.0) > 1e-9:
-            raise ConfigError(f'amplitudes must be finite and sum to 1, sum {a.sum()!r}',
-                              key='shaper.amplitudes')
+            raise ConfigError('amplitudes must be finite and sum to 1, sum '
+                              f'{float(a.sum()):.12g}', key='shaper.amplitudes')
         if t[0] != 0.0 or np.any(np.diff(t) <= 0):
             raise ConfigError('times must start at 0 and increase', key='shaper.times')
         object.__setattr__(self, 'amplitudes', a)

@@ -15,7 +15,7 @@ from flexarm_core.errors import ConfigError
 from flexarm_core.models.builders import build_model
 from flexarm_core.platforms import load_platform
 from flexarm_core.shaping import (closed_loop_modes, convolve, design_shaper, design_si,
-                                  plant_modes_shaper, SI_GRID)
+                                  plant_modes_shaper, Shaper, SI_GRID)
 
 F, Z = 2.5, 0.05
 
@@ -360,3 +360,38 @@ def test_a_narrow_band_damped_si_shaper_is_as_short_as_two_impulses_allow(z):
     first = math.ceil(shortest(vtol) / step - 1e-9) * step
     last = math.ceil(shortest(vtol * math.cos(math.pi / 16)) / step - 1e-9) * step
     assert first - 1e-9 <= si.duration <= last + 1e-9
+
+
+@pytest.mark.parametrize('amplitudes, times, words', [
+    ([0.5, 0.5], [0.0], r'^shaper: amplitudes \(2,\) and times \(1,\) must be equal 1-D$'),
+    ([[1.0]], [[0.0]], r'^shaper: amplitudes \(1, 1\) and times \(1, 1\) must be equal 1-D$'),
+    ([], [], r'^shaper: amplitudes \(0,\) and times \(0,\) must be equal 1-D$'),
+    ([0.5, 1.0], [0.0, 0.1], r'^shaper\.amplitudes: amplitudes must be finite and sum to 1, '
+                             r'sum 1\.5$'),
+    ([np.nan, 1.0], [0.0, 0.1], r'^shaper\.amplitudes: amplitudes must be finite'),
+    ([0.5, 0.5], [0.1, 0.2], r'^shaper\.times: times must start at 0 and increase$'),
+    ([0.5, 0.5], [0.0, 0.0], r'^shaper\.times: times must start at 0 and increase$'),
+])
+def test_a_shaper_that_is_no_impulse_sequence_is_refused_naming_the_field(amplitudes, times,
+                                                                          words):
+    # amplitudes and times of one length, one dimension, at least one impulse; amplitudes
+    # summing to 1 (the shaped move keeps its size); times from 0, increasing
+    with pytest.raises(ConfigError, match=words):
+        Shaper('zv', amplitudes, times, F, 0.0)
+
+
+def test_an_si_design_is_named_si_in_its_json():
+    si = design_si(F, 0.0, 0.05, 0.2)
+    assert si.kind == 'si' and si.as_dict()['type'] == 'si'
+    assert math.fsum(si.amplitudes) == pytest.approx(1.0, abs=1e-12)
+
+
+@pytest.mark.parametrize('spec', [{'type': 'distributed', 'modes': 3},
+                                  {'type': 'lumped', 'n': 4}])
+def test_the_closed_loop_modes_are_listed_by_frequency(carbon, spec):
+    # the eigenvalue solver returns the poles in no particular order (here 30.9, 1.15 and
+    # 99.7 Hz for the distributed beam): the modes come out lowest first, as documented
+    modes = closed_loop_modes(build_model(carbon, 0.06082, spec), carbon)
+    freqs = [f for f, _ in modes]
+    assert len(freqs) == (spec.get('modes') or spec.get('n'))
+    assert freqs == sorted(freqs) and len(set(freqs)) == len(freqs)
