@@ -326,6 +326,11 @@ def convolve(*shapers: Shaper) -> Shaper:
                   first.damping, first.vtol, first.band, modes)
 
 
+EI_STEPS = 40
+"""Damping steps from 0 along which the EI solution is followed when Singhose's fits do not
+start the solver close enough (:func:`design_shaper`)."""
+
+
 def ei_fit(z: float, v: float) -> tuple[Array, float]:
     """Singhose's published polynomial fits of the damped EI shaper (z <= 0.3).
 
@@ -344,36 +349,55 @@ def _ei(f: float, z: float, v: float) -> Shaper:
     # The exact conditions: V = Vtol with dV/dw = 0 at the design mode, and V = 0 (both parts
     # of the vibration phasor) at one lower and one higher frequency, the two unknowns
     # r_lo, r_hi (relative).  Undamped the solution is the closed form; with damping it is
-    # solved from Singhose's fits (scipy.optimize.fsolve).
+    # solved from Singhose's fits (scipy.optimize.fsolve), or where they start it outside its
+    # basin, followed in damping from the closed form.
     from scipy.optimize import fsolve
     if z > 0.3:
         raise ConfigError(f'the EI design holds for damping <= 0.3, got {z:g}', key='damping')
     # solved for a 1 Hz mode (times in periods of the mode), then scaled: the conditions are
     # invariant under w -> k w, t -> t / k
     w = 2 * np.pi
-    sq = math.sqrt(1 - z * z)
 
-    def phasor(x: Array, r: float) -> tuple[complex, complex]:
-        """The vibration phasor at r = w/w_design and its derivative in r."""
-        a1, a2, t2, t3 = x[:4]
-        amps = np.array([a1, a2, 1 - a1 - a2])
-        times = np.array([0.0, t2, t3])
-        k = z * w * (times - t3) + 1j * w * sq * times
-        terms = amps * np.exp(k * r)
-        return complex(np.sum(terms)), complex(np.sum(terms * k))
+    def equations(zz: float) -> Any:
+        sq = math.sqrt(1 - zz * zz)
 
-    def eqs(x: Array) -> list[float]:
-        p, dp = phasor(x, 1.0)
-        lo, hi = phasor(x, x[4])[0], phasor(x, x[5])[0]
-        # |P| = Vtol and d|P|/dr = Re(conj(P) dP/dr)/|P| = 0
-        return [abs(p) - v, (p.conjugate() * dp).real, lo.real, lo.imag, hi.real, hi.imag]
+        def phasor(x: Array, r: float) -> tuple[complex, complex]:
+            """The vibration phasor at r = w/w_design and its derivative in r."""
+            a1, a2, t2, t3 = x[:4]
+            amps = np.array([a1, a2, 1 - a1 - a2])
+            times = np.array([0.0, t2, t3])
+            k = zz * w * (times - t3) + 1j * w * sq * times
+            terms = amps * np.exp(k * r)
+            return complex(np.sum(terms)), complex(np.sum(terms * k))
+
+        def eqs(x: Array) -> list[float]:
+            p, dp = phasor(x, 1.0)
+            lo, hi = phasor(x, x[4])[0], phasor(x, x[5])[0]
+            # |P| = Vtol and d|P|/dr = Re(conj(P) dP/dr)/|P| = 0
+            return [abs(p) - v, (p.conjugate() * dp).real, lo.real, lo.imag, hi.real, hi.imag]
+        return eqs
+
+    def solve(zz: float, x0: Array) -> tuple[Array | None, str]:
+        eqs = equations(zz)
+        x, _info, ok, msg = fsolve(eqs, x0, full_output=True, xtol=1e-13)
+        good = ok == 1 and max(abs(np.array(eqs(x)))) <= 1e-9
+        return (x if good else None), msg
 
     amps, t2 = ei_fit(z, v)
+    sq = math.sqrt(1 - z * z)
     r0 = math.acos(-(1 - v) / (1 + v)) / math.pi          # the undamped zeros: r0, 2 - r0
-    x0 = np.array([amps[0], amps[1], t2 / sq, 1 / sq, r0, 2 - r0])
-    x, _info, ok, msg = fsolve(eqs, x0, full_output=True, xtol=1e-13)
-    if ok != 1 or max(abs(np.array(eqs(x)))) > 1e-9:
-        raise ConfigError(f'no EI shaper for damping {z:g}, vtol {v:g}: {msg}', key='damping')
+    x, _ = solve(z, np.array([amps[0], amps[1], t2 / sq, 1 / sq, r0, 2 - r0]))
+    if x is None:
+        # the fits' start is outside the solution's basin (small or large vtol): follow the
+        # solution from the undamped closed form, each damping step started from the last
+        x = np.array([(1 + v) / 4, (1 - v) / 2, 0.5, 1.0, r0, 2 - r0])
+        for zz in np.linspace(0.0, z, EI_STEPS + 1)[1:]:
+            x, why = solve(float(zz), x)
+            if x is None:
+                raise ConfigError(f'no EI shaper for damping {z:g}, vtol {v:g}: followed from '
+                                  'the undamped closed form, the solution ends near damping '
+                                  f"{zz:.3g} (scipy fsolve: {' '.join(why.split())})",
+                                  key='damping')
     a1, a2, t2s, t3 = x[:4]
     return Shaper('ei', np.array([a1, a2, 1 - a1 - a2]), np.array([0.0, t2s, t3]) / f, f, z,
                   v)

@@ -395,3 +395,19 @@ def test_the_closed_loop_modes_are_listed_by_frequency(carbon, spec):
     freqs = [f for f, _ in modes]
     assert len(freqs) == (spec.get('modes') or spec.get('n'))
     assert freqs == sorted(freqs) and len(set(freqs)) == len(freqs)
+
+
+@pytest.mark.parametrize('z, vtol', [(0.1, 0.001), (0.1, 0.0005)])
+def test_an_ei_shaper_the_fits_start_badly_is_found_by_following_the_damping(z, vtol):
+    # Singhose's fits start the exact solve outside its basin here (refused before): the
+    # solution followed in damping from the undamped closed form must meet the EI's
+    # definition, checked on Singhose's residual (_singhose_v, written from the paper):
+    # V = vtol at the design mode and a maximum there, V = 0 at one frequency each side
+    sh = design_shaper('ei', F, z, vtol=vtol)
+    v = [_singhose_v(sh.amplitudes, sh.times, F * r, z) for r in (1.0 - 1e-4, 1.0, 1.0 + 1e-4)]
+    assert v[1] == pytest.approx(vtol, abs=1e-9)
+    assert v[0] < v[1] and v[2] < v[1]
+    for side in (np.linspace(0.8, 1.0, 20001), np.linspace(1.0, 1.2, 20001)):
+        # the grid's step 1e-5 puts a sample within 5e-6 of the zero, where V <= |V'| 5e-6
+        assert min(_singhose_v(sh.amplitudes, sh.times, F * r, z) for r in side) < 1e-4
+    assert np.all(sh.amplitudes > 0)
