@@ -224,6 +224,13 @@ def design_shaper(kind: str, frequency: float, damping: float = 0.0, vtol: float
     return _ei(f, z, v)
 
 
+def _count(value: Any, key: str, low: int) -> int:
+    """``value`` as an integer >= ``low`` or a refusal naming the key and the bound."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+        raise ConfigError(f'must be an integer >= {low}, got {value!r}', key=key)
+    return int(value)
+
+
 def design_si(frequency: float, damping: float = 0.0, vtol: float = 0.05,
               insensitivity: float = 0.4, grid: int = SI_GRID, angles: int = 16,
               points: int = 61, method: str = 'highs') -> Shaper:
@@ -256,6 +263,12 @@ def design_si(frequency: float, damping: float = 0.0, vtol: float = 0.05,
     z = in_range(damping, 'damping', 0.0, 1.0, open_hi=True)
     v = in_range(vtol, 'vtol', 0.0, 0.5, open_lo=True, open_hi=True)
     width = in_range(insensitivity, 'insensitivity', 0.0, 1.5, open_lo=True)
+    # a grid of one step a period puts every impulse in phase at the design frequency (V = 1
+    # whatever the length); fewer than 3 directions do not bound the phasor; one point is no
+    # band
+    grid = _count(grid, 'grid', 2)
+    angles = _count(angles, 'angles', 3)
+    points = _count(points, 'points', 2)
     sq = math.sqrt(1 - z * z)
     h = 1.0 / (f * sq * grid)                              # s, the grid step
     w = 2 * np.pi * f * np.linspace(1 - width / 2, 1 + width / 2, points)[:, None]
@@ -379,9 +392,10 @@ def _ei(f: float, z: float, v: float) -> Shaper:
 
     def solve(zz: float, x0: Array) -> tuple[Array | None, str]:
         eqs = equations(zz)
-        x, _info, ok, msg = fsolve(eqs, x0, full_output=True, xtol=1e-13)
-        good = ok == 1 and max(abs(np.array(eqs(x)))) <= 1e-9
-        return (x if good else None), msg
+        # a root is a root whatever fsolve's progress flag says (over 16 000 solves of a
+        # (damping, vtol) grid it said 'not making good progress' once, at a residual of 8e-17)
+        x, _info, _ok, msg = fsolve(eqs, x0, full_output=True, xtol=1e-13)
+        return (x if max(abs(np.array(eqs(x)))) <= 1e-9 else None), msg
 
     amps, t2 = ei_fit(z, v)
     sq = math.sqrt(1 - z * z)

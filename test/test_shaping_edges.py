@@ -190,8 +190,13 @@ def test_an_ei_shaper_has_no_band_below_its_own_tolerance():
 
 
 def test_an_ei_design_the_solver_cannot_meet_is_refused_naming_the_damping():
+    # large tolerances with damping: the solution followed from the undamped closed form
+    # ends (near damping 0.185 here); the refusal says so and quotes the solver, on one line
     with pytest.raises(ConfigError, match=r'^damping: no EI shaper for damping 0\.2, vtol '
-                                          r'0\.4: '):
+                                          r'0\.4: followed from the undamped closed form, the '
+                                          r'solution ends near damping 0\.1\d* \(scipy fsolve: '
+                                          r'The iteration is not making good progress, as '
+                                          r'measured by the improvement [^\n]*\)$'):
         design_shaper('ei', F, 0.2, vtol=0.4)
 
 
@@ -411,3 +416,26 @@ def test_an_ei_shaper_the_fits_start_badly_is_found_by_following_the_damping(z, 
         # the grid's step 1e-5 puts a sample within 5e-6 of the zero, where V <= |V'| 5e-6
         assert min(_singhose_v(sh.amplitudes, sh.times, F * r, z) for r in side) < 1e-4
     assert np.all(sh.amplitudes > 0)
+
+
+@pytest.mark.parametrize('kwargs, words', [
+    ({'grid': 1}, r'^grid: must be an integer >= 2, got 1$'),      # hung: impulses in phase
+    ({'grid': 0}, r'^grid: must be an integer >= 2, got 0$'),      # divided by zero
+    ({'grid': 50.0}, r'^grid: must be an integer >= 2, got 50\.0$'),
+    ({'angles': 2}, r'^angles: must be an integer >= 3, got 2$'),  # an unbounded "polygon"
+    ({'points': 1}, r'^points: must be an integer >= 2, got 1$'),
+    ({'points': True}, r'^points: must be an integer >= 2, got True$'),
+])
+def test_design_si_refuses_a_discretisation_that_cannot_bound_the_band(kwargs, words):
+    with pytest.raises(ConfigError, match=words):
+        design_si(F, 0.0, 0.05, 0.4, **kwargs)
+
+
+def test_a_shaper_made_from_lists_of_integers_holds_float_arrays():
+    # the frozen shaper normalises what it is given: the one-impulse shaper written as [1]
+    # at [0] holds float arrays (a list would repeat under * 2 instead of doubling)
+    sh = Shaper('zv', [1], [0], F, 0.0)
+    for arr in (sh.amplitudes, sh.times):
+        assert isinstance(arr, np.ndarray) and arr.dtype == np.float64
+    np.testing.assert_array_equal(2 * sh.amplitudes, [2.0])
+    np.testing.assert_array_equal(sh.residual([F, 2 * F]), [1.0, 1.0])   # one impulse: V = 1
