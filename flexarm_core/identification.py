@@ -565,9 +565,11 @@ def linearity_check(x: Array, y: Array, lags: int, i_w2: int, deflection: Array,
 
 
 def resonances(f: Array, pxx: Array) -> list[dict[str, float]]:
-    """The gauge spectrum's resonances: peaks standing :data:`RESONANCE_PROMINENCE` times
-    over the spectrum's median above 0.2 Hz and holding at least :data:`RESONANCE_POWER` of
-    the gauge's power (not a side lobe of another), each with its share.
+    """The gauge spectrum's resonances, each with its share of the gauge's power.
+
+    A resonance is a peak standing :data:`RESONANCE_PROMINENCE` times over the spectrum's
+    median above 0.2 Hz and holding at least :data:`RESONANCE_POWER` of the gauge's power
+    (not a side lobe of another).
 
     Parameters
     ----------

@@ -439,3 +439,11 @@ def test_a_shaper_made_from_lists_of_integers_holds_float_arrays():
         assert isinstance(arr, np.ndarray) and arr.dtype == np.float64
     np.testing.assert_array_equal(2 * sh.amplitudes, [2.0])
     np.testing.assert_array_equal(sh.residual([F, 2 * F]), [1.0, 1.0])   # one impulse: V = 1
+
+
+def test_design_si_accepts_its_coarsest_discretisation():
+    # the bounds themselves: 2 grid steps a period, a triangle, the band's two ends
+    si = design_si(F, 0.0, 0.05, 0.4, grid=2, angles=3, points=2)
+    assert np.all(si.residual(F * np.array([0.8, 1.2])) <= 0.05 + 1e-9)
+    np.testing.assert_allclose(si.times / (1.0 / (2.0 * F)), np.round(si.times * 2.0 * F),
+                               atol=1e-9)                        # on the half-period grid
