@@ -15,7 +15,8 @@ skipped before the run and counted apart.  cosmic-ray runs from its own environm
 (``--cosmic-ray``, default: a venv made in the scratch directory); the tests run with this
 interpreter.
 
-    python benchmarks/mutation.py [--modules metrics safety ...] [--tool mutmut] [--json]
+    python benchmarks/mutation.py [--modules metrics safety ...] [--tool mutmut]
+                                  [--max-children 2] [--json]
 
 mutmut's figures: "survived" mutants are listed with their diff; "no tests" (a function no
 selected test calls) are counted as survivors.
