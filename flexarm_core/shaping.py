@@ -56,6 +56,9 @@ LIGHTLY_DAMPED = 0.3
 designs hold up to it; the motor loop's own pair is near 1)."""
 SI_GRID = 100
 """Grid steps per damped period on which the SI design places its impulses."""
+SI_VTOL_MIN = 1e-5
+"""The smallest tolerance the SI design accepts: a hundred times the LP's feasibility
+tolerance (HiGHS, 1e-7), which holds V <= 1e-12 "met" over a band of 1.5 within 20 periods."""
 
 
 @dataclass(frozen=True)
@@ -261,7 +264,9 @@ def design_si(frequency: float, damping: float = 0.0, vtol: float = 0.05,
     from scipy.optimize import linprog
     f = positive(frequency, 'frequency')
     z = in_range(damping, 'damping', 0.0, 1.0, open_hi=True)
-    v = in_range(vtol, 'vtol', 0.0, 0.5, open_lo=True, open_hi=True)
+    # under SI_VTOL_MIN the bound is beneath the LP's feasibility tolerance (HiGHS' 1e-7):
+    # any band would pass
+    v = in_range(vtol, 'vtol', SI_VTOL_MIN, 0.5, open_hi=True)
     width = in_range(insensitivity, 'insensitivity', 0.0, 1.5, open_lo=True)
     # a grid of one step a period puts every impulse in phase at the design frequency (V = 1
     # whatever the length); fewer than 3 directions do not bound the phasor; one point is no

@@ -289,6 +289,8 @@ def test_a_damped_si_shaper_holds_its_tolerance_over_its_band(z):
 
 @pytest.mark.parametrize('kwargs, words', [
     ({'vtol': 0.5}, '^vtol: '), ({'vtol': 0.0}, '^vtol: '), ({'vtol': 0.7}, '^vtol: '),
+    # under the LP's tolerance x 100: 1e-12 over a band of 1.5 was "met" (within HiGHS' 1e-7)
+    ({'vtol': 5e-6}, r'^vtol: must be in \[1e-05, 0\.5\), got 5e-06$'),
     ({'damping': 1.5}, '^damping: '),
 ])
 def test_design_si_refuses_a_tolerance_or_damping_out_of_its_open_range(kwargs, words):
