@@ -653,7 +653,8 @@ RESONANCE_PROMINENCE = 100.0
 """A gauge-spectrum peak standing this many times over the spectrum's median is a
 resonance (:func:`resonances`)."""
 RESONANCE_POWER = 1e-3
-"""... when it holds this fraction of the gauge's power at least."""
+"""A resonance holds at least this fraction of the gauge's power (smaller peaks are the side
+lobes of another or noise)."""
 REL_STD_WARN = 0.10
 """A value whose standard error exceeds this fraction of it is reported as not identified."""
 MAX_DELAY_S = 0.5
@@ -785,7 +786,8 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
     usable = [r for r in modes if max(2.0, 3.0 * r['frequency']) < 0.8 * nyq]
     if cutoff is None and usable and max(2.0, 3.0 * f_peak) >= 0.8 * nyq:
         # the strongest vibration is too fast for the fit: a higher mode dominates the
-        # gauge (it sees the root's curvature); the single-mass model is the lowest mode's
+        # gauge (it sees the root's curvature); fit the strongest resonance the fit can use
+        # (the first mode, on the records measured)
         f_peak = usable[0]['frequency']
     fc = positive(cutoff, 'cutoff') if cutoff is not None else max(2.0, 3.0 * f_peak)
     eiv = float('nan')
