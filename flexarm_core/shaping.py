@@ -58,7 +58,7 @@ SI_GRID = 100
 """Grid steps per damped period on which the SI design places its impulses."""
 SI_VTOL_MIN = 1e-5
 """The smallest tolerance the SI design accepts: a hundred times the LP's feasibility
-tolerance (HiGHS, 1e-7), which holds V <= 1e-12 "met" over a band of 1.5 within 20 periods."""
+tolerance (HiGHS, 1e-7), under which even V <= 1e-12 over a band of 1.5 came out met."""
 
 
 @dataclass(frozen=True)
@@ -246,12 +246,13 @@ def design_si(frequency: float, damping: float = 0.0, vtol: float = 0.05,
     damping : float
         Damping ratio of the mode (-), in [0, 1).
     vtol : float
-        Tolerated vibration (-), in (0, 0.5).
+        Tolerated vibration (-), in [:data:`SI_VTOL_MIN`, 0.5).
     insensitivity : float
         Relative band width I (-), in (0, 1.5].
     grid, angles, points : int
-        Impulse grid steps per damped period, directions of the polygon that bounds the
-        phasor, frequencies of the band the bound is imposed at (module docstring).
+        Impulse grid steps per damped period (>= 2), directions of the polygon that bounds
+        the phasor (>= 3), frequencies of the band the bound is imposed at (>= 2) (module
+        docstring).
     method : str
         scipy's ``linprog`` method ('highs', 'highs-ds', 'highs-ipm'): the least-mean-delay
         programme has one optimum, so each gives the same shaper.
