@@ -47,7 +47,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from flexarm_core.errors import ConfigError
-from flexarm_core.validate import in_range, positive
+from flexarm_core.validate import in_range, non_negative_int, positive
 
 Array = NDArray[np.float64]
 KINDS = ('zv', 'zvd', 'zvdd', 'ei', 'si')
@@ -227,13 +227,6 @@ def design_shaper(kind: str, frequency: float, damping: float = 0.0, vtol: float
     return _ei(f, z, v)
 
 
-def _count(value: Any, key: str, low: int) -> int:
-    """``value`` as an integer >= ``low`` or a refusal naming the key and the bound."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-        raise ConfigError(f'must be an integer >= {low}, got {value!r}', key=key)
-    return int(value)
-
-
 def design_si(frequency: float, damping: float = 0.0, vtol: float = 0.05,
               insensitivity: float = 0.4, grid: int = SI_GRID, angles: int = 16,
               points: int = 61, method: str = 'highs') -> Shaper:
@@ -272,9 +265,9 @@ def design_si(frequency: float, damping: float = 0.0, vtol: float = 0.05,
     # a grid of one step a period puts every impulse in phase at the design frequency (V = 1
     # whatever the length); fewer than 3 directions do not bound the phasor; one point is no
     # band
-    grid = _count(grid, 'grid', 2)
-    angles = _count(angles, 'angles', 3)
-    points = _count(points, 'points', 2)
+    grid = non_negative_int(grid, 'grid', low=2)
+    angles = non_negative_int(angles, 'angles', low=3)
+    points = non_negative_int(points, 'points', low=2)
     sq = math.sqrt(1 - z * z)
     h = 1.0 / (f * sq * grid)                              # s, the grid step
     w = 2 * np.pi * f * np.linspace(1 - width / 2, 1 + width / 2, points)[:, None]
