@@ -9,6 +9,7 @@ probability 6e-5; the simulations are seeded, so the outcome is deterministic).
 import json
 import math
 from pathlib import Path
+import re
 
 import numpy as np
 import pytest
@@ -594,14 +595,12 @@ def test_a_beam_driven_past_its_linear_range_is_warned_about_and_a_small_drive_i
     # enough: no warning and w0 within four standard errors of the small-deflection sqrt(alpha)
     from flexarm_core.models.nonlinear import nonlinear_model
     monkeypatch.setattr(identification, 'check_feasible', lambda *a, **k: None)
-    base = ['noise.strain_variance=1e-5', 'platform=glass_fibre', 'model={type: nonlinear}']
-    for amplitude, linear in ((0.2, False), (0.04, True)):
-        over = base + [f'reference.amplitude={amplitude}']
-        if linear:
-            over += SETTINGS['glass_fibre'][1:]
+    base = ['noise.strain_variance=1e-5', 'model={type: nonlinear}']
+    large = ['platform=glass_fibre', 'reference.amplitude=0.2']   # the scenario's 12 moves
+    for over, linear in ((base + large, False), (base + SETTINGS['glass_fibre'], True)):
         sc = load_scenario(SCENARIO, over)
         w_small = math.sqrt(nonlinear_model(sc.platform, sc.payload).alpha)   # (2.67), d -> 0
-        found = _identify(capsys, _bag(tmp_path, over, name=f'a{amplitude}'))
+        found = _identify(capsys, _bag(tmp_path, over, name=f'linear_{linear}'))
         w0 = found['natural_frequency']
         said = [w for w in found['warnings'] if w.startswith('the beam is not linear')]
         check = found['fit']['link']['linearity']
@@ -636,8 +635,9 @@ def test_a_second_mode_that_dominates_the_gauge_is_named_and_the_first_is_still_
     f2 = float(omega[1]) / (2.0 * math.pi)
     said = [w for w in found['warnings'] if w.startswith('the gauge rings at')]
     assert len(said) == 1, found['warnings']
-    # the warning's frequency (three digits) within one Welch bin (0.125 Hz) of the model's
-    assert abs(float(said[0].split()[4]) - f2) <= 0.125 + 0.5, (said, f2)
+    # the warning's frequency (printed to three digits) is the model's
+    assert re.match(r'the gauge rings at (\d+) Hz too', said[0]).group(1) == f'{f2:.3g}'
+    # the resonance within one Welch bin (0.125 Hz) of it, holding most of the power
     strong = found['fit']['link']['resonances'][0]
     assert abs(strong['frequency'] - f2) <= 0.125 and strong['power'] > 0.5
     _assert_within(found, {k: _truth(sc)[k] for k in ('payload', 'stiffness', 'jm', 'nu')})
