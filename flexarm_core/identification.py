@@ -42,6 +42,10 @@ are Newey-West heteroscedasticity and autocorrelation consistent (HAC) ones (W. 
 K. D. West, "A simple, positive semi-definite, heteroskedasticity and autocorrelation
 consistent covariance matrix", Econometrica 55(3), 703-708, 1987), Bartlett weights, lag
 window of 3 / (fc dt) samples; derived values carry them by first-order propagation.
+They see what the residual shows, not the method's own error (filters, derivatives, encoder
+quantisation correlated with the motion, the delay search), which :func:`method_error`
+measures by replaying the experiment on the identified arm (a GUM type-B term); each
+reported standard error is ``hypot(std_a, std_b)`` of the two.
 Where a value's standard error exceeds 10 % of it (or Coulomb friction is within two
 standard errors of zero) a warning says the excitation did not make it identifiable.
 
@@ -52,6 +56,7 @@ mode the single-mass model leaves out; either gives a warning naming what it fou
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 import math
 from typing import Any
@@ -61,7 +66,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from flexarm_core.errors import ConfigError, InfeasibleError
 from flexarm_core.platforms import Platform
-from flexarm_core.validate import as_float, check_keys, non_negative, positive
+from flexarm_core.validate import (as_float, check_keys, non_negative, non_negative_int,
+                                   positive)
 
 Array = NDArray[np.float64]
 
@@ -385,15 +391,25 @@ class ExperimentData:
 
 @dataclass(frozen=True)
 class Estimate:
-    """A value with its standard error; ``given`` when it was an input, not a fit."""
+    """A value with its standard error; ``given`` when it was an input, not a fit.
+
+    ``std`` is the standard uncertainty to use: with the method's error measured
+    (:func:`method_error`) it is ``hypot(std_a, std_b)``, the regression's HAC standard error
+    (type A) and the replays' type-B term; without, the HAC one (``std_a``, ``std_b`` None).
+    """
 
     value: float
     std: float
     given: bool = False
+    std_a: float | None = None
+    std_b: float | None = None
 
     def as_dict(self) -> dict[str, Any]:
-        """``{value, std}`` (and ``given: true`` for an anchor)."""
+        """``{value, std}`` (``std_a``, ``std_b`` when measured; ``given: true`` for an anchor)."""
         out: dict[str, Any] = {'value': self.value, 'std': self.std}
+        if self.std_b is not None:
+            out['std_a'] = self.std_a
+            out['std_b'] = self.std_b
         if self.given:
             out['given'] = True
         return out
@@ -422,6 +438,10 @@ class IdentificationResult:
         How a value was read (the payload's beam correction).
     beam : str
         The beam assumption (:data:`BEAMS`).
+    method_error : dict or None
+        What :func:`method_error` measured: ``replays`` identified, ``seed``,
+        ``gauge_noise_std`` (V, the white noise the replays add) and ``mean_error`` per value
+        (the replays' mean minus the identified value).  None when not measured.
     """
 
     values: dict[str, Estimate]
@@ -431,6 +451,7 @@ class IdentificationResult:
     base: Platform
     notes: list[str] = field(default_factory=list)
     beam: str = 'distributed'
+    method_error: dict[str, Any] | None = None
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready mapping."""
@@ -439,7 +460,7 @@ class IdentificationResult:
                       for k, v in d.items()} for name, d in self.fit.items()}
         out.update({'fit': fit, 'warnings': list(self.warnings), 'anchor': self.anchor,
                     'base_platform': self.base.name, 'beam': self.beam,
-                    'notes': list(self.notes)})
+                    'notes': list(self.notes), 'method_error': self.method_error})
         return out
 
 
@@ -665,6 +686,12 @@ COULOMB_SIGMAS = 3.0
 frictionless arm gets 0 there but for 0.27 % of records; at 2 it was about 5 %)."""
 
 
+REPLAYS = 8
+"""Replays of the experiment :func:`identify` simulates to measure the method's own error."""
+MAX_REPLAYS = 64
+"""At most this many (each costs one identification, about 0.25 s for the carbon record)."""
+
+
 BEAMS = ('distributed', 'massless')
 """What the beam's mass does in :func:`identify`: a real beam's (``distributed``: the base's
 link mass, density x area x length, enters through the clamped beam's first mode) or none
@@ -714,7 +741,8 @@ def tip_mass_for(stiffness: float, beam_mass: float, length: float, omega: float
 def identify(data: ExperimentData, base: Platform, payload: float | None = None,
              damping_mode: str = 'absolute', cutoff: float | None = None,
              motor_cutoff: float | None = None, max_delay: int = 0,
-             beam: str = 'distributed') -> IdentificationResult:
+             beam: str = 'distributed', replays: int = REPLAYS,
+             seed: int = 0) -> IdentificationResult:
     """Identify the single-mass arm of ``data`` (see the module docstring for the method).
 
     Parameters
@@ -749,11 +777,315 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
         at the identified frequency (:func:`tip_mass_for`; about 0.24 m_b less); with a
         weighed ``payload`` the stiffness is the one that rings at that frequency with it.
         ``massless``: the payload is the effective one (2.41).  ``notes`` says which.
+    replays : int
+        Simulated replays of the experiment on the identified arm that measure the method's
+        own error (:func:`method_error`): each value's ``std`` is then
+        ``hypot(std_a, std_b)``, its HAC standard error and that type-B term.  0: the HAC
+        standard error alone (``std_b`` 0).
+    seed : int
+        Seed of the replays' noise and encoder phases.
 
     Returns
     -------
     IdentificationResult
     """
+    replays = non_negative_int(replays, 'replays')
+    if replays > MAX_REPLAYS:
+        raise ConfigError(f'must be at most {MAX_REPLAYS}, got {replays}', key='replays')
+    result = _fit(data, base, payload, damping_mode, cutoff, motor_cutoff, max_delay, beam)
+    v = result.values
+    physical = (v['jm'].value > 0 and v['nu'].value >= 0 and v['stiffness'].value > 0
+                and v['payload'].value > 0)
+    if replays and physical:
+        result = method_error(data, result, damping_mode, max_delay, replays, seed)
+    elif replays:
+        result.warnings.append("the method's own error was not measured (no replay of a "
+                               'non-physical arm): the standard errors are the HAC ones alone')
+    result.warnings[:0] = identifiability_warnings(result.values)
+    return result
+
+
+def identifiability_warnings(values: dict[str, Estimate]) -> list[str]:
+    """Warnings for values the record did not make identifiable, by their ``std``.
+
+    A standard error above :data:`REL_STD_WARN` of the value, or damping ratio or Coulomb
+    friction within two standard errors of 0.
+    """
+    out = []
+    for key, est in values.items():
+        if est.given or key in ('coulomb', 'damping', 'damping_ratio', 'gauge_offset'):
+            continue
+        if not est.std <= REL_STD_WARN * abs(est.value):
+            out.append(f'{key} not identifiable from this excitation: {est.value:.4g} '
+                       f'+- {est.std:.2g} (standard error above '
+                       f'{REL_STD_WARN:.0%} of the value)')
+    for key in ('damping_ratio', 'coulomb'):
+        est = values[key]
+        if not abs(est.value) > 2.0 * est.std:
+            out.append(f'{key} not distinguishable from 0: {est.value:.3g} +- {est.std:.2g}')
+    return out
+
+
+def _replay_plant(result: IdentificationResult, damping_mode: str, dt: float
+                  ) -> tuple[Array, Array, Array, float]:
+    """The identified single-mass arm, link side, sampled with a zero-order hold.
+
+    State ``x = [theta_m, theta_m', delta, delta']``; input ``[V, tau_c sgn(theta_m')]``:
+    ``J theta_m'' = Km nr V - nu theta_m' - tau_c sgn(theta_m') - c delta`` (2.1)-(2.4) and
+    ``delta'' = theta_m'' + xi_a theta_m' - xi delta' - w0^2 delta`` (2.63).  Returns the
+    discrete ``Ad`` (4, 4), ``Bd`` (4, 2), the gauge row ``[0, 0, k_g, 0]`` and the offset.
+    """
+    from scipy.linalg import expm
+    v = {k: e.value for k, e in result.values.items()}
+    nr = result.base.actuator.nr
+    j, nu, kk = v['jm'] * nr ** 2, v['nu'] * nr ** 2, v['km'] * nr
+    c, w2, xi = v['stiffness'], v['natural_frequency'] ** 2, v['damping']
+    xi_a = xi if damping_mode == 'absolute' else 0.0
+    acc = np.array([0.0, -nu / j, -c / j, 0.0])            # theta_m'' per state
+    a = np.zeros((4, 4))
+    a[0, 1] = a[2, 3] = 1.0
+    a[1] = acc
+    a[3] = acc + np.array([0.0, xi_a, -w2, -xi])
+    b = np.array([[0.0, 0.0], [kk / j, -1.0 / j], [0.0, 0.0], [kk / j, -1.0 / j]])
+    big = np.zeros((6, 6))
+    big[:4, :4], big[:4, 4:] = a * dt, b * dt
+    e = expm(big)
+    return e[:4, :4], e[:4, 4:], np.array([0.0, 0.0, v['gauge_per_rad'], 0.0]), \
+        v['gauge_offset']
+
+
+def gauge_noise_std(gauge: Array, dt: float) -> float:
+    """The gauge's white-noise standard deviation (V): Welch's median density above 0.6 fN.
+
+    White noise of variance s^2 has the one-sided density s^2 / fN up to the Nyquist
+    frequency fN; the median over the band's top 40 % is robust to a resonance in it.
+    """
+    from scipy.signal import welch
+    fs = 1.0 / dt
+    f, pxx = welch(gauge - np.mean(gauge), fs=fs, nperseg=min(len(gauge), 1024))
+    top = f >= 0.3 * fs
+    return float(math.sqrt(max(float(np.median(pxx[top])), 0.0) * 0.5 * fs))
+
+
+FEEDBACK_EXPLAINED = 0.9
+"""Fraction of the command's fast part (above :data:`FEEDBACK_HIGHPASS` of the sampling
+frequency) a linear feedback of the encoder and gauge samples must explain for the replays
+of :func:`method_error` to close that loop; under it they replay the command open-loop."""
+FEEDBACK_HIGHPASS = 0.1
+"""High-pass (fraction of the sampling frequency) that keeps the reference out of the
+feedback fit of :func:`record_feedback`: the experiment's moves have no content there (at
+0.025 the carbon experiment's 0.15 s moves still bent the PD's taps by 10 %)."""
+FEEDBACK_GAUGE_GAIN = 0.01
+"""The gauge's taps join :func:`record_feedback` only when they explain this much more of the
+command's fast part (a fraction of its variance) than the encoder's alone."""
+
+
+def record_feedback(data: ExperimentData, lags: int) -> tuple[Array, float]:
+    """The controller's feedback the record shows: command on encoder and gauge samples.
+
+    A digital controller that reads the encoder and the gauge answers each of their sample
+    changes within its latency, by an FIR of ``lags`` taps on each
+    (``V_k = ... + sum_j a_j theta_m[k-j] + b_j v_g[k-j]``; a motor PD with a backward
+    difference velocity is two taps, ``-nr (Kpm + Kvm / T)`` and ``nr Kvm / T``).  Fitted by
+    least squares on the high-passed signals (:data:`FEEDBACK_HIGHPASS`), where the
+    reference has no content and the encoder's count changes do; the gauge's taps are kept
+    only where they add :data:`FEEDBACK_GAUGE_GAIN` to what the encoder's explain.
+
+    Parameters
+    ----------
+    data : ExperimentData
+        The record.
+    lags : int
+        Taps per signal (>= 1): the controller's latency in samples plus its own length.
+
+    Returns
+    -------
+    taps : ndarray, shape (2 lags,)
+        ``a_0 .. a_{lags-1}`` (V/rad) then ``b_0 .. b_{lags-1}`` (V/V).
+    explained : float
+        Fraction of the high-passed command's variance the taps explain.
+    """
+    from scipy.signal import butter, sosfiltfilt
+    dt = data.dt
+    sos = butter(4, FEEDBACK_HIGHPASS / dt, 'high', fs=1.0 / dt, output='sos')
+    n = len(data.t)
+    edge = lags + int(round(0.1 / dt))
+    if n < 2 * edge + 10 * lags:
+        return np.zeros(2 * lags), 0.0
+    cols = []
+    for sig in (data.theta_m, data.gauge):
+        fast = sosfiltfilt(sos, sig)
+        cols += [np.concatenate([np.zeros(j), fast[:n - j]]) for j in range(lags)]
+    x = np.column_stack(cols)[edge:n - edge]
+    y = sosfiltfilt(sos, data.command)[edge:n - edge]
+    var = float(np.var(y))
+    if not var > 0.0:
+        return np.zeros(2 * lags), 0.0
+    # the encoder alone first; the gauge's taps only where they explain more of the command
+    # (FEEDBACK_GAUGE_GAIN): on a loop that does not read the gauge they would fit nothing
+    # (a noise-free gauge is a filtered copy of the encoder: collinear, taps of 1e4) and feed
+    # the replays' gauge noise into their commands
+    taps = np.zeros(2 * lags)
+    taps[:lags] = np.linalg.lstsq(x[:, :lags], y, rcond=None)[0]
+    rest = float(np.var(y - x[:, :lags] @ taps[:lags]))
+    both = np.linalg.lstsq(x, y, rcond=None)[0]
+    rest_both = float(np.var(y - x @ both))
+    if rest_both < rest - FEEDBACK_GAUGE_GAIN * var:
+        taps, rest = both, rest_both
+    return taps, 1.0 - rest / var
+
+
+def method_error(data: ExperimentData, result: IdentificationResult, damping_mode: str,
+                 max_delay: int, replays: int = REPLAYS, seed: int = 0
+                 ) -> IdentificationResult:
+    """Add the method's own error to every standard error (a GUM type-B term).
+
+    The HAC standard errors measure what the residual shows; the filters, the derivatives,
+    the encoder's quantisation (correlated with the motion) and the delay search can also
+    move an estimate, the same way on every record of the same experiment.  That error is
+    measured here as GUM Supplement 1 and the parametric bootstrap do (Efron and Tibshirani,
+    *An Introduction to the Bootstrap*, ch. 6 and 10): the identified arm
+    (:func:`_replay_plant`) runs the experiment again ``replays`` times, each with the base's
+    encoder quantisation at a random phase and gauge noise of the record's own level
+    (:func:`gauge_noise_std`), and each replay is identified as the record was (same
+    cut-offs, anchor, delay search).
+
+    The experiment runs in closed loop (the motor PD holds the arm), and a loop around a
+    quantised encoder chatters between counts, which dithers the quantiser: replayed
+    open-loop, the same commands leave the quantisation error correlated with the beam's
+    ringing (the chapter 4 arm: w0 -0.5 % in every replay against -0.05 % in the record).
+    So each replay closes the record's own loop: its command is the record's plus the
+    record's feedback (:func:`record_feedback`) of the differences between the replay's
+    samples and the record's, applied with the identified delay.  When no linear feedback
+    explains :data:`FEEDBACK_EXPLAINED` of the command's fast part, the commands are
+    replayed open-loop (``method_error['feedback']`` says which).
+
+    Replay ``i``'s error ``e_i`` against the arm it was made from has its own HAC standard
+    error ``s_i``; what the replays' errors show beyond them,
+
+        std_b^2 = max(0, mean(e_i^2) - mean(s_i^2)),
+
+    is the method's own error, and ``std = hypot(std_a, std_b)``.  With 8 replays ``std_b``
+    is known to about 25 % (its square to sqrt(2 / 8) = 50 %).  A record the replays'
+    model does not fit (a second mode, a nonlinear beam: see the warnings) is not covered:
+    the replays are single-mass.
+
+    Parameters
+    ----------
+    data : ExperimentData
+        The record ``result`` was identified from.
+    result : IdentificationResult
+        Its identification with the HAC standard errors alone.
+    damping_mode : str, max_delay : int
+        As given to :func:`identify`.
+    replays : int
+        Number of replays (>= 1).
+    seed : int
+        Seed of the replays' noise and encoder phases.
+
+    Returns
+    -------
+    IdentificationResult
+        ``result`` with every fitted value's ``std`` widened and ``std_a``, ``std_b`` set;
+        ``method_error`` holds the replays' count, noise level, feedback and mean errors.
+    """
+    dt = data.dt
+    n = len(data.t)
+    ad, bd, row, offset = _replay_plant(result, damping_mode, dt)
+    v = {k: e.value for k, e in result.values.items()}
+    nr = result.base.actuator.nr
+    # Coulomb friction as the platform file keeps it (COULOMB_SIGMAS), with the sign of the
+    # record's own filtered velocity where the motor moves (the regression's samples): a
+    # sign of the simulated velocity would chatter at rest and dither the encoder
+    fc_m = result.values['coulomb']
+    tau_c = fc_m.value * nr if abs(fc_m.value) > COULOMB_SIGMAS * fc_m.std else 0.0
+    vel = _d(_lowpass(data.theta_m, result.fit['motor']['cutoff'], dt), dt)
+    friction = tau_c * np.sign(vel) * (np.abs(vel) > 0.05 * np.max(np.abs(vel)))
+    delay = int(result.fit['motor']['delay'])
+    q = result.base.sensors.encoder_resolution
+    x0 = np.array([data.theta_m[0], 0.0, (data.gauge[0] - offset) / v['gauge_per_rad'], 0.0])
+    # the record's own noise: what the identified arm does not explain, at high frequency
+    # (the arm driven open-loop by the record's commands: the noise band is far above the
+    # motion's, so the small drift of an open-loop run does not reach it)
+    cmd = np.concatenate([np.full(delay, data.command[0]), data.command])[:n]
+    states = np.empty((n, 4))
+    x = x0.copy()
+    for k in range(n):
+        states[k] = x
+        x = ad @ x + bd @ np.array([cmd[k], friction[k]])
+    sigma = gauge_noise_std(data.gauge - (states @ row + offset), dt)
+    lags = max_delay + 2
+    taps, explained = record_feedback(data, lags)
+    closed = explained >= FEEDBACK_EXPLAINED
+    if not closed:
+        taps = np.zeros(2 * lags)
+    rng = np.random.default_rng(seed)
+    phase = rng.uniform(0.0, q, replays) if q > 0.0 else np.zeros(replays)
+    noise = sigma * rng.standard_normal((n, replays))
+    # all replays at once: state (4, R); the record's commands plus the record's feedback
+    # of the replay's samples against the record's
+    x = np.repeat(x0[:, None], replays, axis=1)
+    theta = np.empty((n, replays))
+    gauge = np.empty((n, replays))
+    command = np.empty((n, replays))
+    d_th = np.zeros((lags, replays))                   # newest first
+    d_g = np.zeros((lags, replays))
+    a_th, a_g = taps[:lags, None], taps[lags:, None]
+    for k in range(n):
+        th = x[0] - phase
+        if q > 0.0:
+            th = q * np.round(th / q)
+        theta[k] = th + phase
+        gauge[k] = row @ x + offset + noise[k]
+        d_th = np.roll(d_th, 1, axis=0)
+        d_g = np.roll(d_g, 1, axis=0)
+        d_th[0] = theta[k] - data.theta_m[k]
+        d_g[0] = gauge[k] - data.gauge[k]
+        command[k] = data.command[k] + np.sum(a_th * d_th + a_g * d_g, axis=0)
+        u = command[k - delay] if k >= delay else command[0]
+        x = ad @ x + bd[:, :1] * u + bd[:, 1:] * friction[k]
+    anchor = v['payload'] if result.anchor == 'payload' else None
+    errors: dict[str, list[tuple[float, float]]] = {}
+    refused: list[str] = []
+    for i in range(replays):
+        if not np.max(np.abs(theta[:, i] - data.theta_m)) <= np.ptp(data.theta_m):
+            refused.append("the replay left the record: the record's feedback does not hold "
+                           'the identified arm')
+            continue
+        try:
+            again = _fit(ExperimentData(data.t, theta[:, i], gauge[:, i], command[:, i]),
+                         result.base, anchor, damping_mode, result.fit['link']['cutoff'],
+                         result.fit['motor']['cutoff'], max_delay, result.beam)
+        except ValueError as exc:              # ConfigError, InfeasibleError
+            refused.append(str(exc))
+            continue
+        for key, est in again.values.items():
+            if not est.given:
+                errors.setdefault(key, []).append((est.value - v[key], est.std))
+    values = dict(result.values)
+    mean_error = {}
+    for key, pairs in errors.items():
+        e, s = np.array(pairs).T
+        std_b = math.sqrt(max(0.0, float(np.mean(e ** 2) - np.mean(s ** 2))))
+        est = values[key]
+        values[key] = Estimate(est.value, math.hypot(est.std, std_b), False, est.std, std_b)
+        mean_error[key] = float(np.mean(e))
+    measured = {'replays': replays - len(refused), 'seed': seed, 'gauge_noise_std': sigma,
+                'feedback': 'closed' if closed else 'open-loop',
+                'feedback_explained': explained, 'mean_error': mean_error}
+    warnings = list(result.warnings)
+    if refused:
+        warnings.append(f'{len(refused)} of {replays} replays of the identified arm could not be '
+                        f"identified ({refused[0]}): the method's own error is measured on "
+                        f'{replays - len(refused)}' + ('' if len(refused) < replays else
+                                                       ' (none: the HAC standard errors alone)'))
+    return dataclasses.replace(result, values=values, warnings=warnings,
+                               method_error=measured)
+
+
+def _fit(data: ExperimentData, base: Platform, payload: float | None, damping_mode: str,
+         cutoff: float | None, motor_cutoff: float | None, max_delay: int,
+         beam: str) -> IdentificationResult:
     if beam not in BEAMS:
         raise ConfigError(f'must be one of {", ".join(BEAMS)}, got {beam!r}', key='beam')
     if damping_mode not in ('absolute', 'relative'):
@@ -969,18 +1301,6 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
     values['gauge_gain'] = Estimate(1.0 / b, s_b / b ** 2)
     values['gauge_per_rad'] = Estimate(k_g, s_k)
     values['gauge_offset'] = Estimate(offset, s_off)
-    for key, est in values.items():
-        if est.given or key in ('coulomb', 'damping', 'damping_ratio', 'gauge_offset'):
-            continue
-        if not est.std <= REL_STD_WARN * abs(est.value):
-            warnings.append(f'{key} not identifiable from this excitation: {est.value:.4g} '
-                            f'+- {est.std:.2g} (standard error above '
-                            f'{REL_STD_WARN:.0%} of the value)')
-    for key in ('damping_ratio', 'coulomb'):
-        est = values[key]
-        if not abs(est.value) > 2.0 * est.std:
-            warnings.append(f'{key} not distinguishable from 0: {est.value:.3g} +- '
-                            f'{est.std:.2g}')
     if values['jm'].value <= 0 or values['nu'].value < 0 or c <= 0 or m <= 0:
         warnings.append('a physical parameter came out non-positive (jm, nu, stiffness or '
                         'payload): the fit does not describe this record')
@@ -1055,7 +1375,8 @@ def identified_platform(result: IdentificationResult, name: str, source: str = '
         'identification': {**{k: e.as_dict() for k, e in result.values.items()},
                            'anchor': result.anchor, 'beam': result.beam,
                            'fit': result.as_dict()['fit'], 'notes': list(result.notes),
-                           'warnings': list(result.warnings)},
+                           'warnings': list(result.warnings),
+                           'method_error': result.method_error},
     }
     if link.yield_strength:
         out['link']['yield_strength'] = link.yield_strength

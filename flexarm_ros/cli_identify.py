@@ -22,7 +22,7 @@ import numpy as np
 import yaml
 
 from flexarm_core.errors import ConfigError
-from flexarm_core.identification import BEAMS, ExperimentData
+from flexarm_core.identification import BEAMS, ExperimentData, MAX_REPLAYS, REPLAYS
 
 TOPICS = ('joint_states', 'strain_gauge/raw', 'motor_command/applied_stamped')
 """The topics identification reads (relative to the bag's namespace)."""
@@ -112,7 +112,10 @@ def _base_platform(args: argparse.Namespace, custom: dict[str, str]) -> Any:
 def _identify(args: argparse.Namespace) -> int:
     from flexarm_core.identification import identified_platform, identify
     from flexarm_ros.cli_bag import BagError
-    if args.out:                                   # refused before the bag is read
+    if not 0 <= args.replays <= MAX_REPLAYS:       # refused before the bag is read
+        raise ConfigError(f'must be an integer in [0, {MAX_REPLAYS}], got {args.replays}',
+                          key='--replays')
+    if args.out:
         out = Path(args.out)
         if out.suffix not in ('.yaml', '.yml'):
             raise ConfigError(f'a platform file ends in .yaml, got {out.name!r}', key='--out')
@@ -126,7 +129,7 @@ def _identify(args: argparse.Namespace) -> int:
         raise ConfigError(str(exc)) from None
     base = _base_platform(args, custom)
     res = identify(exp, base, payload=args.payload, damping_mode=args.damping_mode,
-                   max_delay=args.max_delay, beam=args.beam)
+                   max_delay=args.max_delay, beam=args.beam, replays=args.replays)
     res.warnings.extend(notes)
     report = res.as_dict()
     if args.out:
@@ -161,10 +164,15 @@ def _identify(args: argparse.Namespace) -> int:
         for k, u in units.items():
             e = res.values[k]
             tag = '  (given)' if e.given else ''
-            print(f'  {k:18s} {e.value:12.6g} +- {e.std:9.3g} {u}{tag}')
+            parts = (f'  (A {e.std_a:.3g}, B {e.std_b:.3g})' if e.std_b is not None else '')
+            print(f'  {k:18s} {e.value:12.6g} +- {e.std:9.3g} {u}{tag}{parts}')
         for name, f in res.fit.items():
             print(f"  {name} fit {f['fit_percent']:.2f} % over {f['samples']} samples, "
                   f"low-pass {f['cutoff']:.3g} Hz")
+        if res.method_error is not None:
+            print(f"  standard errors: HAC (A) and the method's own error (B) measured on "
+                  f"{res.method_error['replays']} replays of the identified arm, "
+                  'combined in quadrature')
         for n in res.notes:
             print(f'  note: {n}')
         for w in res.warnings:
@@ -190,6 +198,10 @@ def register(sub: Any) -> None:
     p.add_argument('--max-delay', type=int, default=10, metavar='SAMPLES',
                    help='largest command delay to look for (default 10, at most 0.5 s in '
                    'samples)')
+    p.add_argument('--replays', type=int, default=REPLAYS, metavar='N',
+                   help='simulated replays of the experiment on the identified arm that '
+                   f"measure the method's own error (type B; default {REPLAYS}, 0: the HAC "
+                   'standard errors alone)')
     p.add_argument('--out', metavar='FILE.yaml', help='write the identified platform file')
     p.add_argument('--force', action='store_true', help='overwrite an existing --out file')
     p.add_argument('--beam', choices=BEAMS, default=BEAMS[0],

@@ -455,7 +455,8 @@ def test_reported_standard_errors_are_never_below_the_spread_of_repeated_noisy_f
     # vary: encoder quantisation, the model's mismatch, the same in every run), never
     # smaller beyond that sampling error: bound 0.6 (2.2 sampling errors).  Measured: 1.0
     # (gauge_per_rad) to 5.4 (coulomb) times the spread; w0 2.2 times, so its upper bound
-    # 3.5 still tells a doubled standard error (4.4) apart
+    # 3.5 still tells a doubled standard error (4.4) apart.  These are the HAC (type A)
+    # standard errors (replays=0): the method's own error has its test below
     n = 16
     sc = load_scenario(SCENARIO, ['noise.strain_variance=1e-5', f'batch={n}'])
     res, _ = sc.run()
@@ -464,7 +465,8 @@ def test_reported_standard_errors_are_never_below_the_spread_of_repeated_noisy_f
     for b in range(n):
         data = ExperimentData(res.t, res.measured_theta_m[b],
                               res.measured_g_coup[b] * cal.gain + cal.offset, res.command[b])
-        for key, est in identify(data, sc.platform, beam='massless').values.items():
+        for key, est in identify(data, sc.platform, beam='massless',
+                                 replays=0).values.items():
             if not est.given:
                 found.setdefault(key, []).append((est.value, est.std))
     ratios = {}
@@ -653,3 +655,104 @@ def test_a_linear_single_mass_arm_gets_no_model_fit_warning(platform, tmp_path, 
         assert not [w for w in found['warnings'] if w.startswith(('the beam is not linear',
                                                                   'the gauge rings at'))]
         assert abs(found['fit']['link']['linearity']['cubic_t']) < identification.NONLINEAR_T
+
+
+def _record(overrides):
+    # the experiment of SCENARIO with ``overrides``, as identify reads it
+    sc = load_scenario(SCENARIO, overrides)
+    run, _ = sc.run()
+    cal = sc.sensors().calibration
+    data = ExperimentData(run.t, run.measured_theta_m[0],
+                          run.measured_g_coup[0] * cal.gain + cal.offset, run.command[0])
+    return sc, data
+
+
+def _coarse_platform(tmp_path, factor):
+    data = yaml.safe_load((ROOT / 'config' / 'platforms' / 'carbon_fibre.yaml').read_text())
+    data['name'] = f'carbon_encoder_x{factor}'
+    data['sensors']['encoder_resolution'] *= factor
+    path = tmp_path / f'{data["name"]}.yaml'
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_gauge_noise_is_measured_at_its_level_past_a_resonance_in_the_band():
+    # white noise of 0.01 V at 500 Hz sampling, with a strong 200 Hz sine in the top band:
+    # the median of Welch's density there is the noise's (a median of chi^2 bins with about
+    # 40 degrees of freedom is 1.7 % low: tolerance 5 %)
+    rng = np.random.default_rng(0)
+    dt = 0.002
+    t = np.arange(12500) * dt
+    noise = 0.01 * rng.standard_normal(len(t))
+    for extra in (0.0, 0.5 * np.sin(2 * np.pi * 200.0 * t)):
+        found = identification.gauge_noise_std(noise + extra + 3.0, dt)
+        assert found == pytest.approx(0.01, rel=0.05)
+
+
+@pytest.mark.parametrize('factor', [1, 10])
+def test_a_noise_free_record_is_covered_by_the_method_error_its_hac_errors_leave_out(
+        factor, tmp_path):
+    # without gauge noise the HAC standard errors are tiny and the encoder's quantisation
+    # (which moves the estimates by the phase at which the counts fall: measured on the true
+    # arm at phases 0, 0.3, 0.7 counts, damping +6.1, -4.4, -4.3 of its HAC errors) is the
+    # whole error: the HAC errors alone leave the truth beyond four of them, the reported
+    # ones (with the replays' type-B term) hold every value within four.  The 10 x coarser
+    # encoder (the issue's case: damping +12.7 %) likewise
+    over = ['noise.strain_variance=0']
+    if factor != 1:
+        over.append(f'platform={_coarse_platform(tmp_path, factor)}')
+    sc, data = _record(over)
+    res = identify(data, sc.platform, beam='massless')
+    truth = _truth(sc)
+    worst_a = 0.0
+    for key, true in truth.items():
+        est = res.values[key]
+        if est.given:
+            continue
+        assert est.std == pytest.approx(math.hypot(est.std_a, est.std_b), rel=1e-12)
+        worst_a = max(worst_a, abs(est.value - true) / est.std_a)
+    assert worst_a > 4.0, 'needs a record the HAC errors do not cover'
+    _assert_within({k: e.as_dict() for k, e in res.values.items()}, truth)
+    assert res.method_error['replays'] == identification.REPLAYS
+
+
+def test_a_late_record_gets_the_method_error_of_its_delay(tmp_path, capsys):
+    # the issue's case: a record 12 samples late (searched to 14, found) leaves jm beyond 50
+    # of its HAC standard errors (the five-point derivatives and the filter meet a command
+    # shifted against the motion: -0.04 %); the replays, made with the identified delay,
+    # show the same error (their mean within 10 % of it) and the reported standard error
+    # holds jm, nu, payload and stiffness within four
+    bag = _late_record(tmp_path, 12)
+    sc = load_scenario(SCENARIO, ['command_delay=12'])
+    truth = _truth(sc)
+    found = _identify(capsys, bag, '--max-delay', '14')
+    assert found['fit']['motor']['delay'] == 12
+    jm = found['jm']
+    assert abs(jm['value'] - truth['jm']) > 50 * jm['std_a'], 'needs a method error'
+    mean = found['method_error']['mean_error']['jm']
+    assert mean == pytest.approx(jm['value'] - truth['jm'], rel=0.1)
+    _assert_within(found, {k: truth[k] for k in ('jm', 'nu', 'payload', 'stiffness',
+                                                 'natural_frequency', 'gauge_gain')})
+
+
+def test_replays_are_reported_apart_and_refused_out_of_range_before_the_bag_is_read(
+        tmp_path, capsys):
+    bag = _bag(tmp_path, [])
+    found = _identify(capsys, bag, '--out', str(tmp_path / 'arm.yaml'))
+    for key in ('natural_frequency', 'jm', 'payload'):
+        est = found[key]
+        assert est['std'] == pytest.approx(math.hypot(est['std_a'], est['std_b']), rel=1e-12)
+    kept = yaml.safe_load((tmp_path / 'arm.yaml').read_text())['identification']
+    assert kept['jm']['std_b'] == pytest.approx(found['jm']['std_b'], rel=1e-12)
+    bare = _identify(capsys, bag, '--replays', '0')
+    assert 'std_b' not in bare['jm'] and bare['method_error'] is None
+    assert bare['jm']['std'] == pytest.approx(found['jm']['std_a'], rel=1e-12)
+    assert bare['jm']['value'] == pytest.approx(found['jm']['value'], rel=1e-12)
+    for bad in ('-1', str(identification.MAX_REPLAYS + 1)):
+        capsys.readouterr()
+        assert flexarm(['identify', str(tmp_path / 'no_such_bag'), '--replays', bad]) == 2
+        err = capsys.readouterr().err
+        assert f'--replays: must be an integer in [0, {identification.MAX_REPLAYS}]' in err
+    with pytest.raises(ConfigError, match='replays: must be at most 64'):
+        identify(ExperimentData(*([np.arange(300) * 0.002] * 4)), load_platform('carbon_fibre'),
+                 replays=65)
