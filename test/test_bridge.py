@@ -340,9 +340,11 @@ def test_the_arm_is_identified_from_a_bag_recorded_through_the_bridge(env, probe
     # fit promises is honesty: every value within 4 of its standard errors of the truth and
     # within 10 % of it, or named in a warning
     assert 0 <= found['fit']['motor']['delay'] <= 10
-    # the method's own error: the same experiment simulated without gauge noise (the encoder
-    # still quantised) leaves the discretisation and model error of the fit (measured: jm
-    # -0.035 %, about 6 of the standard errors of a realtime record, which see only noise)
+    # the method's own error: the reported standard errors include the replays' type-B term
+    # (identification.method_error), but the replays do not have what real time adds (a
+    # command's interval jitters by the rig's clock); the same experiment simulated without
+    # gauge noise (the encoder still quantised) gives the fit's own error apart (measured:
+    # jm -0.035 %), which is allowed on top
     quiet = tmp_path / 'noise_free'
     assert flexarm(['simulate', IDENTIFY, '--set', 'noise.strain_variance=0', '--bag',
                     str(quiet)]) == 0

@@ -716,6 +716,26 @@ def test_a_noise_free_record_is_covered_by_the_method_error_its_hac_errors_leave
     assert res.method_error['replays'] == identification.REPLAYS
 
 
+def test_the_records_motor_pd_is_read_from_it_as_its_two_taps(tmp_path):
+    # the experiment's loop is the motor PD (3.4) with a = 0.02 s and a backward-difference
+    # velocity: V = nr (Kpm (theta_rm - theta_m) - Kvm (theta_m - theta_m[k-1]) / T), so the
+    # command answers the encoder with -nr (Kpm + Kvm / T) and nr Kvm / T, nothing else, and
+    # not the gauge (compensate_coupling false).  The reference's moves leave little above
+    # 0.1 fs (the fit's band): the two taps to 1e-5, every other tap under 1e-4 of them
+    # (measured: 1e-9 and 1.7e-5), the command's fast part explained to 1e-6
+    from flexarm_ros.cli_identify import experiment_from_bag
+    data, _, _ = experiment_from_bag(_bag(tmp_path, []))
+    act = load_platform('carbon_fibre').actuator
+    a, dt = 0.02, 0.002
+    kpm = act.jm / (a ** 2 * act.km)                                  # (3.4)
+    kvm = 2.0 * a * kpm - act.nu / act.km
+    taps, explained = identification.record_feedback(data, 12)
+    np.testing.assert_allclose(taps[:2], [-act.nr * (kpm + kvm / dt), act.nr * kvm / dt],
+                               rtol=1e-5)
+    np.testing.assert_allclose(taps[2:], 0.0, atol=1e-4 * act.nr * kvm / dt)
+    assert explained > 1.0 - 1e-6
+
+
 def test_a_late_record_gets_the_method_error_of_its_delay(tmp_path, capsys):
     # the case: a record 12 samples late (searched to 14, found) leaves jm beyond 50
     # of its HAC standard errors (the five-point derivatives and the filter meet a command
@@ -727,6 +747,9 @@ def test_a_late_record_gets_the_method_error_of_its_delay(tmp_path, capsys):
     truth = _truth(sc)
     found = _identify(capsys, bag, '--max-delay', '14')
     assert found['fit']['motor']['delay'] == 12
+    # 24 ms late, the loop saturates the amplifier (2 V): no linear feedback of the samples
+    # explains the command, so the replays drive the arm with the record's commands
+    assert found['method_error']['feedback'] == 'open-loop'
     jm = found['jm']
     assert abs(jm['value'] - truth['jm']) > 50 * jm['std_a'], 'needs a method error'
     mean = found['method_error']['mean_error']['jm']
