@@ -686,6 +686,9 @@ COULOMB_SIGMAS = 3.0
 frictionless arm gets 0 there but for 0.27 % of records; at 2 it was about 5 %)."""
 
 
+SATURATION_WARN = 0.01
+"""A command at the amplifier's limit in more than this fraction of the samples gets a
+warning naming the motor values (the experiment as planned stays under 0.8 v_max)."""
 REPLAYS = 8
 """Replays of the experiment :func:`identify` simulates to measure the method's own error."""
 MAX_REPLAYS = 64
@@ -802,7 +805,20 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
         result.warnings.append("the method's own error was not measured (no replay of a "
                                'non-physical arm): the standard errors are the HAC ones alone')
     result.warnings[:0] = identifiability_warnings(result.values)
+    saturated = saturation_fraction(data.command, base.actuator.v_max)
+    if saturated > SATURATION_WARN:
+        motor = 'jm, nu, coulomb and ' + ('km' if result.anchor == 'payload' else 'payload')
+        result.warnings.append(
+            f'the command is at the amplifier limit ({base.actuator.v_max:g} V) in '
+            f'{saturated:.0%} of the samples (a late or unstable loop limit-cycles): {motor} '
+            'may be biased beyond their standard errors, whose method error the replays '
+            "cannot measure on a saturated loop (shorten the loop's delay, or move slower)")
     return result
+
+
+def saturation_fraction(command: Array, v_max: float) -> float:
+    """Fraction of the samples whose command is at the amplifier's limit ``v_max`` (V)."""
+    return float(np.mean(np.abs(command) >= v_max * (1.0 - 1e-6)))
 
 
 def identifiability_warnings(values: dict[str, Estimate]) -> list[str]:

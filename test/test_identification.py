@@ -747,9 +747,14 @@ def test_a_late_record_gets_the_method_error_of_its_delay(tmp_path, capsys):
     truth = _truth(sc)
     found = _identify(capsys, bag, '--max-delay', '14')
     assert found['fit']['motor']['delay'] == 12
-    # 24 ms late, the loop saturates the amplifier (2 V): no linear feedback of the samples
-    # explains the command, so the replays drive the arm with the record's commands
+    # 24 ms late, the loop limit-cycles at the amplifier's limit (2 V, 66 % of the samples):
+    # no linear feedback of the samples explains the command, so the replays drive the arm
+    # with the record's commands, and do not reproduce Coulomb friction's error (+6e-5 N m,
+    # 10 HAC standard errors: they see a fifth of it); the saturation's warning names it
     assert found['method_error']['feedback'] == 'open-loop'
+    text = ' '.join(found['warnings'])
+    assert re.search(r'amplifier limit \(2 V\) in 6\d ?% of the samples', text), text
+    assert re.search(r'\bcoulomb\b.*biased beyond their standard errors', text), text
     jm = found['jm']
     assert abs(jm['value'] - truth['jm']) > 50 * jm['std_a'], 'needs a method error'
     mean = found['method_error']['mean_error']['jm']
