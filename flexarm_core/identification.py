@@ -784,9 +784,11 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
         Simulated replays of the experiment on the identified arm that measure the method's
         own error (:func:`method_error`): each value's ``std`` is then
         ``hypot(std_a, std_b)``, its HAC standard error and that type-B term.  0: the HAC
-        standard error alone (``std_b`` 0).
+        standard error alone (``std_a``, ``std_b`` None), as for an arm with no physical
+        replay (a non-positive jm, stiffness or payload; a warning says so).  At most
+        :data:`MAX_REPLAYS`.
     seed : int
-        Seed of the replays' noise and encoder phases.
+        Seed (>= 0) of the replays' noise and encoder phases.
 
     Returns
     -------
@@ -795,6 +797,7 @@ def identify(data: ExperimentData, base: Platform, payload: float | None = None,
     replays = non_negative_int(replays, 'replays')
     if replays > MAX_REPLAYS:
         raise ConfigError(f'must be at most {MAX_REPLAYS}, got {replays}', key='replays')
+    seed = non_negative_int(seed, 'seed')
     result = _fit(data, base, payload, damping_mode, cutoff, motor_cutoff, max_delay, beam)
     v = result.values
     physical = (v['jm'].value > 0 and v['nu'].value >= 0 and v['stiffness'].value > 0

@@ -784,3 +784,6 @@ def test_replays_are_reported_apart_and_refused_out_of_range_before_the_bag_is_r
     with pytest.raises(ConfigError, match='replays: must be at most 64'):
         identify(ExperimentData(*([np.arange(300) * 0.002] * 4)), load_platform('carbon_fibre'),
                  replays=65)
+    with pytest.raises(ConfigError, match=r'seed: must be an integer >= 0, got -1'):
+        identify(ExperimentData(*([np.arange(300) * 0.002] * 4)), load_platform('carbon_fibre'),
+                 seed=-1)
