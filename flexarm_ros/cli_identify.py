@@ -170,9 +170,13 @@ def _identify(args: argparse.Namespace) -> int:
             print(f"  {name} fit {f['fit_percent']:.2f} % over {f['samples']} samples, "
                   f"low-pass {f['cutoff']:.3g} Hz")
         if res.method_error is not None:
+            me = res.method_error
+            how = ("closed-loop, the record's own feedback explaining "
+                   f"{me['feedback_explained']:.1%} of its command's fast part"
+                   if me['feedback'] == 'closed' else "open-loop, the record's commands")
             print(f"  standard errors: HAC (A) and the method's own error (B) measured on "
-                  f"{res.method_error['replays']} replays of the identified arm, "
-                  'combined in quadrature')
+                  f"{me['replays']} replays of the identified arm ({how}), combined in "
+                  'quadrature')
         for n in res.notes:
             print(f'  note: {n}')
         for w in res.warnings:

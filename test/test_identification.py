@@ -772,6 +772,13 @@ def test_replays_are_reported_apart_and_refused_out_of_range_before_the_bag_is_r
         assert est['std'] == pytest.approx(math.hypot(est['std_a'], est['std_b']), rel=1e-12)
     kept = yaml.safe_load((tmp_path / 'arm.yaml').read_text())['identification']
     assert kept['jm']['std_b'] == pytest.approx(found['jm']['std_b'], rel=1e-12)
+    # the text output says which standard error is which, and how the replays ran
+    capsys.readouterr()
+    assert flexarm(['identify', str(bag), '--beam', 'massless']) == 0
+    text = capsys.readouterr().out
+    assert re.search(r'\n  jm +\S+ \+- +\S+ kg m\^2  \(A \S+, B \S+\)\n', text), text
+    assert re.search(r'measured on 8 replays of the identified arm \(closed-loop, the '
+                     r"record's own feedback explaining (100\.0|99\.\d)%", text), text
     bare = _identify(capsys, bag, '--replays', '0')
     assert 'std_b' not in bare['jm'] and bare['method_error'] is None
     assert bare['jm']['std'] == pytest.approx(found['jm']['std_a'], rel=1e-12)
