@@ -58,6 +58,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+import functools
 import math
 from typing import Any
 
@@ -334,9 +335,26 @@ def identification_reference(cfg: dict[str, Any], scenario: Any, source: str | N
     except ConfigError as exc:
         raise ConfigError(str(exc), source) from None
     kind = scenario.model_spec.get('type', 'single_mass')
-    check_feasible(ref, scenario.platform, scenario.payload,
-                   'nonlinear' if kind in ('nonlinear', 'nonlinear_chain') else 'single_mass')
+    _check_feasible_once(dataclasses.replace(ref, start=0.0, t0=0.0), scenario.platform,
+                         float(scenario.payload),
+                         'nonlinear' if kind in ('nonlinear', 'nonlinear_chain')
+                         else 'single_mass')
     return ref
+
+
+@functools.lru_cache(maxsize=32)
+def _check_feasible_once(ref: IdentificationReference, platform: Platform, payload: float,
+                         model: str) -> None:
+    """:func:`check_feasible` of an experiment moved to start 0 at t = 0, once a process.
+
+    The peaks depend on the moves, not on where or when they start (the beam sees the motor's
+    acceleration; the voltage its velocity, acceleration and the deflection): a shifted
+    experiment's peaks equal these to 1e-10.  Its check takes 0.4 s (the stiffness band), and
+    the trajectory server's ``~/identify`` and a controller's parameter change build the
+    experiment again in their loops' thread: with the scenario's check done at load, neither
+    stalls its loop.  A refusal is not kept (it raises again).
+    """
+    check_feasible(ref, platform, payload, model)
 
 
 # --- the fit ------------------------------------------------------------------------------

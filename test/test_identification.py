@@ -311,6 +311,35 @@ def test_the_experiment_stays_inside_the_platform_limits_or_names_the_bound():
         load_scenario(SCENARIO, ['reference.move_times=[0.2, -1]'])
 
 
+def test_a_shifted_experiment_is_checked_as_the_one_at_the_origin_without_planning_again():
+    # the trajectory server's ~/identify starts the experiment where the arm holds, when it
+    # is asked, and a controller's parameter change rebuilds the scenario's; both run in a
+    # loop's thread, where the stiffness band's check (0.4 s, 200 samples) would stall it.
+    # The beam sees the motor's acceleration and the voltage its velocity and acceleration:
+    # neither depends on where or when the moves start, so the peaks of a shifted
+    # experiment are those at the origin (to the integrator's rounding, 1e-9), and the
+    # check done at the scenario's load serves every later start
+    import dataclasses
+    sc = load_scenario(SCENARIO)
+    ref = sc.build_reference()
+    here = predicted_peaks(ref, sc.platform, sc.payload)
+    there = predicted_peaks(dataclasses.replace(ref, start=0.31, t0=47.123), sc.platform,
+                            sc.payload)
+    for key in ('deflection', 'voltage', 'deflection_nominal', 'stiffness_factor'):
+        assert there[key] == pytest.approx(here[key], rel=1e-9), key
+    cfg = dict(sc.data['reference'], start=-0.2, t0=12.345)
+    before = identification._check_feasible_once.cache_info()
+    moved = identification.identification_reference(cfg, sc, sc.source)
+    after = identification._check_feasible_once.cache_info()
+    assert (moved.start, moved.t0) == (-0.2, 12.345)
+    assert after.misses == before.misses and after.hits == before.hits + 1
+    # a refusal is not kept: an infeasible experiment is refused wherever it starts
+    bad = dict(cfg, amplitude=0.1)
+    for start in (0.0, 0.7):
+        with pytest.raises(InfeasibleError, match='identification deflection'):
+            identification.identification_reference(dict(bad, start=start), sc, sc.source)
+
+
 def _brute_deflection(ref, alpha, beta=0.0, gamma=0.0):
     """Peak |delta| of delta'' + (alpha d + beta d^3) / cos^2(gamma d) = theta_r'', solve_ivp."""
     from scipy.integrate import solve_ivp
