@@ -516,10 +516,13 @@ def test_two_controllers_at_once_are_refused_naming_both(graph, probe, tmp_path)
     out = tmp_path / 'two.npz'
     graph.start('robust_controller', f'scenario:={SCENARIO}')
     # the plant starts once the joint_states readers of both controllers and of the payload
-    # estimator are matched; a controller offers its command publisher once its inputs
-    # are, within the plant's settle time: from sample 0 the plant knows both publishers
+    # estimator are matched, and both controllers' command publishers (a controller offers
+    # its publisher once its inputs are matched: with the settle time alone the second one
+    # was there by timing, and one CI run of session 17 failed here): from sample 0 the
+    # plant knows both publishers
     rec = _lockstep_run(graph, out, controller='pid_controller', probe=probe, subscribers=3,
-                        extra=('duration:=0.2', 'watchdog_timeout:=0.2'))
+                        extra=('duration:=0.2', 'watchdog_timeout:=0.2',
+                               'wait_for_publishers:=2'))
     assert np.all(rec['command'] == 0.0)
     assert int(rec['guard_refused_multiple_publishers']) == len(rec['t'])
     probe.spin_until(lambda: any('more than one' in m for _, m in _plant_levels(diags)), 10)

@@ -89,6 +89,11 @@ class PlantSim(FlexarmNode):
         self.wait_cmd_subs = declare_value(self, 'wait_for_command_subscribers', 1,
                                            'subscribers of motor_command to wait for (2 '
                                            'with a recorder)', 1, 100, read_only=True)
+        self.wait_pubs = declare_value(self, 'wait_for_publishers', 1,
+                                       'command publishers (motor_command and '
+                                       'motor_command/stamped together) to wait for (2: the '
+                                       'two-controller refusal from sample 0)', 1, 10,
+                                       read_only=True)
         self.settle = declare_value(self, 'settle_time', 2.0, 'after the handshake, time for '
                                     'the other nodes to discover each other (s)', 0.0, 60.0,
                                     read_only=True)
@@ -356,8 +361,10 @@ class PlantSim(FlexarmNode):
         """What the start still waits for (empty: go)."""
         out = []
         cmd_topic = self.sub_cmd.topic_name
-        if self.sub_cmd.get_publisher_count() + self.sub_st.get_publisher_count() < 1:
-            out.append(f'a matched publisher of {cmd_topic} or {self.sub_st.topic_name}')
+        if self.sub_cmd.get_publisher_count() + self.sub_st.get_publisher_count() < \
+                self.wait_pubs:
+            out.append(f'{self.wait_pubs} matched publisher(s) of {cmd_topic} or '
+                       f'{self.sub_st.topic_name}')
         if self.pub_js.get_subscription_count() < self.wait_for:
             out.append(f'{self.wait_for} subscribers of {self.pub_js.topic_name} '
                        f'({self.pub_js.get_subscription_count()} matched)')
