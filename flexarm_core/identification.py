@@ -863,6 +863,11 @@ def identifiability_warnings(values: dict[str, Estimate]) -> list[str]:
     return out
 
 
+def _delayed(command: Array, delay: int) -> Array:
+    """``command`` (N,) applied ``delay`` samples late, its first value held before it."""
+    return np.concatenate([np.full(delay, command[0]), command])[:len(command)]
+
+
 def _replay_plant(result: IdentificationResult, damping_mode: str, dt: float
                   ) -> tuple[Array, Array, Array, float]:
     """The identified single-mass arm, link side, sampled with a zero-order hold.
@@ -1044,13 +1049,10 @@ def method_error(data: ExperimentData, result: IdentificationResult, damping_mod
     # the record's own noise: what the identified arm does not explain, at high frequency
     # (the arm driven open-loop by the record's commands: the noise band is far above the
     # motion's, so the small drift of an open-loop run does not reach it)
-    cmd = np.concatenate([np.full(delay, data.command[0]), data.command])[:n]
-    states = np.empty((n, 4))
-    x = x0.copy()
-    for k in range(n):
-        states[k] = x
-        x = ad @ x + bd @ np.array([cmd[k], friction[k]])
-    sigma = gauge_noise_std(data.gauge - (states @ row + offset), dt)
+    from scipy.signal import dlsim
+    _, clean, _ = dlsim((ad, bd, row[None, :], np.zeros((1, 2)), dt),
+                        np.column_stack([_delayed(data.command, delay), friction]), x0=x0)
+    sigma = gauge_noise_std(data.gauge - (clean[:, 0] + offset), dt)
     lags = max_delay + 2
     taps, explained = record_feedback(data, lags)
     closed = explained >= FEEDBACK_EXPLAINED
@@ -1255,8 +1257,7 @@ def _fit(data: ExperimentData, base: Platform, payload: float | None, damping_mo
     rel_k = s_k / abs(k_g)
 
     def shifted(delay: int) -> Array:
-        cmd = np.concatenate([np.full(delay, data.command[0]), data.command])[:len(data.command)]
-        return _lowpass(zoh_at_samples(cmd), motor_cutoff, dt)
+        return _lowpass(zoh_at_samples(_delayed(data.command, delay)), motor_cutoff, dt)
 
     beyond = [False]
 
