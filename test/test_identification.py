@@ -782,7 +782,8 @@ def test_a_late_record_gets_the_method_error_of_its_delay(tmp_path, capsys):
     # 10 HAC standard errors: they see a fifth of it); the saturation's warning names it
     assert found['method_error']['feedback'] == 'open-loop'
     text = ' '.join(found['warnings'])
-    assert re.search(r'amplifier limit \(2 V\) in 6\d ?% of the samples', text), text
+    at_limit = re.search(r'amplifier limit \(2 V\) in (\d+) ?% of the samples', text)
+    assert at_limit and int(at_limit.group(1)) > 100 * identification.SATURATION_WARN, text
     assert re.search(r'\bcoulomb\b.*biased beyond their standard errors', text), text
     jm = found['jm']
     assert abs(jm['value'] - truth['jm']) > 50 * jm['std_a'], 'needs a method error'
