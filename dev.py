@@ -17,6 +17,7 @@ Only Python >= 3.11 and pip (with access to PyPI) are needed.
 """
 
 import hashlib
+import json
 import os
 from pathlib import Path
 import subprocess
@@ -104,12 +105,20 @@ def main(argv: list) -> int:
         return 0
     if cmd == 'test':
         report = ROOT / '.pytest-report.xml'
-        # under CI: the core's line coverage in the output (pytest-cov, the test process;
-        # the node processes the graph tests start are not measured)
-        cov = (['--cov=flexarm_core', '--cov-report=term']
+        # under CI: the core's line coverage, one line after the run (pytest-cov, the test
+        # process; the node processes the graph tests start are not measured); a table of
+        # 45 modules would push a failure's report out of the tail a CI log shows
+        cov_json = ROOT / '.coverage.json'
+        cov = (['--cov=flexarm_core', f'--cov-report=json:{cov_json}']
                if os.environ.get('CI') and not any(a.startswith('--cov') for a in rest) else [])
-        rc = subprocess.run([str(PY), '-m', 'pytest', '-q', '-rs', f'--junitxml={report}',
+        # -rsfE: skipped, failed and errored tests named in the summary, the last lines
+        rc = subprocess.run([str(PY), '-m', 'pytest', '-q', '-rsfE', f'--junitxml={report}',
                              *cov, *rest], cwd=ROOT, env=env).returncode
+        if cov and cov_json.is_file():
+            totals = json.loads(cov_json.read_text())['totals']
+            print(f"line coverage of flexarm_core: {totals['percent_covered']:.0f} % of "
+                  f"{totals['num_statements']} statements "
+                  f"({totals['missing_lines']} missed)")
         if rc == 5:
             print('pytest collected no tests: failing', file=sys.stderr)
             return 1

@@ -100,8 +100,8 @@ def pytest_runtest_makereport(item, call):
     if rep.when != 'call' or not rep.failed or logs is None or not logs.is_dir():
         return
     for path in sorted(logs.glob('*.log')):
-        lines = path.read_text(errors='replace').splitlines()[-40:]
-        rep.sections.append((f'process log {path.name} (last 40 lines)', '\n'.join(lines)))
+        lines = path.read_text(errors='replace').splitlines()[-20:]
+        rep.sections.append((f'process log {path.name} (last 20 lines)', '\n'.join(lines)))
 
 
 @pytest.fixture()

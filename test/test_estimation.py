@@ -363,6 +363,8 @@ def test_a_bad_estimator_mapping_is_refused_naming_the_key(carbon, cfg, key):
     ('den_fraction', 1.0, r'^estimator\.den_fraction: must be in \[0, 1\), got 1\.0'),
     ('den_fraction', -0.1, r'^estimator\.den_fraction: '),
     ('beam_mass', -0.01, r'^estimator\.beam_mass: '),
+    ('max_bridge', -1, r'^estimator\.max_bridge: must be an integer >= 0'),
+    ('max_bridge', 2.5, r'^estimator\.max_bridge: must be an integer >= 0'),
 ])
 def test_a_bad_estimator_setting_is_refused_naming_the_field_and_the_bound(field, value, words):
     with pytest.raises(ValueError, match=words):
@@ -459,3 +461,96 @@ def test_an_estimator_is_one_arm_unless_a_batch_is_asked():
     assert est.batch == 1
     st = est.update(0.0, 0.0, 0.0)
     assert st.estimate.shape == (1,) and st.skipped['warm_up'].shape == (1,)
+
+
+@pytest.fixture(scope='module')
+def carbon_record():
+    """Measured motor angle and coupling torque of the adaptive carbon scenario's move."""
+    from flexarm_core.scenario import load_scenario
+    sc = load_scenario('adaptive_carbon')
+    res, _ = sc.run()
+    return sc, res.t, res.measured_theta_m[0], res.measured_g_coup[0]
+
+
+def _payload_with_gap(record, start, n, stamped=True):
+    """The accepted payload when samples ``start .. start + n - 1`` never arrive."""
+    sc, t, th, g = record
+    est = estimator_from_config({'wf': 10.0}, sc.platform, sc.sample_time)
+    for k in range(len(t)):
+        if not start <= k < start + n:
+            st = est.update(th[k], g[k], t[k] if stamped else None)
+    return float(st.payload[0]), est
+
+
+@pytest.mark.parametrize('start', [200, 300])
+def test_a_short_gap_mid_move_is_bridged_and_the_estimate_does_not_move(carbon_record, start):
+    # the complete record's estimate is 2 % off the true 60.82 g (the method's own error);
+    # a bridged gap of 10 samples (20 ms) must stay well inside that (1 %), where the same
+    # samples skipped (no stamps: the filter and the differences take the next sample for
+    # the missing one) move it by more (measured 2.4 % at sample 200, 10.8 % at 300)
+    full, _ = _payload_with_gap(carbon_record, 0, 0)
+    assert abs(full / 0.06082 - 1) < 0.03
+    bridged, est = _payload_with_gap(carbon_record, start, 10)
+    assert est.bridged == 10 and est.long_gaps == 0
+    assert abs(bridged / full - 1) < 0.01
+    skipped, est = _payload_with_gap(carbon_record, start, 10, stamped=False)
+    assert est.bridged == 0 and abs(skipped / full - 1) > 0.02
+
+
+@pytest.mark.parametrize('n', [11, 30, 100])
+def test_after_a_long_gap_no_estimate_is_taken_until_the_filter_forgot_it(carbon_record, n):
+    # past max_bridge (10) missing samples the estimates are withheld for settle samples:
+    # the first move gives no payload rather than one from the interpolated span (skipped,
+    # 100 samples at sample 150 moved it by 18 %)
+    payload, est = _payload_with_gap(carbon_record, 150, n)
+    assert est.long_gaps == 1 and est.bridged == n
+    assert math.isnan(payload)
+
+
+@pytest.mark.parametrize('batch', BATCHES)
+@pytest.mark.parametrize('wf', [None, 10.0])
+def test_estimates_are_withheld_for_settle_samples_after_a_long_gap_then_taken(batch, wf):
+    # a quadratic stream (every estimate exact, no denominator skipped) with 20 samples
+    # missing from sample 30: the samples fed by interpolation and the settle samples after
+    # the gap give no estimate, each counted 'gap'; then they do
+    est = PayloadEstimator(EstimatorModel.single_mass(0.7, 1.3), EstimatorConfig(DT, wf=wf),
+                           batch)
+    gap = range(30, 50)
+    finite = []
+    for k in range(50 + est.settle + 20):
+        if k in gap:
+            continue
+        tk = k * DT
+        st = est.update(np.full(batch, 0.5 * tk ** 2), np.full(batch, 0.02), tk)
+        finite.append((k, bool(np.all(np.isfinite(st.estimate)))))
+    withheld = [k for k, ok in finite if not ok and k >= 50]
+    assert withheld == list(range(50, 50 + est.settle))
+    assert all(ok for k, ok in finite if k >= 50 + est.settle)
+    assert np.all(st.skipped['gap'] == 20 + est.settle)
+
+
+def test_the_settle_time_is_where_the_filter_cascade_keeps_a_thousandth_of_its_memory():
+    # (5.36)'s two first-order stages: the impulse response's tail beyond x = wf t is the
+    # regularised upper incomplete gamma Q(2, x) (scipy); settle adds ceil(x / (wf T)) for
+    # Q = 1e-3 to the unfiltered estimator's history
+    from scipy.optimize import brentq
+    from scipy.special import gammaincc
+    x = brentq(lambda v: gammaincc(2, v) - 1e-3, 1.0, 50.0)
+    model = EstimatorModel.single_mass(0.7, 1.3)
+    bare = PayloadEstimator(model, EstimatorConfig(DT)).settle
+    for wf in (10.0, 31.6, 100.0):
+        est = PayloadEstimator(model, EstimatorConfig(DT, wf=wf))
+        assert est.settle - bare == math.ceil(x / (wf * DT))
+    # the two-mass model (5.33) filters with four stages: Q(4, x)
+    x4 = brentq(lambda v: gammaincc(4, v) - 1e-3, 1.0, 50.0)
+    two = EstimatorModel.two_mass(1.0, 0.7, 0.01)
+    assert (PayloadEstimator(two, EstimatorConfig(DT, wf=10.0)).settle
+            - PayloadEstimator(two, EstimatorConfig(DT)).settle) == math.ceil(x4 / (10 * DT))
+
+
+def test_a_stamp_at_or_before_the_last_is_taken_as_the_next_sample():
+    # a new run's clock (back to 0) or a repeated stamp bridges nothing
+    est = PayloadEstimator(EstimatorModel.single_mass(0.7, 1.3), EstimatorConfig(DT))
+    for tk in (0.0, DT, 2 * DT, 0.0, 0.0, DT):
+        est.update(0.1, 0.02, tk)
+    assert est.bridged == 0 and est.long_gaps == 0

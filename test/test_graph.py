@@ -60,7 +60,14 @@ class Graph:
 
 
 @pytest.fixture()
-def graph(ros_env):
+def graph(ros_env, monkeypatch, request, tmp_path):
+    """The test's processes, their output in the test's directory.
+
+    A failed test's report ends with the tail of each log (conftest).
+    """
+    from flexarm_ros import processes
+    monkeypatch.setattr(processes, 'LOG_DIR', tmp_path / 'process-logs')
+    request.node.process_logs = tmp_path / 'process-logs'
     g = Graph(ros_env)
     yield g
     g.stop()
@@ -405,12 +412,15 @@ def test_payload_change_mid_run_is_estimated_again_and_the_gains_follow(graph, p
     status = probe.collect(String, 'adaptive_controller/status', LATCHED)
     goal = probe.node.create_publisher(Float64, 'goal', 10)
     reset = probe.node.create_client(Trigger, 'payload_estimator/reset')
-    graph.start('strain_torque_estimator', f'scenario:={sc}')
-    graph.start('payload_estimator', f'scenario:={sc}')
-    graph.start('trajectory_server', f'scenario:={sc}', 'play_scenario:=true')
-    graph.start('adaptive_controller', f'scenario:={sc}')
+    # realtime, as the launch files start it (SCHED_FIFO 40): at the normal priority, other
+    # work on the machine starved the estimator mid-move (a gap: no estimate in that move)
+    rt = 'realtime_priority:=40'
+    graph.start('strain_torque_estimator', f'scenario:={sc}', rt)
+    graph.start('payload_estimator', f'scenario:={sc}', rt)
+    graph.start('trajectory_server', f'scenario:={sc}', 'play_scenario:=true', rt)
+    graph.start('adaptive_controller', f'scenario:={sc}', rt)
     plant = graph.start('plant_sim', f'scenario:={sc}', 'mode:=realtime', 'duration:=90.0',
-                        'wait_for_subscribers:=2', 'watchdog_timeout:=0.1')
+                        'wait_for_subscribers:=2', 'watchdog_timeout:=0.1', rt)
     # the first manoeuvre (1 rad) gives the first estimate
     assert probe.spin_until(lambda: len(payloads) >= 1, 60, [plant])
     assert abs(payloads[0] / 0.06082 - 1) < 0.25

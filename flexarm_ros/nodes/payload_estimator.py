@@ -3,6 +3,9 @@
 Publishes ``payload`` (std_msgs/Float64, kg, latched: ``common.LATCHED``) once per accepted
 estimate and ``payload/std`` (kg) every sample (the window's standard deviation);
 ``~/reset`` (std_srvs/Trigger) starts a new estimation (e.g. after a payload change).
+Samples this node never read (keep-last: it fell behind) are bridged from the stamps, and
+after more than ``estimation.MAX_BRIDGE`` missing the estimates are withheld while the
+filter forgets the gap (logged): a stalled estimator gives no estimate, never a wrong one.
 Parameters: ``wf`` (rad/s, 0 = no filter), ``window``, ``rule`` (relative | printed),
 ``rel_tol``, ``sigma_m`` (kg), ``beam_correction``.
 """
@@ -116,7 +119,13 @@ class PayloadEstimatorNode(FlexarmNode):
         sample = self.join.add(name, key, value)   # a repeated sample is counted once
         if sample is None:
             return
+        gaps = self.est.long_gaps
         st = self.est.update(np.array([sample['m']]), np.array([sample['g']]), key * 1e-9)
+        if self.est.long_gaps != gaps:
+            self.get_logger().warn(
+                f'samples missing before {key * 1e-9:.6g} s (more than '
+                f'{self.est.config.max_bridge}): bridged, estimates withheld for '
+                f'{self.est.settle} samples ({self.est.bridged} samples bridged so far)')
         if self.pub_std.get_subscription_count():
             std = Float64()
             std.data = float(st.std[0])
