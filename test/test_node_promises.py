@@ -409,6 +409,49 @@ def test_the_payload_estimator_publishes_the_window_std_and_accepts_by_its_rule(
     assert len(stds) == len(res.t)                      # one std per joined sample
 
 
+@pytest.mark.parametrize('missing', [5, 40])
+def test_samples_the_payload_estimator_never_read_are_bridged_or_withhold_its_estimate(
+        graph, missing):
+    from rclpy.qos import DurabilityPolicy
+    from flexarm_core.scenario import scenario_from_dict
+    from flexarm_ros.nodes.payload_estimator import PayloadEstimatorNode
+    # the ramp of the test above, with samples 60 .. 60 + missing - 1 never delivered (a
+    # node that fell behind its keep-last input): 5 missing are bridged from the stamps and
+    # the estimate is the complete record's (Table 5.1: within a few %); 40 (over the 10
+    # bridged with the estimates kept) withhold the estimates for 466 samples after the
+    # gap, longer than this record: no payload rather than one from the interpolated span
+    sc = scenario_from_dict(dict(
+        platform='carbon_fibre', km='thesis', payload=0.06082, model={'type': 'single_mass'},
+        sample_time=0.002, duration=0.6, reference=dict(type='ramp', target=5.0, slope=1.0),
+        controller=dict(type='motor_pd', a=0.02, compensate_coupling=True),
+        sensors={'encoder': False}))
+    res, _ = sc.run()
+    g = graph(PayloadEstimatorNode, wf=10.0, rule='relative', window=100, rel_tol=0.15)
+    stds = g.collect(Float64, 'payload/std')
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    payload = g.collect(Float64, 'payload', latched)
+    js = g.probe.create_publisher(JointState, 'joint_states', REL)
+    gc = g.probe.create_publisher(WrenchStamped, 'coupling_torque', REL)
+    assert g.spin_until(lambda: js.get_subscription_count() and gc.get_subscription_count()
+                        and g.node.pub_std.get_subscription_count())
+    sent = [k for k in range(len(res.t)) if not 60 <= k < 60 + missing]
+    for i, k in enumerate(sent):
+        m = JointState(name=['motor'], position=[float(res.measured_theta_m[0, k])])
+        m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 2_000_000, 1_000_000_000)
+        js.publish(m)
+        gc.publish(_torque(k, float(res.measured_g_coup[0, k])))
+        g.spin_until(lambda: len(stds) > i, 5)
+    assert len(stds) == len(sent)                       # every sample delivered was joined
+    assert g.node.est.bridged == missing
+    if missing <= 10:
+        assert g.spin_until(lambda: bool(payload), 5)
+        assert payload[0].data == pytest.approx(0.06082, rel=0.015)
+    else:
+        g.spin_until(lambda: bool(payload), 1.0)
+        assert not payload and g.node.est.long_gaps == 1
+
+
 def _torque(k, value):
     w = WrenchStamped()
     w.header.stamp.sec, w.header.stamp.nanosec = divmod(k * 2_000_000, 1_000_000_000)
