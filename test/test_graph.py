@@ -182,7 +182,9 @@ def _realtime_robust_loop(graph, probe, applied, out):
                         # a controller gap mid-move leaves the arm behind its reference:
                         # the tracking trip (0.5 rad) would then stop the swap tests
                         'limit_tracking_error:=10.0')
-    assert probe.spin_until(lambda: nonzero_count(applied) >= 250, 60, [plant])
+    assert probe.spin_until(lambda: nonzero_count(applied) >= 250, 60, [plant]), (
+        f'plant exit code {plant.poll()}, controller {ctrl.poll()}: {len(applied)} samples '
+        f'applied, {nonzero_count(applied)} non-zero')
     return ctrl, plant
 
 
@@ -409,6 +411,7 @@ def test_payload_change_mid_run_is_estimated_again_and_the_gains_follow(graph, p
     from flexarm_ros.common import LATCHED
     sc = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')
     payloads = probe.collect(Float64, 'payload', LATCHED)
+    stds = probe.collect(Float64, 'payload/std')      # for a failure's message
     status = probe.collect(String, 'adaptive_controller/status', LATCHED)
     goal = probe.node.create_publisher(Float64, 'goal', 10)
     reset = probe.node.create_client(Trigger, 'payload_estimator/reset')
@@ -434,8 +437,11 @@ def test_payload_change_mid_run_is_estimated_again_and_the_gains_follow(graph, p
     assert fut.result().success
     msg = Float64()
     msg.data = 0.0                                   # move back: new motion to estimate
+    after_reset = len(stds)
     goal.publish(msg)
-    assert probe.spin_until(lambda: len(payloads) >= 2, 60, [plant])
+    assert probe.spin_until(lambda: len(payloads) >= 2, 60, [plant]), (
+        f'no estimate after the reset: {len(stds) - after_reset} window stds received, the '
+        f"smallest {min([v for v in stds[after_reset:] if v >= 0], default='none')} kg")
     # the controller's gains follow the new estimate (Table 5.6 interpolation)
     kp_expected = float(interpolate_gains(payloads[-1])[0])
     assert probe.spin_until(
