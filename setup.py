@@ -52,7 +52,7 @@ setup(
                 'ros-jazzy-rmw-fastrtps-cpp', 'ros-jazzy-ament-index-python',
                 'ros-jazzy-domain-coordinator', 'rosbags>=0.10', 'pyserial>=3.5'],
         'sweep': ['distributed>=2024.1'],
-        'test': ['pytest>=7', 'pytest-timeout', 'pytest-cov', 'hypothesis',
+        'test': ['pytest>=7', 'pytest-timeout', 'pytest-cov', 'hypothesis', 'import-linter>=2.1',
                  'distributed>=2024.1',
                  'flake8>=6',
                  'flake8-quotes',

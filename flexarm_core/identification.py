@@ -1419,11 +1419,3 @@ def identified_platform(result: IdentificationResult, name: str, source: str = '
     if link.yield_strength:
         out['link']['yield_strength'] = link.yield_strength
     return out
-
-
-def _register() -> None:
-    from flexarm_core.scenario import REFERENCE_BUILDERS
-    REFERENCE_BUILDERS['identification'] = identification_reference
-
-
-_register()

@@ -176,8 +176,10 @@ class Scenario:
 
 
 REFERENCE_BUILDERS: dict[str, Any] = {}
-"""Extra reference types (e.g. ``polynomial``) registered by other modules:
-name -> callable(cfg, scenario, source) -> Reference."""
+"""Reference types beyond :func:`reference.reference_from_config`'s: name ->
+callable(cfg, scenario, source) -> Reference.  ``polynomial`` (trajectory_scenario) and
+``identification`` (identification) are entered on first use, imported here; the builders
+never import this module (no import circle); a caller may register its own."""
 
 
 def build_reference(cfg: dict[str, Any], scenario: Scenario, source: str | None) -> Reference:
@@ -311,8 +313,17 @@ def default_scenario_path() -> Path:
 
 
 def _register_references() -> None:
-    import flexarm_core.trajectory_scenario  # noqa: F401  (registers 'polynomial')
-    import flexarm_core.identification  # noqa: F401  (registers 'identification')
+    """Enter the core's own reference builders into :data:`REFERENCE_BUILDERS` (once)."""
+    if _BUILTIN_DONE:
+        return
+    from flexarm_core.identification import identification_reference
+    from flexarm_core.trajectory_scenario import polynomial_reference
+    REFERENCE_BUILDERS.setdefault('polynomial', polynomial_reference)
+    REFERENCE_BUILDERS.setdefault('identification', identification_reference)
+    _BUILTIN_DONE.append(True)
+
+
+_BUILTIN_DONE: list[bool] = []
 
 
 def load_scenario(path: str | Path | None = None, overrides: list[str] | None = None

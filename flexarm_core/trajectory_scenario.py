@@ -11,7 +11,6 @@ from __future__ import annotations
 from typing import Any
 
 from flexarm_core.errors import ConfigError
-from flexarm_core.scenario import REFERENCE_BUILDERS
 from flexarm_core.trajectory import ArmLimits, design, PolynomialTrajectory
 from flexarm_core.validate import as_float, check_keys, non_negative, positive
 
@@ -43,6 +42,3 @@ def polynomial_reference(cfg: dict[str, Any], scenario: Any, source: str | None
         alpha = positive(cfg['alpha'], 'reference.alpha', source)
         delta = positive(cfg['delta'], 'reference.delta', source)
     return PolynomialTrajectory(alpha, delta, target - start, tf, start, t0)
-
-
-REFERENCE_BUILDERS['polynomial'] = polynomial_reference

@@ -6,9 +6,10 @@ import argparse
 import json
 from typing import Any
 
+from flexarm_core.control.modes import closed_loop_mode, plant_modes_shaper
 from flexarm_core.errors import ConfigError
 from flexarm_core.platforms import load_platform
-from flexarm_core.shaping import closed_loop_mode, design_shaper, KINDS, plant_modes_shaper
+from flexarm_core.shaping import design_shaper, KINDS
 
 
 def _shaper(args: argparse.Namespace) -> int:

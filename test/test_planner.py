@@ -96,7 +96,7 @@ def test_a_move_after_the_motion_is_a_plain_move_from_its_end(lim226):
 
 
 def test_the_planner_process_finds_the_delay_margin_of_a_scenario_with_a_polynomial_reference():
-    # robust_carbon's reference is a polynomial, registered by importing trajectory_scenario:
+    # robust_carbon's reference is a polynomial, a builder the scenario module enters on use:
     # the scenario unpickled in the planner's own process must still build it (it did not:
     # the node computed the margin in its loop instead)
     from flexarm_core.deadline import delay_margin

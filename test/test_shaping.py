@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from flexarm_core.control.modes import closed_loop_mode
 from flexarm_core.errors import ConfigError
 from flexarm_core.platforms import load_platform
-from flexarm_core.shaping import (closed_loop_mode, design_shaper, ei_fit, residual_vibration,
-                                  Shaper)
+from flexarm_core.shaping import design_shaper, ei_fit, residual_vibration, Shaper
 from flexarm_ros.cli import main
 
 
@@ -263,7 +263,7 @@ def test_the_closed_loop_modes_of_a_two_mass_arm_are_its_clamped_modes():
     # the beam sees a hub that follows its reference: its modes are the clamped-base modes
     # (lumped.clamped_frequencies: the eigenvalues of the beam's K and M alone)
     from flexarm_core.models.lumped import clamped_frequencies, two_mass_model
-    from flexarm_core.shaping import closed_loop_modes
+    from flexarm_core.control.modes import closed_loop_modes
     carbon = load_platform('carbon_fibre')
     model = two_mass_model(carbon, 0.06082)
     modes = closed_loop_modes(model, carbon, 0.02)
@@ -283,7 +283,7 @@ def test_a_two_mode_shaper_leaves_the_simulated_second_mode_its_formula_says(mod
     # Within 5 % (the fit over a finite tail beside the motor loop's own slow decay)
     from flexarm_core.models.builders import build_model
     from flexarm_core.scenario import load_scenario
-    from flexarm_core.shaping import closed_loop_modes
+    from flexarm_core.control.modes import closed_loop_modes
     amp, formula = {}, {}
     for modes in (1, 2):
         sc = load_scenario('adaptive_carbon', [

@@ -11,11 +11,11 @@ import math
 import numpy as np
 import pytest
 
+from flexarm_core.control.modes import closed_loop_modes, plant_modes_shaper
 from flexarm_core.errors import ConfigError
 from flexarm_core.models.builders import build_model
 from flexarm_core.platforms import load_platform
-from flexarm_core.shaping import (closed_loop_modes, convolve, design_shaper, design_si,
-                                  plant_modes_shaper, Shaper, SI_GRID)
+from flexarm_core.shaping import convolve, design_shaper, design_si, Shaper, SI_GRID
 
 F, Z = 2.5, 0.05
 
@@ -206,7 +206,7 @@ def test_an_ei_shaper_is_named_and_keeps_its_tolerance():
 
 
 def test_the_closed_loop_mode_takes_the_platforms_km_unless_given(carbon):
-    from flexarm_core.shaping import closed_loop_mode
+    from flexarm_core.control.modes import closed_loop_mode
     f_default = closed_loop_mode(carbon, 0.06082)
     assert f_default == closed_loop_mode(carbon, 0.06082, km=carbon.actuator.km)
     assert closed_loop_mode(carbon, 0.06082, km=0.25)[0] != pytest.approx(f_default[0],
@@ -252,7 +252,7 @@ def test_an_si_shaper_has_a_40_percent_band_by_default():
 
 
 def test_the_closed_loop_mode_refuses_a_non_positive_payload_naming_it(carbon):
-    from flexarm_core.shaping import closed_loop_mode
+    from flexarm_core.control.modes import closed_loop_mode
     with pytest.raises(ValueError, match='^payload: '):
         closed_loop_mode(carbon, 0.0)
 

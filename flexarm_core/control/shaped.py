@@ -10,10 +10,10 @@ coupling compensation (2.4), then makes theta_m follow theta_rm.
 The shaper is designed for the mode given (``frequency`` in Hz > 0, ``damping``), or, with
 ``frequency: 0`` (the default), for the arm's closed-loop mode at ``design_payload``
 (0, the default: the scenario's payload): the beam on the motor PD's hub,
-:func:`flexarm_core.shaping.closed_loop_mode`.  ``shaper: si`` is the specified-insensitivity
+:func:`flexarm_core.control.modes.closed_loop_mode`.  ``shaper: si`` is the specified-insensitivity
 shaper over the band f (1 -+ ``insensitivity``/2) at ``vtol``.  ``modes: 2`` shapes for the
 first two closed-loop modes of the scenario's own (linear) plant model at ``design_payload``
-(``two_mass``, ``distributed``; :func:`flexarm_core.shaping.closed_loop_modes`): one shaper
+(``two_mass``, ``distributed``; :func:`flexarm_core.control.modes.closed_loop_modes`): one shaper
 of the kind per mode, convolved (:func:`flexarm_core.shaping.convolve`).
 """
 
@@ -25,10 +25,10 @@ from typing import Any
 import numpy as np
 
 from flexarm_core.control.base import Array, Controller, Measurement, register
+from flexarm_core.control.modes import closed_loop_mode, plant_modes_shaper
 from flexarm_core.control.motor import MOTOR_KEYS, motor_pd_from_config, MotorPD
 from flexarm_core.errors import ConfigError
-from flexarm_core.shaping import (closed_loop_mode, design_shaper, KINDS, plant_modes_shaper,
-                                  Shaper)
+from flexarm_core.shaping import design_shaper, KINDS, Shaper
 from flexarm_core.validate import check_keys, non_negative
 
 SHAPED_KEYS = MOTOR_KEYS | {'type', 'shaper', 'frequency', 'damping', 'vtol',
