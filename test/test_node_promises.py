@@ -452,6 +452,49 @@ def test_samples_the_payload_estimator_never_read_are_bridged_or_withhold_its_es
         assert not payload and g.node.est.long_gaps == 1
 
 
+def test_a_new_plant_run_starts_a_new_payload_estimation(graph):
+    import json
+    from rclpy.qos import DurabilityPolicy
+    from flexarm_core.scenario import scenario_from_dict
+    from flexarm_ros.common import RUN_EVENTS
+    from flexarm_ros.nodes.payload_estimator import PayloadEstimatorNode
+    # the ramp of the tests above, run twice: the plant announces each run on run_events
+    # and its clock and arm start over.  The second run is estimated as the first was (the
+    # same record: the same estimate); run on across the jump, the filter took the arm's
+    # jump back to 0 for an acceleration and the ramp's estimate never came
+    sc = scenario_from_dict(dict(
+        platform='carbon_fibre', km='thesis', payload=0.06082, model={'type': 'single_mass'},
+        sample_time=0.002, duration=0.6, reference=dict(type='ramp', target=5.0, slope=1.0),
+        controller=dict(type='motor_pd', a=0.02, compensate_coupling=True),
+        sensors={'encoder': False}))
+    res, _ = sc.run()
+    g = graph(PayloadEstimatorNode, wf=10.0, rule='relative', window=100, rel_tol=0.15)
+    stds = g.collect(Float64, 'payload/std')
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    payload = g.collect(Float64, 'payload', latched)
+    js = g.probe.create_publisher(JointState, 'joint_states', REL)
+    gc = g.probe.create_publisher(WrenchStamped, 'coupling_torque', REL)
+    events = g.probe.create_publisher(String, RUN_EVENTS, latched)
+    assert g.spin_until(lambda: js.get_subscription_count() and gc.get_subscription_count()
+                        and events.get_subscription_count()
+                        and g.node.pub_std.get_subscription_count())
+    for run in ('first', 'second'):
+        events.publish(String(data=json.dumps({'run': run, 'event': 'start', 'sample': 0})))
+        assert g.spin_until(lambda: g.node.events.seen is not None
+                            and g.node.events.seen['run'] == run)
+        n0 = len(stds)
+        for k in range(len(res.t)):
+            m = JointState(name=['motor'], position=[float(res.measured_theta_m[0, k])])
+            m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 2_000_000, 1_000_000_000)
+            js.publish(m)
+            gc.publish(_torque(k, float(res.measured_g_coup[0, k])))
+            g.spin_until(lambda: len(stds) > n0 + k, 5)
+        assert g.spin_until(lambda: len(payload) >= (1 if run == 'first' else 2), 5), run
+    assert payload[0].data == pytest.approx(0.06082, rel=0.015)     # Table 5.1
+    assert payload[1].data == pytest.approx(payload[0].data, rel=1e-12)
+
+
 def _torque(k, value):
     w = WrenchStamped()
     w.header.stamp.sec, w.header.stamp.nanosec = divmod(k * 2_000_000, 1_000_000_000)

@@ -2,7 +2,9 @@
 
 Publishes ``payload`` (std_msgs/Float64, kg, latched: ``common.LATCHED``) once per accepted
 estimate and ``payload/std`` (kg) every sample (the window's standard deviation);
-``~/reset`` (std_srvs/Trigger) starts a new estimation (e.g. after a payload change).
+``~/reset`` (std_srvs/Trigger) starts a new estimation (e.g. after a payload change), and
+so does a new run of the plant (``run_events``: its clock and arm start over, so the
+estimator's filter and differences would otherwise run across the jump).
 Samples this node never read (keep-last: it fell behind) are bridged from the stamps, and
 after more than ``estimation.MAX_BRIDGE`` missing the estimates are withheld while the
 filter forgets the gap (logged): a stalled estimator gives no estimate, never a wrong one.
@@ -59,9 +61,22 @@ class PayloadEstimatorNode(FlexarmNode):
         intra.subscription(self, WrenchStamped, 'coupling_torque', self._on_g, rel)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.join = StampJoin(('m', 'g'))
-        self.events = RunEvents(self, lambda _ev: self.join.restart())
+        self.events = RunEvents(self, self._on_event)
         self.inputs_bad = InputMonitor(self)
         self._published = False
+
+    def _on_event(self, event: dict[str, Any]) -> None:
+        """Start a new estimation on a new run of the plant, as ``~/reset`` does.
+
+        A new run's clock starts from 0 and its arm where the run starts; a reset of the
+        plant (a trip cleared) goes on with the same samples: the join restarts, the
+        estimator keeps its history.
+        """
+        self.join.restart()
+        if event['event'] == 'start':
+            self.est.reset()
+            self._published = False
+            self.get_logger().info(f"plant start (run {event['run']}): estimation restarted")
 
     def _build(self, cfg: dict[str, Any]) -> Any:
         c = dict(cfg)
