@@ -373,126 +373,101 @@ def test_the_bridge_sends_0_v_on_its_own_watchdog_and_counts_link_errors(graph):
         rig.close()
 
 
+class _RampEstimator:
+    """The payload estimator node fed an open-loop ramp (Table 5.1's experiment).
+
+    The single-mass carbon arm, 60.82 g, ramped by the motor PD; the probe publishes its
+    measured ``joint_states`` and ``coupling_torque`` sample by sample.
+    """
+
+    def __init__(self, graph, *extra_pubs):
+        from rclpy.qos import DurabilityPolicy
+        from flexarm_core.scenario import scenario_from_dict
+        from flexarm_ros.nodes.payload_estimator import PayloadEstimatorNode
+        sc = scenario_from_dict(dict(
+            platform='carbon_fibre', km='thesis', payload=0.06082,
+            model={'type': 'single_mass'}, sample_time=0.002, duration=0.6,
+            reference=dict(type='ramp', target=5.0, slope=1.0),
+            controller=dict(type='motor_pd', a=0.02, compensate_coupling=True),
+            sensors={'encoder': False}))
+        self.res, _ = sc.run()
+        self.g = g = graph(PayloadEstimatorNode, wf=10.0, rule='relative', window=100,
+                           rel_tol=0.15)
+        self.stds = g.collect(Float64, 'payload/std')
+        self.latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                                  durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.payload = g.collect(Float64, 'payload', self.latched)
+        self.js = g.probe.create_publisher(JointState, 'joint_states', REL)
+        self.gc = g.probe.create_publisher(WrenchStamped, 'coupling_torque', REL)
+        self.extra = [g.probe.create_publisher(t, name, self.latched) for t, name in extra_pubs]
+        assert g.spin_until(lambda: self.js.get_subscription_count()
+                            and self.gc.get_subscription_count()
+                            and all(p.get_subscription_count() for p in self.extra)
+                            and g.node.pub_std.get_subscription_count())
+
+    def send(self, samples=None):
+        """Publish the record's ``samples`` (default all), each answered by a std."""
+        res, n0 = self.res, len(self.stds)
+        ks = range(len(res.t)) if samples is None else samples
+        for i, k in enumerate(ks):
+            m = JointState(name=['motor'], position=[float(res.measured_theta_m[0, k])])
+            m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 2_000_000, 1_000_000_000)
+            self.js.publish(m)
+            self.gc.publish(_torque(k, float(res.measured_g_coup[0, k])))
+            self.g.spin_until(lambda: len(self.stds) > n0 + i, 5)
+        return len(ks)
+
+
 def test_the_payload_estimator_publishes_the_window_std_and_accepts_by_its_rule(graph):
-    from rclpy.qos import DurabilityPolicy
-    from flexarm_core.scenario import scenario_from_dict
-    from flexarm_ros.nodes.payload_estimator import PayloadEstimatorNode
-    # an open-loop ramp of the motor (Table 5.1's experiment) on the single-mass arm, 60.82 g
-    sc = scenario_from_dict(dict(
-        platform='carbon_fibre', km='thesis', payload=0.06082, model={'type': 'single_mass'},
-        sample_time=0.002, duration=0.6, reference=dict(type='ramp', target=5.0, slope=1.0),
-        controller=dict(type='motor_pd', a=0.02, compensate_coupling=True),
-        sensors={'encoder': False}))
-    res, _ = sc.run()
-    g = graph(PayloadEstimatorNode, wf=10.0, rule='relative', window=100, rel_tol=0.15)
-    stds = g.collect(Float64, 'payload/std')
-    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    payload = g.collect(Float64, 'payload', latched)
-    js = g.probe.create_publisher(JointState, 'joint_states', REL)
-    gc = g.probe.create_publisher(WrenchStamped, 'coupling_torque', REL)
-    assert g.spin_until(lambda: js.get_subscription_count() and gc.get_subscription_count()
-                        and g.node.pub_std.get_subscription_count())
-    for k in range(len(res.t)):
-        m = JointState(name=['motor'], position=[float(res.measured_theta_m[0, k])])
-        m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 2_000_000, 1_000_000_000)
-        js.publish(m)
-        gc.publish(_torque(k, float(res.measured_g_coup[0, k])))
-        g.spin_until(lambda: len(stds) > k, 5)
-    assert g.spin_until(lambda: bool(payload), 5)
+    r = _RampEstimator(graph)
+    r.send()
+    assert r.g.spin_until(lambda: bool(r.payload), 5)
     # the relative rule: accepted when the window's std falls below 15 % of its mean, so
     # the std published with the accepting sample is below 0.15 x the estimate
-    est = payload[0].data
+    est = r.payload[0].data
     assert est == pytest.approx(0.06082, rel=0.015)     # Table 5.1: within a few %
-    finite = [s.data for s in stds if s.data >= 0]
+    finite = [s.data for s in r.stds if s.data >= 0]
     assert finite and min(finite) < 0.15 * est
-    assert len(stds) == len(res.t)                      # one std per joined sample
+    assert len(r.stds) == len(r.res.t)                  # one std per joined sample
 
 
 @pytest.mark.parametrize('missing', [5, 40])
 def test_samples_the_payload_estimator_never_read_are_bridged_or_withhold_its_estimate(
         graph, missing):
-    from rclpy.qos import DurabilityPolicy
-    from flexarm_core.scenario import scenario_from_dict
-    from flexarm_ros.nodes.payload_estimator import PayloadEstimatorNode
-    # the ramp of the test above, with samples 60 .. 60 + missing - 1 never delivered (a
-    # node that fell behind its keep-last input): 5 missing are bridged from the stamps and
-    # the estimate is the complete record's (Table 5.1: within a few %); 40 (over the 10
-    # bridged with the estimates kept) withhold the estimates for 466 samples after the
-    # gap, longer than this record: no payload rather than one from the interpolated span
-    sc = scenario_from_dict(dict(
-        platform='carbon_fibre', km='thesis', payload=0.06082, model={'type': 'single_mass'},
-        sample_time=0.002, duration=0.6, reference=dict(type='ramp', target=5.0, slope=1.0),
-        controller=dict(type='motor_pd', a=0.02, compensate_coupling=True),
-        sensors={'encoder': False}))
-    res, _ = sc.run()
-    g = graph(PayloadEstimatorNode, wf=10.0, rule='relative', window=100, rel_tol=0.15)
-    stds = g.collect(Float64, 'payload/std')
-    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    payload = g.collect(Float64, 'payload', latched)
-    js = g.probe.create_publisher(JointState, 'joint_states', REL)
-    gc = g.probe.create_publisher(WrenchStamped, 'coupling_torque', REL)
-    assert g.spin_until(lambda: js.get_subscription_count() and gc.get_subscription_count()
-                        and g.node.pub_std.get_subscription_count())
-    sent = [k for k in range(len(res.t)) if not 60 <= k < 60 + missing]
-    for i, k in enumerate(sent):
-        m = JointState(name=['motor'], position=[float(res.measured_theta_m[0, k])])
-        m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 2_000_000, 1_000_000_000)
-        js.publish(m)
-        gc.publish(_torque(k, float(res.measured_g_coup[0, k])))
-        g.spin_until(lambda: len(stds) > i, 5)
-    assert len(stds) == len(sent)                       # every sample delivered was joined
-    assert g.node.est.bridged == missing
+    # the ramp with samples 60 .. 60 + missing - 1 never delivered (a node that fell behind
+    # its keep-last input): 5 missing are bridged from the stamps and the estimate is the
+    # complete record's (Table 5.1: within a few %); 40 (over the 10 bridged with the
+    # estimates kept) withhold the estimates for 466 samples after the gap, longer than
+    # this record: no payload rather than one from the interpolated span
+    r = _RampEstimator(graph)
+    sent = r.send([k for k in range(len(r.res.t)) if not 60 <= k < 60 + missing])
+    assert len(r.stds) == sent                          # every sample delivered was joined
+    assert r.g.node.est.bridged == missing
     if missing <= 10:
-        assert g.spin_until(lambda: bool(payload), 5)
-        assert payload[0].data == pytest.approx(0.06082, rel=0.015)
+        assert r.g.spin_until(lambda: bool(r.payload), 5)
+        assert r.payload[0].data == pytest.approx(0.06082, rel=0.015)
     else:
-        g.spin_until(lambda: bool(payload), 1.0)
-        assert not payload and g.node.est.long_gaps == 1
+        r.g.spin_until(lambda: bool(r.payload), 1.0)
+        assert not r.payload and r.g.node.est.long_gaps == 1
 
 
 def test_a_new_plant_run_starts_a_new_payload_estimation(graph):
     import json
-    from rclpy.qos import DurabilityPolicy
-    from flexarm_core.scenario import scenario_from_dict
     from flexarm_ros.common import RUN_EVENTS
-    from flexarm_ros.nodes.payload_estimator import PayloadEstimatorNode
-    # the ramp of the tests above, run twice: the plant announces each run on run_events
-    # and its clock and arm start over.  The second run is estimated as the first was (the
-    # same record: the same estimate); run on across the jump, the filter took the arm's
-    # jump back to 0 for an acceleration and the ramp's estimate never came
-    sc = scenario_from_dict(dict(
-        platform='carbon_fibre', km='thesis', payload=0.06082, model={'type': 'single_mass'},
-        sample_time=0.002, duration=0.6, reference=dict(type='ramp', target=5.0, slope=1.0),
-        controller=dict(type='motor_pd', a=0.02, compensate_coupling=True),
-        sensors={'encoder': False}))
-    res, _ = sc.run()
-    g = graph(PayloadEstimatorNode, wf=10.0, rule='relative', window=100, rel_tol=0.15)
-    stds = g.collect(Float64, 'payload/std')
-    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    payload = g.collect(Float64, 'payload', latched)
-    js = g.probe.create_publisher(JointState, 'joint_states', REL)
-    gc = g.probe.create_publisher(WrenchStamped, 'coupling_torque', REL)
-    events = g.probe.create_publisher(String, RUN_EVENTS, latched)
-    assert g.spin_until(lambda: js.get_subscription_count() and gc.get_subscription_count()
-                        and events.get_subscription_count()
-                        and g.node.pub_std.get_subscription_count())
-    for run in ('first', 'second'):
+    # the ramp run twice: the plant announces each run on run_events and its clock and arm
+    # start over.  The second run is estimated as the first was (the same record: the same
+    # estimate); run on across the jump, the filter took the arm's jump back to 0 for an
+    # acceleration and the ramp's estimate never came
+    r = _RampEstimator(graph, (String, RUN_EVENTS))
+    events = r.extra[0]
+    for n, run in enumerate(('first', 'second'), start=1):
         events.publish(String(data=json.dumps({'run': run, 'event': 'start', 'sample': 0})))
-        assert g.spin_until(lambda: g.node.events.seen is not None
-                            and g.node.events.seen['run'] == run)
-        n0 = len(stds)
-        for k in range(len(res.t)):
-            m = JointState(name=['motor'], position=[float(res.measured_theta_m[0, k])])
-            m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 2_000_000, 1_000_000_000)
-            js.publish(m)
-            gc.publish(_torque(k, float(res.measured_g_coup[0, k])))
-            g.spin_until(lambda: len(stds) > n0 + k, 5)
-        assert g.spin_until(lambda: len(payload) >= (1 if run == 'first' else 2), 5), run
-    assert payload[0].data == pytest.approx(0.06082, rel=0.015)     # Table 5.1
-    assert payload[1].data == pytest.approx(payload[0].data, rel=1e-12)
+        assert r.g.spin_until(lambda: r.g.node.events.seen is not None
+                              and r.g.node.events.seen['run'] == run)
+        r.send()
+        assert r.g.spin_until(lambda: len(r.payload) >= n, 5), run
+    assert r.payload[0].data == pytest.approx(0.06082, rel=0.015)     # Table 5.1
+    assert r.payload[1].data == pytest.approx(r.payload[0].data, rel=1e-12)
 
 
 def _torque(k, value):
