@@ -32,10 +32,12 @@ not finite are skipped and counted.  Beam-mass correction: m = m_e - m_b/4.
 Missing samples (a node that fell behind its keep-last input, a stalled machine): the
 filter and the differences of (5.37) assume one sample per ``dt``, so with ``t`` given a gap
 is bridged by linear interpolation of the raw signals (the samples never read are fed as
-interpolated ones).  Up to ``max_bridge`` missing samples that costs nothing measurable (the
-carbon arm's first estimate moved by 0.1 % at most for 10 missing samples mid-move, where
-skipping them moved it by up to 8 %); after a longer gap the estimates are withheld from
-the window (counted ``skipped['gap']``) until the filter has forgotten the interpolated span
+interpolated ones).  Measured on the adaptive carbon scenario's record (gaps mid-move at 16
+positions): bridged, 10, 20 and 30 missing samples moved its first estimate by 1.1, 1.4 and
+0.9 % at most, below the estimator's own 2 % on that record (skipped, 10 moved it by up to
+11 %); 50 missing moved it by 4.6 %, 100 by 7.8 %.  So up to ``max_bridge`` (30) missing
+the estimates are kept; after a longer gap they are withheld from the window (counted
+``skipped['gap']``) until the filter has forgotten the interpolated span
 (:attr:`PayloadEstimator.settle`): no estimate rather than a wrong one.
 """
 
@@ -53,7 +55,7 @@ from flexarm_core.validate import non_negative, non_negative_int, positive
 
 Array = NDArray[np.float64]
 
-MAX_BRIDGE = 10
+MAX_BRIDGE = 30
 """Missing samples bridged with the estimates kept (see the module docstring)."""
 SETTLE_TAIL = 1e-3
 """Share of the filter's memory left when estimates are taken again after a long gap."""

@@ -485,21 +485,26 @@ def _payload_with_gap(record, start, n, stamped=True):
 @pytest.mark.parametrize('start', [200, 300])
 def test_a_short_gap_mid_move_is_bridged_and_the_estimate_does_not_move(carbon_record, start):
     # the complete record's estimate is 2 % off the true 60.82 g (the method's own error);
-    # a bridged gap of 10 samples (20 ms) must stay well inside that (1 %), where the same
-    # samples skipped (no stamps: the filter and the differences take the next sample for
-    # the missing one) move it by more (measured 2.4 % at sample 200, 10.8 % at 300)
+    # a bridged gap of 10 samples (20 ms) must stay inside that (1.5 %, the worst bridged
+    # gap of up to 30 measured at 16 positions was 1.4 %), where the same samples skipped
+    # (no stamps: the filter and the differences take the next sample for the missing one)
+    # move it by more (measured 2.4 % at sample 200, 10.8 % at 300)
     full, _ = _payload_with_gap(carbon_record, 0, 0)
     assert abs(full / 0.06082 - 1) < 0.03
     bridged, est = _payload_with_gap(carbon_record, start, 10)
     assert est.bridged == 10 and est.long_gaps == 0
-    assert abs(bridged / full - 1) < 0.01
+    assert abs(bridged / full - 1) < 0.015
     skipped, est = _payload_with_gap(carbon_record, start, 10, stamped=False)
     assert est.bridged == 0 and abs(skipped / full - 1) > 0.02
+    # the longest gap bridged with the estimates kept: 30 samples (60 ms)
+    bridged, est = _payload_with_gap(carbon_record, start, 30)
+    assert est.bridged == 30 and est.long_gaps == 0
+    assert abs(bridged / full - 1) < 0.015
 
 
-@pytest.mark.parametrize('n', [11, 30, 100])
+@pytest.mark.parametrize('n', [31, 50, 100])
 def test_after_a_long_gap_no_estimate_is_taken_until_the_filter_forgot_it(carbon_record, n):
-    # past max_bridge (10) missing samples the estimates are withheld for settle samples:
+    # past max_bridge (30) missing samples the estimates are withheld for settle samples:
     # the first move gives no payload rather than one from the interpolated span (skipped,
     # 100 samples at sample 150 moved it by 18 %)
     payload, est = _payload_with_gap(carbon_record, 150, n)
@@ -510,23 +515,23 @@ def test_after_a_long_gap_no_estimate_is_taken_until_the_filter_forgot_it(carbon
 @pytest.mark.parametrize('batch', BATCHES)
 @pytest.mark.parametrize('wf', [None, 10.0])
 def test_estimates_are_withheld_for_settle_samples_after_a_long_gap_then_taken(batch, wf):
-    # a quadratic stream (every estimate exact, no denominator skipped) with 20 samples
-    # missing from sample 30: the samples fed by interpolation and the settle samples after
-    # the gap give no estimate, each counted 'gap'; then they do
+    # a quadratic stream (every estimate exact, no denominator skipped) with 40 samples
+    # missing from sample 30 (over max_bridge, 30): the samples fed by interpolation and
+    # the settle samples after the gap give no estimate, each counted 'gap'; then they do
     est = PayloadEstimator(EstimatorModel.single_mass(0.7, 1.3), EstimatorConfig(DT, wf=wf),
                            batch)
-    gap = range(30, 50)
+    gap = range(30, 70)
     finite = []
-    for k in range(50 + est.settle + 20):
+    for k in range(70 + est.settle + 20):
         if k in gap:
             continue
         tk = k * DT
         st = est.update(np.full(batch, 0.5 * tk ** 2), np.full(batch, 0.02), tk)
         finite.append((k, bool(np.all(np.isfinite(st.estimate)))))
-    withheld = [k for k, ok in finite if not ok and k >= 50]
-    assert withheld == list(range(50, 50 + est.settle))
-    assert all(ok for k, ok in finite if k >= 50 + est.settle)
-    assert np.all(st.skipped['gap'] == 20 + est.settle)
+    withheld = [k for k, ok in finite if not ok and k >= 70]
+    assert withheld == list(range(70, 70 + est.settle))
+    assert all(ok for k, ok in finite if k >= 70 + est.settle)
+    assert np.all(st.skipped['gap'] == 40 + est.settle)
 
 
 def test_the_settle_time_is_where_the_filter_cascade_keeps_a_thousandth_of_its_memory():

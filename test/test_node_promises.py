@@ -436,14 +436,14 @@ def test_samples_the_payload_estimator_never_read_are_bridged_or_withhold_its_es
         graph, missing):
     # the ramp with samples 60 .. 60 + missing - 1 never delivered (a node that fell behind
     # its keep-last input): 5 missing are bridged from the stamps and the estimate is the
-    # complete record's (Table 5.1: within a few %); 40 (over the 10 bridged with the
+    # complete record's (Table 5.1: within a few %); 40 (over the 30 bridged with the
     # estimates kept) withhold the estimates for 466 samples after the gap, longer than
     # this record: no payload rather than one from the interpolated span
     r = _RampEstimator(graph)
     sent = r.send([k for k in range(len(r.res.t)) if not 60 <= k < 60 + missing])
     assert len(r.stds) == sent                          # every sample delivered was joined
     assert r.g.node.est.bridged == missing
-    if missing <= 10:
+    if missing <= 30:
         assert r.g.spin_until(lambda: bool(r.payload), 5)
         assert r.payload[0].data == pytest.approx(0.06082, rel=0.015)
     else:
