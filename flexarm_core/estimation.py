@@ -61,19 +61,6 @@ SETTLE_TAIL = 1e-3
 """Share of the filter's memory left when estimates are taken again after a long gap."""
 
 
-def _tail_point(r: int, tail: float) -> float:
-    """x where Q(r, x) = e^-x sum_{i<r} x^i / i! falls to ``tail`` (bisection)."""
-    def q(x: float) -> float:
-        return math.exp(-x) * sum(x ** i / math.factorial(i) for i in range(r))
-    lo, hi = 0.0, 1.0
-    while q(hi) > tail:
-        hi *= 2.0
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if q(mid) > tail else (lo, mid)
-    return hi
-
-
 def tip_estimate(theta_m: ArrayLike, g_coup: ArrayLike, stiffness: float) -> Array:
     """theta_te = theta_m - G_coup / c (2.68), rad."""
     return np.asarray(theta_m, dtype=float) - np.asarray(g_coup, dtype=float) / positive(
@@ -238,8 +225,12 @@ class PayloadEstimator:
         self._w_num = self._weights(self.model.a_m, self.model.a_g)
         self._w_den = self._weights(self.model.b_m, self.model.b_g)
         self._n_hist = 0
-        self.settle = self._hist.shape[0] + (0 if cfg.wf is None else math.ceil(
-            _tail_point(self._r, SETTLE_TAIL) / (cfg.wf * cfg.dt)))
+        if cfg.wf is None:
+            self.settle = self._hist.shape[0]
+        else:                             # Q(r, x) = tail: scipy's inverse of gammaincc
+            from scipy.special import gammainccinv
+            x = float(gammainccinv(self._r, SETTLE_TAIL))
+            self.settle = self._hist.shape[0] + math.ceil(x / (cfg.wf * cfg.dt))
         self.bridged = self.long_gaps = 0
         self._hold = 0                    # samples whose estimates are still withheld
         self._t_last: float | None = None
@@ -341,32 +332,28 @@ class PayloadEstimator:
             th = np.broadcast_to(np.asarray(theta_m, dtype=float), (self.batch,))
             g = np.broadcast_to(np.asarray(g_coup, dtype=float), (self.batch,))
             fin = np.isfinite
-        if t is not None:
-            t = float(t)
-            if self._t_last is not None and self._raw is not None:
-                n = int(round((t - self._t_last) / self.config.dt))
-                if n > 1:
-                    self._bridge(n - 1, th, g)
-            self._t_last = t
+        # the raw inputs with a non-finite value held at the last finite one: a gap's far end
         last = self._raw if self._raw is not None else (0.0, 0.0)
         if self._one:
-            self._raw = (th if fin(th) else last[0], g if fin(g) else last[1])
+            held = (th if fin(th) else last[0], g if fin(g) else last[1])
         else:
-            self._raw = (np.where(fin(th), th, last[0]), np.where(fin(g), g, last[1]))
+            held = (np.where(fin(th), th, last[0]), np.where(fin(g), g, last[1]))
+        if t is not None:
+            t = float(t)
+            if self._t_last is not None:
+                n = int(round((t - self._t_last) / self.config.dt))
+                if n > 1:
+                    self._bridge(n - 1, *held)
+            self._t_last = t
+        self._raw = held
         return self._step(th, g, t)
 
-    def _bridge(self, missing: int, th: Any, g: Any) -> None:
-        """Feed ``missing`` samples interpolated from the last raw inputs to ``th``, ``g``."""
+    def _bridge(self, missing: int, th1: Any, g1: Any) -> None:
+        """Feed ``missing`` samples interpolated from the last raw inputs to ``th1``, ``g1``."""
         if missing > self.config.max_bridge:
             self.long_gaps += 1
             self._hold = max(self._hold, missing + self.settle)
         th0, g0 = self._raw
-        if self._one:
-            th1 = th if math.isfinite(th) else th0
-            g1 = g if math.isfinite(g) else g0
-        else:
-            th1 = np.where(np.isfinite(th), th, th0)
-            g1 = np.where(np.isfinite(g), g, g0)
         dt = self.config.dt
         for j in range(1, missing + 1):
             f = j / (missing + 1)

@@ -313,17 +313,11 @@ def default_scenario_path() -> Path:
 
 
 def _register_references() -> None:
-    """Enter the core's own reference builders into :data:`REFERENCE_BUILDERS` (once)."""
-    if _BUILTIN_DONE:
-        return
+    """Enter the core's own reference builders into :data:`REFERENCE_BUILDERS`."""
     from flexarm_core.identification import identification_reference
     from flexarm_core.trajectory_scenario import polynomial_reference
     REFERENCE_BUILDERS.setdefault('polynomial', polynomial_reference)
     REFERENCE_BUILDERS.setdefault('identification', identification_reference)
-    _BUILTIN_DONE.append(True)
-
-
-_BUILTIN_DONE: list[bool] = []
 
 
 def load_scenario(path: str | Path | None = None, overrides: list[str] | None = None
