@@ -489,10 +489,21 @@ def test_an_unanswered_sample_0_is_published_again_and_answered_once(graph, prob
     pub = probe.node.create_publisher(Float64, 'motor_command', 50)
     lost = []
 
+    def at_zero(msgs, value):
+        return [value(m) for m in msgs if m.header.stamp.sec == 0 and m.header.stamp.nanosec == 0]
+
     def answer(msg):                     # a controller whose first answer gets lost
-        if msg.header.stamp.sec == 0 and msg.header.stamp.nanosec == 0 and not lost:
-            lost.append(msg)
-            return
+        if msg.header.stamp.sec == 0 and msg.header.stamp.nanosec == 0:
+            if not lost:
+                lost.append(msg)
+                return
+            # and that answers sample 0 only once the estimator's torque of it has come (as
+            # a controller joining m and g does): the probe's reader of coupling_torque is
+            # matched to the estimator's writer by nothing the plant waits for, and a loaded
+            # CI machine matched it after the copies of sample 0 (seen once: no torque of
+            # sample 0 received); the plant publishes sample 0 again until answered
+            if not at_zero(torques, lambda m: m):
+                return
         m = Float64()
         m.data = 0.1
         pub.publish(m)
@@ -509,8 +520,6 @@ def test_an_unanswered_sample_0_is_published_again_and_answered_once(graph, prob
     assert retries >= 1
     assert len(rec['t']) == 101 and np.all(rec['command'] == 0.1)   # no sample lost or 0 V
 
-    def at_zero(msgs, value):
-        return [value(m) for m in msgs if m.header.stamp.sec == 0 and m.header.stamp.nanosec == 0]
     # the plant sent sample 0 again unchanged; the estimator answered every copy it got
     # (maybe not the first: its endpoints may match late) alike, and each later sample at
     # most once, in order: its keep-last reader takes the newest raw sample, so under load
