@@ -195,12 +195,15 @@ def test_a_started_or_restarted_trajectory_server_holds_until_a_goal_without_gap
     n1, e1 = len(refs), len(encoder)
     again = start_node(env, 'trajectory_server', [sc, rt])
     procs.append(again)
-    assert probe.spin_until(lambda: len(refs) >= n1 + 500, 60, [plant, again])
     # the new server's references: stamped after the old one stopped (on a loaded machine
-    # the old server's last ones may still arrive after n1)
+    # the old server's last ones may still arrive after n1: once, 384 of the first 500 did)
+    assert probe.spin_until(lambda: len(encoder) > e1, 30, [plant])
     stopped = stamp_s(encoder[e1].header.stamp)
-    held = [m.position[0] for m in refs[n1:] if stamp_s(m.header.stamp) > stopped]
-    assert len(held) > 400
+
+    def new_refs():
+        return [m.position[0] for m in refs[n1:] if stamp_s(m.header.stamp) > stopped]
+    assert probe.spin_until(lambda: len(new_refs()) > 400, 60, [plant, again])
+    held = new_refs()
     assert max(held) - min(held) == 0.0                    # one position, held
 
     # ... where the arm is: an encoder angle the plant published once the old server had
