@@ -36,7 +36,7 @@
   <exec_depend>python3-rosbags-pip</exec_depend>
   <!-- python-control: the LQR and shaped controllers, flexarm shaper/compare (pip: control) -->
   <exec_depend>python-control-pip</exec_depend>
-  <!-- flexarm_ros.domains (the demo, the benchmarks and the tests reserve a domain id) -->
+  <!-- flexarm_ros.graph.domains (the demo, the benchmarks and the tests reserve a domain id) -->
   <exec_depend>domain_coordinator</exec_depend>
 
   <test_depend>ament_flake8</test_depend>

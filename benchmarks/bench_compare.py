@@ -1,6 +1,6 @@
 """Benchmark: the comparison study in-process and on a local dask cluster of two workers.
 
-Runs ``flexarm_core.study.run_study`` (eleven controllers, eight payloads, three seeds: one
+Runs ``flexarm_core.study.peers.run_study`` (eleven controllers, eight payloads, three seeds: one
 batched simulation per controller) in this process, then starts a ``dask scheduler`` and a
 ``dask worker`` with two worker processes (one thread each) on localhost and runs the same
 study there, side by side in one run; checks the two give the same numbers and prints the
@@ -17,8 +17,8 @@ import time
 
 import numpy as np
 
-from flexarm_core.study import run_study
-from flexarm_core.sweep import local_cluster
+from flexarm_core.study.peers import run_study
+from flexarm_core.study.sweep import local_cluster
 
 
 def main() -> int:

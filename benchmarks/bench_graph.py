@@ -36,11 +36,11 @@ import time
 
 import numpy as np
 
-from flexarm_ros.domains import localhost_env, reserved_domain
-from flexarm_ros.launch_file import launch_text
-from flexarm_ros.processes import busy_loops
+from flexarm_ros.graph.domains import localhost_env, reserved_domain
+from flexarm_ros.graph.launch_file import launch_text
+from flexarm_ros.graph.processes import busy_loops
 
-DOMAIN = 0     # set in main() from flexarm_ros.domains
+DOMAIN = 0     # set in main() from flexarm_ros.graph.domains
 
 ROOT = Path(__file__).resolve().parent.parent
 SC = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')

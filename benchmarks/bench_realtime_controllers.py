@@ -1,6 +1,6 @@
 """Benchmark: one realtime graph run per controller, across processes (issue 15).
 
-Each of the study's controllers (``flexarm_core.study``, designed at 60.82 g, the 1 rad in
+Each of the study's controllers (``flexarm_core.study.peers``, designed at 60.82 g, the 1 rad in
 1 s move, the thesis' gauge noise) runs once on the node graph in real time at 500 Hz, every
 node its own process (the plant, the two estimators, the trajectory server, the controller,
 the recorder, as ``flexarm demo --realtime`` starts them): the cross-process case, where a
@@ -31,9 +31,9 @@ def main() -> int:
     args = ap.parse_args()
     from flexarm_core.metrics import residual_vibration
     from flexarm_core.scenario import load_scenario
-    from flexarm_core.study import command_noise, NOMINAL, run_study
-    from flexarm_ros.demo import _part, _scenario_file, CHOICES
-    from flexarm_ros.domains import localhost_env, reserved_domain
+    from flexarm_core.study.peers import command_noise, NOMINAL, run_study
+    from flexarm_ros.cli.demo import _part, _scenario_file, CHOICES
+    from flexarm_ros.graph.domains import localhost_env, reserved_domain
     offline = run_study(payloads=(NOMINAL,), seeds=1, command_delay=1)
     rows = []
     with tempfile.TemporaryDirectory() as tmp, reserved_domain() as domain:

@@ -23,8 +23,8 @@ import time
 
 import numpy as np
 
-from flexarm_ros.domains import localhost_env, reserved_domain
-from flexarm_ros.processes import busy_loops
+from flexarm_ros.graph.domains import localhost_env, reserved_domain
+from flexarm_ros.graph.processes import busy_loops
 
 ROOT = Path(__file__).resolve().parent.parent
 SC = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')

@@ -16,13 +16,12 @@ import time
 import numpy as np
 from scipy import signal
 
-from flexarm_core.control.motor import gains_from_a, MotorPD, MotorPDConfig, \
-    MotorPDController
+from flexarm_core.control.motor import gains_from_a, MotorPD, MotorPDConfig, MotorPDController
 from flexarm_core.models import single_mass_model
 from flexarm_core.platforms import load_platform
-from flexarm_core.reference import Ramp
 from flexarm_core.sensors import Encoder, StrainCalibration, StrainGauge
 from flexarm_core.simulation import analog_servo, SensorSetup, simulate
+from flexarm_core.trajectory.reference import Ramp
 
 
 def main() -> None:

@@ -126,7 +126,7 @@ def loop_growth(scenario: Any, delays: Any, horizon: float = 10.0,
         Largest excursion of the last quarter over the second quarter, and the spectral
         radius estimate ratio^(2 / N).
     """
-    from flexarm_core.reference import Step
+    from flexarm_core.trajectory.reference import Step
     from flexarm_core.simulation import simulate
     delays = np.asarray(delays, dtype=int)
     data = dict(scenario.data)

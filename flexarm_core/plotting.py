@@ -7,6 +7,9 @@ from typing import Any
 
 import numpy as np
 
+from flexarm_core.trajectory import (ArmLimits, delta_lower_bounds, PolynomialTrajectory,
+                                     voltage)
+
 
 def _plt() -> Any:
     import matplotlib
@@ -49,3 +52,64 @@ def plot_result(result: Any, path: str | Path, title: str = '', run: int = 0) ->
     fig.savefig(p, dpi=100)
     plt.close(fig)
     return p
+
+
+def plot_region(reg: Any, path: str, title: str) -> None:
+    """Feasibility region with the kinematic bounds and the command bound (Fig. 3.7)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(8, 5))
+    bb = 4 * reg.theta_f / reg.t_f ** 2
+    al = np.linspace(bb * 1.02, max(reg.alpha_high, reg.limits.alpha_material) * 1.05, 300)
+    names = list(delta_lower_bounds(al[-1], reg.theta_f, reg.t_f))
+    for name in names:
+        vals = [delta_lower_bounds(a, reg.theta_f, reg.t_f).get(name, np.nan) for a in al]
+        ax.plot(al, vals, lw=1, label=name)
+    ra = [r.alpha for r in reg.rows]
+    ax.fill_between(ra, [r.delta_min for r in reg.rows], [r.delta_max for r in reg.rows],
+                    color='tab:green', alpha=0.3, label='feasible region')
+    ax.plot(ra, [r.delta_max for r in reg.rows], 'k-', lw=2, label='(3.27) command budget Vt')
+    ax.axvline(bb, color='gray', ls=':', label='(3.23) bang-bang asymptote')
+    ax.axvline(reg.limits.alpha_material, color='tab:red', ls='--',
+               label='(3.26) material limit')
+    for (a, d), lab in ((reg.corner_low(), 'min accel'), (reg.corner_high(), 'max accel')):
+        ax.plot(a, d, 'o', color='k')
+        ax.annotate(f'{lab}\n({a:.2f}, {d:.0f})', (a, d), textcoords='offset points',
+                    xytext=(5, 5), fontsize=8)
+    ax.set_ylim(0, 1.5 * max(r.delta_max for r in reg.rows))
+    ax.set_xlabel(r'$\alpha_M$ (rad/s$^2$)')
+    ax.set_ylabel(r'$\delta_M$ (rad/s$^4$)')
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc='upper right')
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def plot_trajectory(traj: PolynomialTrajectory, lim: ArmLimits, path: str, title: str
+                    ) -> None:
+    """Position..snap and the command (3.27) along the trajectory (Figs. 3.8-3.12)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    t = np.linspace(traj.t0, traj.end_time, 2000)
+    d = traj.derivatives(t)
+    labels = ['position (rad)', 'velocity (rad/s)', 'acceleration (rad/s$^2$)',
+              'jerk (rad/s$^3$)', 'snap (rad/s$^4$)']
+    fig, axes = plt.subplots(6, 1, figsize=(8, 11), sharex=True)
+    for k in range(5):
+        axes[k].plot(t, d[:, k])
+        axes[k].set_ylabel(labels[k], fontsize=8)
+    axes[5].plot(t, voltage(traj, lim, t), color='tab:red')
+    axes[5].axhline(lim.vt, color='k', ls=':', lw=1)
+    axes[5].axhline(-lim.vt, color='k', ls=':', lw=1)
+    axes[5].set_ylabel('V (3.27) (V)', fontsize=8)
+    axes[5].set_xlabel('time (s)')
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)

@@ -39,9 +39,9 @@ from flexarm_core.models import build_model
 from flexarm_core.models.base import PlantModel
 from flexarm_core.paths import config_dir
 from flexarm_core.platforms import load_platform, load_yaml, Platform
-from flexarm_core.reference import Reference, reference_from_config
 from flexarm_core.sensors import Encoder, StrainCalibration, StrainGauge
 from flexarm_core.simulation import SensorSetup, simulate, SimulationResult
+from flexarm_core.trajectory.reference import Reference, reference_from_config
 from flexarm_core.validate import as_float, check_keys, non_negative, positive
 
 TOP_KEYS = {'name', 'description', 'platform', 'km', 'payload', 'model', 'sample_time',
@@ -314,8 +314,8 @@ def default_scenario_path() -> Path:
 
 def _register_references() -> None:
     """Enter the core's own reference builders into :data:`REFERENCE_BUILDERS`."""
-    from flexarm_core.identification import identification_reference
-    from flexarm_core.trajectory_scenario import polynomial_reference
+    from flexarm_core.identification.experiment import identification_reference
+    from flexarm_core.trajectory.scenario import polynomial_reference
     REFERENCE_BUILDERS.setdefault('polynomial', polynomial_reference)
     REFERENCE_BUILDERS.setdefault('identification', identification_reference)
 

@@ -24,9 +24,9 @@ from flexarm_core.control.servo import analog_servo
 from flexarm_core.errors import ConfigError
 from flexarm_core.models.base import LinearModel, PlantModel
 from flexarm_core.models.nonlinear import NonlinearModel
-from flexarm_core.reference import Reference
 from flexarm_core.safety import safe_command
 from flexarm_core.sensors import Encoder, StrainCalibration, StrainGauge
+from flexarm_core.trajectory.reference import Reference
 
 Array = NDArray[np.float64]
 

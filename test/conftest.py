@@ -71,8 +71,8 @@ def glass():
 
 @pytest.fixture(scope='module')
 def ros_domain():
-    """A ROS domain id held for this test module alone (flexarm_ros.domains)."""
-    from flexarm_ros.domains import reserved_domain
+    """A ROS domain id held for this test module alone (flexarm_ros.graph.domains)."""
+    from flexarm_ros.graph.domains import reserved_domain
     with reserved_domain() as d:
         yield d
 
@@ -81,10 +81,10 @@ def ros_domain():
 def env(monkeypatch, ros_domain, request, tmp_path):
     """Environment of a test's ROS processes on the module's domain (localhost only).
 
-    The processes the test starts quietly (flexarm_ros.processes) write their output into
+    The processes the test starts quietly (flexarm_ros.graph.processes) write their output into
     the test's directory; a failing test's report ends with the tail of each log.
     """
-    from flexarm_ros import processes
+    from flexarm_ros.graph import processes
     from rosprobe import isolated_env
     monkeypatch.setattr(processes, 'LOG_DIR', tmp_path / 'process-logs')
     request.node.process_logs = tmp_path / 'process-logs'

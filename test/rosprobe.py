@@ -9,7 +9,7 @@ import time
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from flexarm_ros.domains import localhost_env
+from flexarm_ros.graph.domains import localhost_env
 
 
 def isolated_env(monkeypatch, domain):

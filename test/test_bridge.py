@@ -18,8 +18,8 @@ SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
 LOOP = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')
 
 rclpy = pytest.importorskip('rclpy')
-from flexarm_ros.launch_file import launch_text  # noqa: E402
-from flexarm_ros.processes import popen, start_node, stop_all  # noqa: E402
+from flexarm_ros.graph.launch_file import launch_text  # noqa: E402
+from flexarm_ros.graph.processes import popen, start_node, stop_all  # noqa: E402
 from rosprobe import nonzero_count  # noqa: E402
 
 
@@ -318,7 +318,7 @@ def test_the_arm_is_identified_from_a_bag_recorded_through_the_bridge(env, probe
     lag = rec['lag'][rec['lag'] >= 0]
     late = float(np.mean(lag > LATE))
     # the bag's stamped command is what drove the rig, sample by sample (its own record; f32)
-    from flexarm_ros.cli_bag import read_bag
+    from flexarm_ros.cli.bag import read_bag
     data, _ = read_bag(bag)
     st = data['motor_command/applied_stamped']
     k = np.round(st['t'] / 0.002).astype(int)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from flexarm_core.errors import ConfigError
-from flexarm_core.study import command_noise, CONTROLLERS, PAYLOADS, run_study
+from flexarm_core.study.peers import command_noise, CONTROLLERS, PAYLOADS, run_study
 
 RESULTS = Path(__file__).resolve().parents[1] / 'docs' / 'results'
 
@@ -82,7 +82,7 @@ def test_a_per_sample_command_age_applies_the_command_of_that_many_samples_befor
 
 def test_the_study_of_the_glass_arm_designs_every_controller_at_its_own_nominal_payload():
     from flexarm_core.platforms import load_platform
-    from flexarm_core.study import GLASS_CONTROLLERS, GLASS_NOMINAL, GLASS_PAYLOADS
+    from flexarm_core.study.peers import GLASS_CONTROLLERS, GLASS_NOMINAL, GLASS_PAYLOADS
     glass = load_platform('glass_fibre')
     assert GLASS_NOMINAL == glass.payload.nominal
     assert min(GLASS_PAYLOADS) == glass.payload.min and max(GLASS_PAYLOADS) == glass.payload.max
@@ -119,8 +119,8 @@ def test_a_shaped_controllers_residual_is_measured_after_its_own_move_not_the_re
     # longer than the 1 s move: from the reference's end the shaped move is still going on
     from flexarm_core.metrics import residual_vibration
     from flexarm_core.scenario import scenario_from_dict
-    from flexarm_core.study import (GLASS_CONTROLLERS, GLASS_NOMINAL, run_controller,
-                                    scenario_for)
+    from flexarm_core.study.peers import (GLASS_CONTROLLERS, GLASS_NOMINAL, run_controller,
+                                          scenario_for)
     setup = dict(platform='glass_fibre', nominal=GLASS_NOMINAL, duration=6.0,
                  strain_variance=0.0)
     plain = scenario_from_dict(scenario_for({'type': 'motor_pd', 'a': 0.02},
@@ -158,7 +158,7 @@ def test_the_distributed_section_runs_the_two_mode_shaper_on_the_plant_with_two_
     # (1.142 Hz against the beam's 1.146 Hz: a ZVD 0.3 % off leaves V ~ (pi/2 0.003)^2
     # ~ 2e-5 of the ringing, plus the second mode); the two-mode one on the plant's own two
     # modes: at the design payload at least ten times less residual on the 1 rad move
-    from flexarm_core.study import DISTRIBUTED, DISTRIBUTED_CONTROLLERS
+    from flexarm_core.study.peers import DISTRIBUTED, DISTRIBUTED_CONTROLLERS
     names = ('shaped zvd', 'shaped zvd (2 modes)')
     r = run_study({n: DISTRIBUTED_CONTROLLERS[n] for n in names}, payloads=(0.06082,),
                   seeds=1, model=DISTRIBUTED)

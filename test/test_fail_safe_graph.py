@@ -10,7 +10,7 @@ import pytest
 
 rclpy = pytest.importorskip('rclpy')
 
-from flexarm_ros.processes import start_node, stop_all  # noqa: E402
+from flexarm_ros.graph.processes import start_node, stop_all  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
@@ -218,7 +218,7 @@ def test_a_sigkilled_recorder_leaves_a_bag_that_reindex_makes_whole(env, probe, 
     import json
     from rosbags.rosbag2 import Reader
     from std_msgs.msg import String
-    from flexarm_ros.bag_reindex import reindex
+    from flexarm_ros.bag.reindex import reindex
     from flexarm_ros.common import LATCHED
     bag = tmp_path / 'bag'
     status = probe.collect(String, 'recorder/status', LATCHED)
@@ -267,7 +267,7 @@ def test_nodes_of_another_namespace_or_domain_cannot_command_the_arm(env, probe,
     import subprocess
     import sys
     from sensor_msgs.msg import JointState
-    from flexarm_ros.domains import localhost_env, reserved_domain
+    from flexarm_ros.graph.domains import localhost_env, reserved_domain
     seen = probe.collect(JointState, 'joint_states', field=None)
     plant = start_node(env, 'plant_sim', [f'scenario:={SCENARIO}', 'mode:=realtime',
                                           'duration:=0.0', 'wait_for_subscribers:=0'])

@@ -13,8 +13,8 @@ import pytest
 rclpy = pytest.importorskip('rclpy')
 
 from flexarm_core.scenario import load_scenario  # noqa: E402
-from flexarm_ros.domains import localhost_env  # noqa: E402
-from flexarm_ros.processes import start_node, stop_all  # noqa: E402
+from flexarm_ros.graph.domains import localhost_env  # noqa: E402
+from flexarm_ros.graph.processes import start_node, stop_all  # noqa: E402
 from rosprobe import nonzero_count, Probe  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -65,7 +65,7 @@ def graph(ros_env, monkeypatch, request, tmp_path):
 
     A failed test's report ends with the tail of each log (conftest).
     """
-    from flexarm_ros import processes
+    from flexarm_ros.graph import processes
     monkeypatch.setattr(processes, 'LOG_DIR', tmp_path / 'process-logs')
     request.node.process_logs = tmp_path / 'process-logs'
     g = Graph(ros_env)

@@ -17,7 +17,7 @@ import yaml
 
 from flexarm_core import identification
 from flexarm_core.errors import ConfigError, InfeasibleError
-from flexarm_core.identification import (ExperimentData, hac_regression,
+from flexarm_core.identification import (experiment, ExperimentData, hac_regression,
                                          IdentificationReference, identify, predicted_peaks)
 from flexarm_core.platforms import load_platform
 from flexarm_core.scenario import load_scenario
@@ -270,7 +270,7 @@ def test_a_bag_missing_a_topic_is_refused_naming_it(tmp_path, capsys):
 
 
 def test_simulate_bag_is_read_back_by_analyze_to_the_same_metrics(tmp_path, capsys):
-    from flexarm_ros.cli_bag import analyze
+    from flexarm_ros.cli.bag import analyze
     sc_path = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
     bag = tmp_path / 'robust'
     capsys.readouterr()
@@ -328,9 +328,9 @@ def test_a_shifted_experiment_is_checked_as_the_one_at_the_origin_without_planni
     for key in ('deflection', 'voltage', 'deflection_nominal', 'stiffness_factor'):
         assert there[key] == pytest.approx(here[key], rel=1e-9), key
     cfg = dict(sc.data['reference'], start=-0.2, t0=12.345)
-    before = identification._check_feasible_once.cache_info()
+    before = experiment._check_feasible_once.cache_info()
     moved = identification.identification_reference(cfg, sc, sc.source)
-    after = identification._check_feasible_once.cache_info()
+    after = experiment._check_feasible_once.cache_info()
     assert (moved.start, moved.t0) == (-0.2, 12.345)
     assert after.misses == before.misses and after.hits == before.hits + 1
     # a refusal is not kept: an infeasible experiment is refused wherever it starts
@@ -371,7 +371,7 @@ def test_the_experiment_is_planned_for_the_worst_stiffness_within_20_percent(mon
     np.testing.assert_allclose(peaks['deflection_nominal'], _brute_deflection(ref, w2),
                                rtol=1e-3)
     # the band's 161 points find its worst: ten times denser moves it by under 0.5 %
-    monkeypatch.setattr(identification, 'BAND_POINTS', 1601)
+    monkeypatch.setattr(experiment, 'BAND_POINTS', 1601)
     dense = predicted_peaks(ref, p, m)
     assert (1 - 1e-9) * peaks['deflection'] <= dense['deflection'] <= 1.005 * peaks['deflection']
     # a stiffness 20 % off moves the planned peak far from the nominal one (the reason for
@@ -512,7 +512,7 @@ def _late_record(tmp_path, delay):
     # stamped with: the bag holds at sample k what the plant applied at k + delay (the
     # request as the amplifier clipped it)
     import dataclasses
-    from flexarm_ros.sim_bag import write_bag
+    from flexarm_ros.bag.sim import write_bag
     sc = load_scenario(SCENARIO, [f'command_delay={delay}'])
     run, _ = sc.run()
     ahead = np.concatenate([run.command[:, delay:],
@@ -625,7 +625,7 @@ def test_a_beam_driven_past_its_linear_range_is_warned_about_and_a_small_drive_i
     # linearity check must say so.  At the planner's 0.04 rad the same plant is linear
     # enough: no warning and w0 within four standard errors of the small-deflection sqrt(alpha)
     from flexarm_core.models.nonlinear import nonlinear_model
-    monkeypatch.setattr(identification, 'check_feasible', lambda *a, **k: None)
+    monkeypatch.setattr(experiment, 'check_feasible', lambda *a, **k: None)
     base = ['noise.strain_variance=1e-5', 'model={type: nonlinear}']
     large = ['platform=glass_fibre', 'reference.amplitude=0.2']   # the scenario's 12 moves
     for over, linear in ((base + large, False), (base + SETTINGS['glass_fibre'], True)):
@@ -752,7 +752,7 @@ def test_the_records_motor_pd_is_read_from_it_as_its_two_taps(tmp_path):
     # not the gauge (compensate_coupling false).  The reference's moves leave little above
     # 0.1 fs (the fit's band): the two taps to 1e-5, every other tap under 1e-4 of them
     # (measured: 1e-9 and 1.7e-5), the command's fast part explained to 1e-6
-    from flexarm_ros.cli_identify import experiment_from_bag
+    from flexarm_ros.cli.identify import experiment_from_bag
     data, _, _ = experiment_from_bag(_bag(tmp_path, []))
     act = load_platform('carbon_fibre').actuator
     a, dt = 0.02, 0.002

@@ -1,10 +1,10 @@
-"""Intra-process delivery (flexarm_ros.intra): order and re-entrancy, without DDS."""
+"""Intra-process delivery (flexarm_ros.graph.intra): order and re-entrancy, without DDS."""
 
 import pytest
 
 pytest.importorskip('rclpy')
 
-from flexarm_ros.intra import IntraProcess  # noqa: E402
+from flexarm_ros.graph.intra import IntraProcess  # noqa: E402
 
 
 def test_deliveries_run_breadth_first_in_publication_order():

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from flexarm_core.inversion import beam_inversion, system_inversion
 from flexarm_core.scenario import scenario_from_dict
+from flexarm_core.trajectory.inversion import beam_inversion, system_inversion
 
 
 def _scenario(inversion, compensate=True, payload=0.06082, model_payload=None, hold='exact',

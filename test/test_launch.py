@@ -12,8 +12,8 @@ import pytest
 
 from flexarm_core.errors import ConfigError
 from flexarm_core.scenario import load_scenario
-from flexarm_ros.launch_file import load_launch
-from flexarm_ros.processes import popen
+from flexarm_ros.graph.launch_file import load_launch
+from flexarm_ros.graph.processes import popen
 
 ROOT = Path(__file__).resolve().parent.parent
 LAUNCH = sorted((ROOT / 'launch').glob('*.launch.yaml'))
@@ -29,7 +29,7 @@ def test_the_package_ships_the_sim_and_rig_launch_files():
 @pytest.mark.parametrize('path', LAUNCH, ids=[p.name for p in LAUNCH])
 def test_each_launch_file_resolves_to_installed_executables_for_each_controller(
         path, controller):
-    from flexarm_ros.cli_ros import NODES
+    from flexarm_ros.cli.ros import NODES
     plan = load_launch(path, {'controller': controller})
     exes = [n.executable for n in plan.nodes]
     assert f'{controller}_controller' in exes
@@ -69,7 +69,7 @@ def _launch_cmd(*args):
 
 def test_the_sim_launch_file_runs_the_lockstep_graph_on_sim_time_and_reproduces_simulate(
         tmp_path, ros_domain):
-    from flexarm_ros.domains import localhost_env
+    from flexarm_ros.graph.domains import localhost_env
     out = tmp_path / 'run.npz'
     run = subprocess.run(_launch_cmd('flexarm_ros', 'sim.launch.yaml', 'mode:=lockstep',
                                      'duration:=3.0', f'record_path:={out}', 'play_scenario:=true',
@@ -115,7 +115,7 @@ def _wait_gone(pids, timeout):
 def test_a_backgrounded_launcher_ends_every_node_on_a_signal(tmp_path, ros_domain, sig):
     # started with & from a non-interactive shell (SIGINT ignored, as a CI job or a script
     # does it); a realtime graph that would run for ever
-    from flexarm_ros.domains import localhost_env
+    from flexarm_ros.graph.domains import localhost_env
     log = tmp_path / 'launch.log'
     cmd = ' '.join(_launch_cmd('flexarm_ros', 'sim.launch.yaml', f'scenario:={SCENARIO}'))
     shell = subprocess.run(['bash', '-c', f'{cmd} > {log} 2>&1 & echo $!'],

@@ -139,7 +139,7 @@ def test_the_kalman_estimate_error_is_within_its_predicted_covariance(carbon):
 def test_the_kalman_filter_is_matched_to_the_gauge_noise_the_scenario_simulates(carbon):
     # gauge_std 0 (the default): the scenario's gauge noise.  The filter gain from the DARE
     # of the study's noise (strain variance 1e-5 N^2 m^2, Table 5.7), solved here
-    from flexarm_core.study import scenario_for, STRAIN_VARIANCE
+    from flexarm_core.study.peers import scenario_for, STRAIN_VARIANCE
 
     def built(**extra):
         data = scenario_for({'type': 'lqr', 'design_payload': 0.06082, **extra},

@@ -7,17 +7,16 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from flexarm_core.control.motor import gains_from_a, MotorPD, MotorPDConfig, \
-    MotorPDController
+from flexarm_core.control.motor import gains_from_a, MotorPD, MotorPDConfig, MotorPDController
 from flexarm_core.models import (distributed_model, lumped_model, mode_frequencies,
                                  nonlinear_model, single_mass_model, two_mass_model,
                                  two_mass_state_space, two_mass_transfer_functions)
 from flexarm_core.models.lumped import clamped_frequencies, free_frequencies
 from flexarm_core.models.two_mass_tf import two_mass_constants
 from flexarm_core.platforms import load_platform
-from flexarm_core.reference import Ramp, Step
 from flexarm_core.sensors import Encoder, StrainCalibration, StrainGauge
 from flexarm_core.simulation import SensorSetup, simulate
+from flexarm_core.trajectory.reference import Ramp, Step
 
 from helpers import cantilever_tip, zero_crossing_frequency
 

@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 rclpy = pytest.importorskip('rclpy')
-from flexarm_ros.cli_ros import NODES  # noqa: E402
+from flexarm_ros.cli.ros import NODES  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 PARAMS = ROOT / 'config' / 'params'

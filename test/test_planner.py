@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from flexarm_core.planner import PlannerProcess
-from flexarm_core.reference import Step, Superposition
 from flexarm_core.trajectory import (ArmLimits, feasibility, join_move, PolynomialTrajectory,
                                      voltage)
+from flexarm_core.trajectory.reference import Step, Superposition
 
 ROOT = Path(__file__).resolve().parent.parent
 

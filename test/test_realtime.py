@@ -19,7 +19,7 @@ import pytest
 
 rclpy = pytest.importorskip('rclpy')
 
-from flexarm_ros.processes import busy_loops, popen, start_node, stop_all  # noqa: E402
+from flexarm_ros.graph.processes import busy_loops, popen, start_node, stop_all  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')

@@ -16,8 +16,8 @@ from rosbags.rosbag2 import Reader  # noqa: E402
 from flexarm_core.metrics import to_jsonable  # noqa: E402
 from flexarm_core.scenario import load_scenario  # noqa: E402
 from flexarm_ros.cli import main  # noqa: E402
-from flexarm_ros.launch_file import launch_text  # noqa: E402
-from flexarm_ros.processes import popen, start_node, stop_all  # noqa: E402
+from flexarm_ros.graph.launch_file import launch_text  # noqa: E402
+from flexarm_ros.graph.processes import popen, start_node, stop_all  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = str(ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml')
@@ -84,7 +84,7 @@ def test_every_published_message_reaches_the_bag_and_metrics_match(
     n = len(res.t)
     # sample 0 is published again when a node was not matched in time (the plant counts it)
     _assert_every_sample_recorded(bag, n, int(np.load(f'{bag}.npz')['start_retries']))
-    from flexarm_ros.cli_bag import analyze
+    from flexarm_ros.cli.bag import analyze
     metrics, _ = analyze(bag)
     for key, value in to_jsonable(sim).items():
         if value is None:

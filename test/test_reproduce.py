@@ -16,8 +16,8 @@ from flexarm_core.control.robust import motor_time_constants
 from flexarm_core.errors import ConfigError
 from flexarm_core.models.lumped import clamped_frequencies, two_mass_model
 from flexarm_core.platforms import load_platform
+from flexarm_core.report.page import count_statuses, Row, STATUSES, summary, table
 from flexarm_core.scenario import scenario_from_dict
-from flexarm_ros.reproduce import count_statuses, Row, STATUSES, summary, table
 
 RESULTS = Path(__file__).resolve().parents[1] / 'docs' / 'results'
 A = 0.0278
@@ -214,7 +214,7 @@ def test_the_printed_two_mass_model_tends_to_the_single_mass_one_without_the_bar
     # 7/4 gamma^2, so s^2 = -7 gamma / (32 m) = -c / (m l^2) = -w0^2 (2.38), and theta_t/theta_m
     # -> w0^2 / (s^2 + w0^2), whose impulse response is w0 sin(w0 t).  At m1 = 0.3 kg the two
     # pairs are the roots of the quartic (numpy, beside the report's scipy residues)
-    from flexarm_ros.reproduce import _printed_two_masses
+    from flexarm_core.report.chapter4 import _printed_two_masses
     p = load_platform('duraluminium_ch4')
     c, ell, m = p.link.stiffness, p.link.length, 3.0
     w0 = np.sqrt(c / (m * ell ** 2))

@@ -4,13 +4,12 @@ import numpy as np
 import pytest
 
 from flexarm_core.control.base import Controller
-from flexarm_core.control.motor import gains_from_a, MotorPD, MotorPDConfig, \
-    MotorPDController
+from flexarm_core.control.motor import gains_from_a, MotorPD, MotorPDConfig, MotorPDController
 from flexarm_core.metrics import overshoot, residual_vibration, settling_time
 from flexarm_core.models import single_mass_model
-from flexarm_core.reference import Ramp, Step
 from flexarm_core.sensors import Encoder, StrainCalibration, StrainGauge
 from flexarm_core.simulation import SensorSetup, simulate
+from flexarm_core.trajectory.reference import Ramp, Step
 
 
 def _sensors(p, std=0.0, seed=0):

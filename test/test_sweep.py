@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 from flexarm_core.errors import ConfigError
-from flexarm_core.sweep import grid_points, parse_grid, sweep, write_table
+from flexarm_core.study.sweep import grid_points, parse_grid, sweep, write_table
 from flexarm_ros.cli import main
 
 
@@ -60,7 +60,7 @@ def test_the_sweep_on_a_dask_cluster_writes_the_same_table_as_in_process(tmp_pat
     args = ['sweep', sc, '--grid', 'controller.z_factor=0.7,1.0,1.4', '--grid',
             'reference.target=0.5,1.0', '--payloads', '0.02134,0.06082', '--seeds', '1']
     assert main(args + ['--out', str(tmp_path / 'local.csv')]) == 0
-    from flexarm_core.sweep import local_cluster
+    from flexarm_core.study.sweep import local_cluster
     with local_cluster(workers=2) as addr:      # dask's scheduler and two worker processes
         assert main(args + ['--scheduler', addr, '--out', str(tmp_path / 'dask.csv')]) == 0
     assert (tmp_path / 'dask.csv').read_text() == (tmp_path / 'local.csv').read_text()
@@ -127,7 +127,7 @@ def _listening(pids):
 def test_the_local_cluster_listens_on_the_loopback_only():
     pytest.importorskip('distributed')
     import os
-    from flexarm_core.sweep import local_cluster
+    from flexarm_core.study.sweep import local_cluster
 
     def descendants(root):
         kids = {}

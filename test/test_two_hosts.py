@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
-from flexarm_ros.processes import popen, stop_all  # noqa: E402
+from flexarm_ros.graph.processes import popen, stop_all  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 LOOP = str(ROOT / 'config' / 'scenarios' / 'adaptive_carbon.yaml')
@@ -115,7 +115,7 @@ def _bag(path: Path) -> dict:
 
 def test_the_graph_across_two_hosts_fails_to_0_v_when_the_link_is_cut_and_recovers(
         hosts, ros_domain, tmp_path, monkeypatch):
-    from flexarm_ros import processes
+    from flexarm_ros.graph import processes
     monkeypatch.setattr(processes, 'LOG_DIR', tmp_path / 'process-logs')
     a, b = hosts
     env_a, env_b = _host_env(ros_domain, f'{NET}.2'), _host_env(ros_domain, f'{NET}.1')

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from flexarm_core.scenario import load_scenario
-from flexarm_ros.processes import stop_all
+from flexarm_ros.graph.processes import stop_all
 
 ROOT = Path(__file__).resolve().parent.parent
 COLCON = Path(sys.executable).with_name('colcon')
@@ -66,7 +66,7 @@ def workspace(tmp_path_factory):
 
 def test_colcon_build_installs_the_executables_where_ros2_run_finds_them(workspace):
     lib = workspace / 'install' / 'flexarm_ros' / 'lib' / 'flexarm_ros'
-    from flexarm_ros.cli_ros import NODES as ALL
+    from flexarm_ros.cli.ros import NODES as ALL
     for exe in (*ALL, 'flexarm'):
         assert os.access(lib / exe, os.X_OK), exe
     share = workspace / 'install' / 'flexarm_ros' / 'share'
@@ -93,7 +93,7 @@ def test_the_installed_package_finds_its_data_through_the_ament_index(workspace,
 
 def test_the_installed_executables_run_the_lockstep_graph_and_reproduce_simulate(
         workspace, tmp_path, ros_domain):
-    from flexarm_ros.domains import localhost_env
+    from flexarm_ros.graph.domains import localhost_env
     env = localhost_env(ros_domain, _sourced_env(workspace))
     lib = workspace / 'install' / 'flexarm_ros' / 'lib' / 'flexarm_ros'
     share = workspace / 'install' / 'flexarm_ros' / 'share' / 'flexarm_ros'
@@ -122,7 +122,7 @@ def test_the_installed_executables_run_the_lockstep_graph_and_reproduce_simulate
 
 def test_the_installed_launcher_starts_the_installed_executables(workspace, tmp_path,
                                                                  ros_domain):
-    from flexarm_ros.domains import localhost_env
+    from flexarm_ros.graph.domains import localhost_env
     env = localhost_env(ros_domain, _sourced_env(workspace))
     lib = workspace / 'install' / 'flexarm_ros' / 'lib' / 'flexarm_ros'
     out = tmp_path / 'run.npz'
@@ -133,7 +133,7 @@ def test_the_installed_launcher_starts_the_installed_executables(workspace, tmp_
     assert run.returncode == 0, run.stderr[-3000:]
     assert len(np.load(out)['t']) == 251
     # ros2 launch's rule: the executable from the ament index, lib/<package>/<exec>
-    code = ('from flexarm_ros.cli_ros import executable_command; '
+    code = ('from flexarm_ros.cli.ros import executable_command; '
             'print(executable_command("flexarm_ros", "plant_sim")[0])')
     found = subprocess.run([sys.executable, '-c', code], env=env, cwd=tmp_path,
                            capture_output=True, text=True, check=True).stdout.strip()

@@ -17,7 +17,7 @@ from flexarm_core.control.base import Array, register
 from flexarm_core.control.linear import LinearController, passthrough
 from flexarm_core.control.motor import MOTOR_KEYS, motor_pd_from_config, MotorPD
 from flexarm_core.errors import ConfigError
-from flexarm_core.inversion import INVERSIONS
+from flexarm_core.trajectory.inversion import INVERSIONS
 from flexarm_core.validate import check_keys, positive
 
 

@@ -37,12 +37,11 @@ from flexarm_core.control.gaps import GapBridge
 from flexarm_core.errors import FlexarmError
 from flexarm_core.planner import PlannerProcess, Reply
 from flexarm_core.scenario import load_scenario
-from flexarm_ros import intra
-from flexarm_ros.common import (DEADLINE, declare_value, Diagnostics, FlexarmNode,
-                                InputMonitor, LATCHED,
-                                read_joint, realtime_setup, RunEvents, SAMPLES_IN, SAMPLES_OUT,
-                                spin_node, stamp_ns, STAMPED_COMMAND, stamped_command,
+from flexarm_ros.common import (DEADLINE, declare_value, Diagnostics, FlexarmNode, InputMonitor,
+                                LATCHED, read_joint, realtime_setup, RunEvents, SAMPLES_IN,
+                                SAMPLES_OUT, spin_node, stamp_ns, STAMPED_COMMAND, stamped_command,
                                 StampJoin, steady_timer)
+from flexarm_ros.graph import intra
 from flexarm_ros.nodes.trajectory_server import derivatives_from_message
 
 MARGIN_D_MAX = 20

@@ -32,7 +32,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from flexarm_core.errors import ConfigError
-from flexarm_core.rig import encode_command, FrameDecoder, MICROVOLT, Sample, SeqTracker
+from flexarm_core.rig.protocol import encode_command, FrameDecoder, MICROVOLT, Sample, SeqTracker
 from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
 from flexarm_ros.common import (applied_stamped, CommandDeadline, CommandPublisherCheck,

@@ -25,10 +25,10 @@ from std_srvs.srv import Trigger
 from flexarm_core.errors import FlexarmError
 from flexarm_core.estimation import estimator_from_config
 from flexarm_core.scenario import load_scenario
-from flexarm_ros import intra
 from flexarm_ros.common import (declare_value, FlexarmNode, InputMonitor, LATCHED, read_joint,
                                 realtime_setup, RunEvents, SAMPLES_IN, SAMPLES_OUT, spin_node,
                                 stamp_ns, StampJoin)
+from flexarm_ros.graph import intra
 
 
 class PayloadEstimatorNode(FlexarmNode):

@@ -42,11 +42,11 @@ from std_msgs.msg import Float64
 from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
 from flexarm_core.simulation import BatchPlant
-from flexarm_ros import intra
 from flexarm_ros.common import (applied_stamped, CommandDeadline, CommandPublisherCheck,
                                 declare_value, Diagnostics, EStop, FlexarmNode, read_command,
                                 read_joint, realtime_setup, RunEvents, sample_of, SAMPLES_IN,
                                 SAMPLES_OUT, set_stamp, spin_node, STAMPED_COMMAND, to_stamp)
+from flexarm_ros.graph import intra
 
 MODES = ('lockstep', 'realtime')
 WARN_FRACTION = 0.01

@@ -22,7 +22,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 from std_msgs.msg import String
 
-from flexarm_ros.bag_topics import TOPICS
+from flexarm_ros.bag.topics import TOPICS
 from flexarm_ros.common import declare_value, FlexarmNode, LATCHED, spin_node, steady_timer
 
 OTHER_TOPICS = {

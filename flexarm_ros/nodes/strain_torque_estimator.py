@@ -23,10 +23,10 @@ from std_srvs.srv import Trigger
 from flexarm_core.estimation import tip_estimate
 from flexarm_core.scenario import load_scenario
 from flexarm_core.sensors import StrainCalibration
-from flexarm_ros import intra
 from flexarm_ros.common import (declare_value, FlexarmNode, InputMonitor, read_joint,
                                 realtime_setup, RunEvents, SAMPLES_IN, SAMPLES_OUT, spin_node,
                                 stamp_ns, StampJoin, steady_timer)
+from flexarm_ros.graph import intra
 
 
 class StrainTorqueEstimator(FlexarmNode):

@@ -52,17 +52,18 @@ from std_msgs.msg import Float64, String
 from std_srvs.srv import Trigger
 
 from flexarm_core.errors import FlexarmError
-from flexarm_core.identification import identification_reference, IdentificationReference
-from flexarm_core.inversion import invert
+from flexarm_core.identification.experiment import (identification_reference,
+                                                    IdentificationReference)
 from flexarm_core.planner import PlannerProcess, Reply
-from flexarm_core.reference import Step, Superposition
 from flexarm_core.safety import HoldLast, INPUT_BOUND
 from flexarm_core.scenario import load_scenario
 from flexarm_core.trajectory import ArmLimits, join_move, PolynomialTrajectory, RULES
-from flexarm_ros import intra
+from flexarm_core.trajectory.inversion import invert
+from flexarm_core.trajectory.reference import Step, Superposition
 from flexarm_ros.common import (declare_value, Diagnostics, FlexarmNode, read_joint,
                                 realtime_setup, RunEvents, SAMPLES_IN, SAMPLES_OUT, set_stamp,
                                 spin_node, stamp_ns, steady_timer)
+from flexarm_ros.graph import intra
 
 NS = 1e-9
 INVERSIONS = ('none', 'beam', 'system')

@@ -44,7 +44,7 @@ def experiment_from_bag(path: str | Path) -> tuple[ExperimentData, dict[str, str
     bag received before sample k + 1, which is right only when every command reached the
     arm within its sample (a note says so).
     """
-    from flexarm_ros.cli_bag import read_bag
+    from flexarm_ros.cli.bag import read_bag
     data, custom = read_bag(path)
     notes: list[str] = []
     for topic in TOPICS[:2]:
@@ -111,7 +111,7 @@ def _base_platform(args: argparse.Namespace, custom: dict[str, str]) -> Any:
 
 def _identify(args: argparse.Namespace) -> int:
     from flexarm_core.identification import identified_platform, identify
-    from flexarm_ros.cli_bag import BagError
+    from flexarm_ros.cli.bag import BagError
     if not 0 <= args.replays <= MAX_REPLAYS:       # refused before the bag is read
         raise ConfigError(f'must be an integer in [0, {MAX_REPLAYS}], got {args.replays}',
                           key='--replays')

@@ -244,7 +244,7 @@ def run_study(controllers: dict[str, tuple[str, dict[str, Any]]] | None = None,
         runs = [run_controller(n, cfg, tuple(payloads), seeds, **setup)
                 for n, (_f, cfg) in chosen.items()]
     else:
-        from flexarm_core.sweep import connect
+        from flexarm_core.study.sweep import connect
         with connect(scheduler) as client:
             futures = [client.submit(run_controller, n, cfg, tuple(payloads), seeds,
                                      pure=False, **setup)

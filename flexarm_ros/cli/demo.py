@@ -1,7 +1,7 @@
 """``flexarm demo``: the whole node graph on the study's manoeuvre, recorded, with a report.
 
 The demo shows vibration suppressed: its controllers are the ones the comparison study
-(:mod:`flexarm_core.study`, ``flexarm compare``) measures leaving a residual vibration under
+(:mod:`flexarm_core.study.peers`, ``flexarm compare``) measures leaving a residual vibration under
 1 % of the 1 rad move within 1 s of the reference's end at the demo's payloads, with the
 thesis' gauge noise, and a command not dominated by that noise (its RMS above 20 Hz under
 10 % of the peak command).  Part 1: carbon-fibre arm, nominal payload (60.82 g), the
@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from flexarm_ros.processes import start_node, stop_all
+from flexarm_ros.graph.processes import start_node, stop_all
 
 
 CHOICES = {
@@ -44,7 +44,7 @@ NOISE_SHARE = 0.1
 
 def _scenario_file(out: Path, name: str, kind: str, payload: float,
                    platform: str | None) -> Path:
-    from flexarm_core.study import CONTROLLERS, scenario_for
+    from flexarm_core.study.peers import CONTROLLERS, scenario_for
     data = scenario_for(CONTROLLERS[CHOICES[kind]][1], (payload,), 1)
     data.pop('payloads')
     data.update(name=name, payload=payload, batch=1)
@@ -69,7 +69,7 @@ def _tidy(value: Any) -> Any:
 def _measured(record: Path, t_end: float) -> dict[str, float]:
     """Residual 1 s after the move ends (``t_end``) and the command noise of the record."""
     from flexarm_core.metrics import residual_vibration
-    from flexarm_core.study import command_noise
+    from flexarm_core.study.peers import command_noise
     rec = np.load(record)
     t, tip, cmd = rec['t'], rec['theta_t'][None, :], rec['command']
     return {'residual_after_1s': float(residual_vibration(t, tip, t_end + 1.0)[0]),
@@ -79,7 +79,7 @@ def _measured(record: Path, t_end: float) -> dict[str, float]:
 
 def _why(kind: str, payload: float) -> dict[str, Any]:
     """The study's figures for ``kind`` at ``payload`` (mean of its three noise seeds)."""
-    from flexarm_core.study import CONTROLLERS, run_study
+    from flexarm_core.study.peers import CONTROLLERS, run_study
     name = CHOICES[kind]
     res = run_study({name: CONTROLLERS[name]}, payloads=(payload,), seeds=3)
     keys = ('residual_after_1s', 'command_noise', 'peak_voltage')
@@ -134,7 +134,7 @@ def run_demo(args: argparse.Namespace) -> int:
     Run the two parts and write the report (on a reserved ROS domain unless
     ``--domain`` names one).
     """
-    from flexarm_ros.domains import localhost_env, reserved_domain
+    from flexarm_ros.graph.domains import localhost_env, reserved_domain
     if args.domain is None:
         with reserved_domain() as domain:
             return _run_demo(args, localhost_env(domain))
@@ -144,7 +144,7 @@ def run_demo(args: argparse.Namespace) -> int:
 def _run_demo(args: argparse.Namespace, env: dict[str, str]) -> int:
     from flexarm_core.metrics import to_jsonable
     from flexarm_core.scenario import load_scenario
-    from flexarm_ros.cli_bag import analyze, plot_bag
+    from flexarm_ros.cli.bag import analyze, plot_bag
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     parts = [(f'part1_{args.first_controller}', args.first_controller, args.payload),
@@ -193,5 +193,5 @@ def register(sub: Any) -> None:
     p.add_argument('--platform', help="platform instead of carbon_fibre (the study's gains, "
                    'and Table 5.6, are for the carbon rig)')
     p.add_argument('--domain', type=int, default=None,
-                   help='ROS_DOMAIN_ID (default: a free one, flexarm_ros.domains)')
+                   help='ROS_DOMAIN_ID (default: a free one, flexarm_ros.graph.domains)')
     p.set_defaults(func=run_demo)

@@ -97,7 +97,7 @@ def _launch_args(items: list[str]) -> tuple[str, str | None, dict[str, str]]:
 
 
 def _launch(args: argparse.Namespace) -> int:
-    from flexarm_ros.launch_file import load_launch, resolve_launch_file
+    from flexarm_ros.graph.launch_file import load_launch, resolve_launch_file
     first, second, overrides = _launch_args(args.items)
     plan = load_launch(resolve_launch_file(first, second), overrides)
     cmds = [executable_command(n.pkg, n.executable) + n.ros_arguments() for n in plan.nodes]
@@ -176,7 +176,7 @@ def _report_ended(procs: list[subprocess.Popen[bytes]], names: list[str],
 def _launch_single(specs: Sequence[Any], intra_process: bool = True) -> int:
     """All nodes in one process and one executor (the plant drives the loop).
 
-    Per-sample topics between them go through :mod:`flexarm_ros.intra` unless
+    Per-sample topics between them go through :mod:`flexarm_ros.graph.intra` unless
     ``intra_process`` is False.  Each node gets its own ``--ros-args`` (name, namespace,
     parameters and params files, remaps), as in a component container.
     """
@@ -196,7 +196,7 @@ def _launch_single(specs: Sequence[Any], intra_process: bool = True) -> int:
         if s.pkg != 'flexarm_ros' or s.executable not in NODES:
             raise ConfigError(f'--single-process runs flexarm_ros nodes only, not '
                               f'{s.pkg}/{s.executable}')
-    from flexarm_ros import intra
+    from flexarm_ros.graph import intra
     rclpy.init()
     nodes = []
     if intra_process:

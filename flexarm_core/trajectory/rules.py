@@ -589,8 +589,8 @@ def join_move(current: Any, alpha: float, delta: float, theta_f: float, t_f: flo
 
     The goal of a trajectory server that arrives during a motion: the reference in force
     plus the rest-to-rest move (3.15) of the remaining displacement started at ``t0``
-    (:class:`flexarm_core.reference.Superposition`).  The move is at rest at its start, so
-    the sum keeps the reference's position, velocity, acceleration and jerk at ``t0`` and
+    (:class:`flexarm_core.trajectory.reference.Superposition`).  The move is at rest at its
+    start, so the sum keeps the reference's position, velocity, acceleration and jerk at ``t0`` and
     ends at rest at ``current.target + theta_f``.  Each part meets the limits of section
     3.3.5 alone; their sum is checked from ``t0`` on: the command (3.27) within the budget
     ``Vt`` and the acceleration within the material limit (3.25)/(3.26).
@@ -598,7 +598,7 @@ def join_move(current: Any, alpha: float, delta: float, theta_f: float, t_f: flo
     Returns ``(reference, '')``, or ``(None, reason)`` naming the limit the sum would
     exceed (then the move can start when the current motion has ended instead).
     """
-    from flexarm_core.reference import Superposition
+    from flexarm_core.trajectory.reference import Superposition
     if t0 >= current.end_time:                      # nothing in motion: a plain move
         return PolynomialTrajectory(alpha, delta, theta_f, t_f, current.target, t0), ''
     ref = Superposition(current, (PolynomialTrajectory(alpha, delta, theta_f, t_f, 0.0, t0),))

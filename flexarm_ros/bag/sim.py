@@ -47,7 +47,7 @@ def write_bag(result: Any, scenario: Any, path: str | Path, namespace: str = '/f
     WrenchStamped, Wrench = T['geometry_msgs/msg/WrenchStamped'], T['geometry_msgs/msg/Wrench']
     Vector3, Clock = T['geometry_msgs/msg/Vector3'], T['rosgraph_msgs/msg/Clock']
     ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
-    from flexarm_ros.bag_topics import TOPICS
+    from flexarm_ros.bag.topics import TOPICS
     # no payload estimator offline, no manual command
     offline = set(TOPICS) - {'payload', 'payload/std', 'motor_command'}
     topics = {(n if n.startswith('/') else f'{ns}/{n}'): t for n, t in TOPICS.items()

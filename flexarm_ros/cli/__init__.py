@@ -34,7 +34,7 @@ def _simulate(args: argparse.Namespace) -> int:
         from flexarm_core.plotting import plot_result
         report['plot'] = str(plot_result(result, args.plot))
     if args.bag:
-        from flexarm_ros.sim_bag import write_bag
+        from flexarm_ros.bag.sim import write_bag
         report['bag'] = args.bag
         report['bag_messages'] = write_bag(result, sc, args.bag, overrides=args.set)
     if args.json:
@@ -61,28 +61,28 @@ def _simulate(args: argparse.Namespace) -> int:
 #: when that verb runs (or its --help is asked), so ``flexarm --help`` and the ROS-free verbs
 #: load neither rclpy nor scipy nor matplotlib before they need them
 VERBS = {
-    'trajectory': ('cli_trajectory', 'chapter 3 trajectories: feasibility and design'),
-    'robust': ('cli_robust', 'chapter 4 robust controller design'),
-    'shaper': ('cli_shaper', 'design an input shaper (ZV, ZVD, ZVDD, EI, SI)'),
-    'run': ('cli_ros', 'run a node (like ros2 run flexarm_ros NODE)'),
-    'launch': ('cli_ros', 'start a node graph from a launch file (like ros2 launch): flexarm '
+    'trajectory': ('cli.trajectory', 'chapter 3 trajectories: feasibility and design'),
+    'robust': ('cli.robust', 'chapter 4 robust controller design'),
+    'shaper': ('cli.shaper', 'design an input shaper (ZV, ZVD, ZVDD, EI, SI)'),
+    'run': ('cli.ros', 'run a node (like ros2 run flexarm_ros NODE)'),
+    'launch': ('cli.ros', 'start a node graph from a launch file (like ros2 launch): flexarm '
                'launch [PACKAGE] FILE.launch.yaml [name:=value ...]'),
-    'param': ('cli_ros', 'get, set or list the parameters of a running node'),
-    'topic': ('cli_graph', 'list, echo, hz, pub (like ros2 topic)'),
-    'node': ('cli_graph', 'list (like ros2 node)'),
-    'service': ('cli_graph', 'call (like ros2 service)'),
-    'goal': ('cli_graph', 'send a goal angle (rad) to the trajectory server and wait for its '
+    'param': ('cli.ros', 'get, set or list the parameters of a running node'),
+    'topic': ('cli.graph', 'list, echo, hz, pub (like ros2 topic)'),
+    'node': ('cli.graph', 'list (like ros2 node)'),
+    'service': ('cli.graph', 'call (like ros2 service)'),
+    'goal': ('cli.graph', 'send a goal angle (rad) to the trajectory server and wait for its '
              'accepted/refused answer'),
-    'bag': ('cli_bag', 'record or inspect rosbag2 bags'),
-    'analyze': ('cli_bag', 'metrics and plots of a recorded run'),
-    'rig-emulator': ('cli_rig', 'emulate the rig behind its byte protocol (for '
+    'bag': ('cli.bag', 'record or inspect rosbag2 bags'),
+    'analyze': ('cli.bag', 'metrics and plots of a recorded run'),
+    'rig-emulator': ('cli.rig', 'emulate the rig behind its byte protocol (for '
                      'hardware_bridge)'),
-    'demo': ('demo', 'the node graph, recorded, with a report'),
-    'reproduce': ('reproduce', "regenerate the thesis' tables and figures"),
-    'compare': ('compare', 'the thesis controllers against input shaping and LQR'),
-    'sweep': ('cli_sweep', 'run a scenario over a grid of keys, write a CSV table'),
-    'identify': ('cli_identify', 'identify the arm of a recorded experiment'),
-    'deadline': ('cli_deadline', "the command delay each controller's loop tolerates (the "
+    'demo': ('cli.demo', 'the node graph, recorded, with a report'),
+    'reproduce': ('cli.reproduce', "regenerate the thesis' tables and figures"),
+    'compare': ('cli.compare', 'the thesis controllers against input shaping and LQR'),
+    'sweep': ('cli.sweep', 'run a scenario over a grid of keys, write a CSV table'),
+    'identify': ('cli.identify', 'identify the arm of a recorded experiment'),
+    'deadline': ('cli.deadline', "the command delay each controller's loop tolerates (the "
                  'bound of max_command_age)'),
 }
 

@@ -245,7 +245,7 @@ def _record(args: argparse.Namespace) -> int:
 
 
 def _reindex(args: argparse.Namespace) -> int:
-    from flexarm_ros.bag_reindex import reindex
+    from flexarm_ros.bag.reindex import reindex
     rep = reindex(args.bag)
     if args.json:
         print(json.dumps(rep, indent=2))

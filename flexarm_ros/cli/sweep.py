@@ -7,8 +7,8 @@ import sys
 from typing import Any
 
 from flexarm_core.errors import ConfigError
-from flexarm_core.sweep import (check_points, check_table_path, connect, parse_grid, sweep,
-                                write_table)
+from flexarm_core.study.sweep import (check_points, check_table_path, connect, parse_grid, sweep,
+                                      write_table)
 
 
 def _sweep(args: argparse.Namespace) -> int:

@@ -14,7 +14,8 @@ import socket
 import sys
 from typing import Any
 
-from flexarm_core.rig import RigEmulator, serve
+from flexarm_core.rig.emulator import RigEmulator
+from flexarm_core.rig.server import serve
 from flexarm_core.scenario import load_scenario
 
 

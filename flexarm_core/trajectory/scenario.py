@@ -11,7 +11,7 @@ from __future__ import annotations
 from typing import Any
 
 from flexarm_core.errors import ConfigError
-from flexarm_core.trajectory import ArmLimits, design, PolynomialTrajectory
+from flexarm_core.trajectory.rules import ArmLimits, design, PolynomialTrajectory
 from flexarm_core.validate import as_float, check_keys, non_negative, positive
 
 

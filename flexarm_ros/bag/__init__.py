@@ -1,0 +1,1 @@
+"""rosbag2 bags: the topics the graph records, reindexing, simulated bags."""

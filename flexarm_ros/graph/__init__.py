@@ -1,0 +1,1 @@
+"""The node graph: launch files, process supervision, intra-process delivery, domains."""
