@@ -11,16 +11,22 @@ from flexarm_core.trajectory import (ArmLimits, delta_lower_bounds, PolynomialTr
                                      voltage)
 
 
-def _plt() -> Any:
+def pyplot() -> Any:
+    """matplotlib.pyplot on the Agg backend (imported on first use: no display needed)."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     return plt
 
 
+def save_figure(fig: Any, path: str | Path) -> None:
+    """Write ``fig`` as a PNG without a timestamp or version: regenerated files are identical."""
+    fig.savefig(path, dpi=100, metadata={'Software': None})
+
+
 def plot_result(result: Any, path: str | Path, title: str = '', run: int = 0) -> Path:
     """Plot angles, deflection, coupling torque and command of run ``run`` to ``path``."""
-    plt = _plt()
+    plt = pyplot()
     t = result.t
     out = result.outputs
     fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
@@ -56,9 +62,7 @@ def plot_result(result: Any, path: str | Path, title: str = '', run: int = 0) ->
 
 def plot_region(reg: Any, path: str, title: str) -> None:
     """Feasibility region with the kinematic bounds and the command bound (Fig. 3.7)."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 5))
     bb = 4 * reg.theta_f / reg.t_f ** 2
     al = np.linspace(bb * 1.02, max(reg.alpha_high, reg.limits.alpha_material) * 1.05, 300)
@@ -91,9 +95,7 @@ def plot_region(reg: Any, path: str, title: str) -> None:
 def plot_trajectory(traj: PolynomialTrajectory, lim: ArmLimits, path: str, title: str
                     ) -> None:
     """Position..snap and the command (3.27) along the trajectory (Figs. 3.8-3.12)."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     t = np.linspace(traj.t0, traj.end_time, 2000)
     d = traj.derivatives(t)
     labels = ['position (rad)', 'velocity (rad/s)', 'acceleration (rad/s$^2$)',

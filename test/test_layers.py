@@ -26,7 +26,7 @@ def test_every_layer_contract_of_the_package_is_kept():
     out = _lint(ROOT / '.importlinter')
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-2000:]
     for name in ('The core never imports the ROS layer nor ROS 2 KEPT',
-                 'In the core, matplotlib only in plotting and the report pages KEPT',
+                 'In the core only flexarm_core.plotting imports matplotlib KEPT',
                  'The nodes and their plumbing never import the command line KEPT',
                  'No import cycle between sibling modules KEPT'):
         assert name in out.stdout

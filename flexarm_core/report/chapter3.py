@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from flexarm_core.report.page import (extras, finish_tip_axes, pyplot, Row, save_figure,
-                                      small_value, table, unless)
+from flexarm_core.plotting import pyplot, save_figure
+from flexarm_core.report.page import extras, finish_tip_axes, Row, small_value, table, unless
 
 
 def chapter3(out: Path) -> str:

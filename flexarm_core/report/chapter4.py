@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from flexarm_core.report.page import (extras, finish_tip_axes, pyplot, Row, save_figure, table,
-                                      unless)
+from flexarm_core.plotting import pyplot, save_figure
+from flexarm_core.report.page import extras, finish_tip_axes, Row, table, unless
 
 
 TABLE_4_1 = {'zeros_m': 21.9398, 'pair': complex(-5.1568e-3, 21.9681), 'motor': -3.9951,

@@ -7,7 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from flexarm_core.report.page import pyplot, Row, save_figure, table, unless
+from flexarm_core.plotting import pyplot, save_figure
+from flexarm_core.report.page import Row, table, unless
 
 
 def _estimate(res: Any, model: Any, cfg: Any, history: list | None = None

@@ -7,8 +7,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from flexarm_core.report.page import (finish_tip_axes, pyplot, Row, save_figure, small_value,
-                                      table, unless)
+from flexarm_core.plotting import pyplot, save_figure
+from flexarm_core.report.page import finish_tip_axes, Row, small_value, table, unless
 
 
 def chapter6(out: Path) -> str:

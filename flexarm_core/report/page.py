@@ -1,14 +1,5 @@
 """The report's page machinery: rows, tables, statuses, the summary, figure helpers.
 
-from __future__ import annotations
-
-from pathlib import Path
-import re
-from typing import Any
-
-import numpy as np
-
-
 Every table row of a chapter page is a :class:`Row`: the value the thesis prints (with
 where), flexarm's value, the relative difference, and a status (:data:`STATUS_MEANING`).
 Figures are written without a timestamp (regenerated PNGs are byte-identical).
@@ -22,6 +13,8 @@ import re
 from typing import Any
 
 import numpy as np
+
+from flexarm_core.plotting import pyplot, save_figure
 
 
 STATUSES = ('reproduced', 'consistent', 'differs', 'rig', 'not reproducible')
@@ -191,18 +184,6 @@ def summary(out: Path) -> str:
               '../chapter6.md and ../models.md; `benchmarks/bench_table_5_7.py` runs Table '
               "5.7 with the thesis' 2000 seeds.", '']
     return '\n'.join(lines)
-
-
-def pyplot() -> Any:
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    return plt
-
-
-def save_figure(fig: Any, path: Path) -> None:
-    # no timestamp or version in the PNG: regenerated figures are byte-identical
-    fig.savefig(path, dpi=100, metadata={'Software': None})
 
 
 def finish_tip_axes(fig: Any, axes: Any, path: Path, legend_size: int) -> None:

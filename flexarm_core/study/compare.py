@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from flexarm_core.plotting import pyplot, save_figure
 from flexarm_core.study.peers import (DEFINITIONS, DISTRIBUTED, DISTRIBUTED_CONTROLLERS,
                                       GLASS_CONTROLLERS, GLASS_NOMINAL, GLASS_PAYLOADS, METRICS,
                                       NOMINAL, Q_INTEGRAL, run_study, SI_BAND, STRAIN_VARIANCE,
@@ -146,9 +147,7 @@ def write_report(r: StudyResult, out: Path, delayed: StudyResult | None = None,
     delay; ``glass``: the study of the glass-fibre arm; ``distributed``: the carbon study on
     the distributed beam (two modes).
     """
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(9, 5))
     for name, (t, th) in r.responses.items():
         ax.plot(t, th, lw=1, label=name)
@@ -159,7 +158,7 @@ def write_report(r: StudyResult, out: Path, delayed: StudyResult | None = None,
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
-    fig.savefig(out / 'compare_responses.png', dpi=100, metadata={'Software': None})
+    save_figure(fig, out / 'compare_responses.png')
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(9, 5))
     grams = np.array(r.payloads) * 1e3
@@ -176,7 +175,7 @@ def write_report(r: StudyResult, out: Path, delayed: StudyResult | None = None,
     ax.grid(True, which='both', alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
-    fig.savefig(out / 'compare_residual.png', dpi=100, metadata={'Software': None})
+    save_figure(fig, out / 'compare_residual.png')
     plt.close(fig)
     grams_txt = ', '.join(f'{g:g}' for g in grams)
     lines = [

@@ -135,7 +135,3 @@ def main(argv: list[str] | None = None) -> int:
     except FlexarmError as exc:
         print(f'flexarm {args.command}: error: {exc}', file=sys.stderr)
         return 2
-
-
-if __name__ == '__main__':
-    sys.exit(main())

@@ -135,9 +135,8 @@ def analyze(path: str | Path, platform: str | None = None) -> tuple[dict[str, An
 
 def plot_bag(path: str | Path, outdir: str | Path) -> list[str]:
     """PNG plots of a recorded run (angles, deflection, torque, command, payload)."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    from flexarm_core.plotting import pyplot
+    plt = pyplot()
     data, _ = read_bag(path)
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
