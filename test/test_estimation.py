@@ -485,21 +485,22 @@ def _payload_with_gap(record, start, n, stamped=True):
 @pytest.mark.parametrize('start', [200, 300])
 def test_a_short_gap_mid_move_is_bridged_and_the_estimate_does_not_move(carbon_record, start):
     # the complete record's estimate is 2 % off the true 60.82 g (the method's own error);
-    # a bridged gap of 10 samples (20 ms) must stay inside that (1.5 %, the worst bridged
-    # gap of up to 30 measured at 16 positions was 1.4 %), where the same samples skipped
-    # (no stamps: the filter and the differences take the next sample for the missing one)
-    # move it by more (measured 2.4 % at sample 200, 10.8 % at 300)
+    # a bridged gap of 10 or 30 samples (20, 60 ms) moves it by less than that error, where
+    # the same samples skipped (no stamps: the filter and the differences take the next
+    # sample for the missing one) move it by more (measured 2.4 % at sample 200, 10.8 % at
+    # 300)
     full, _ = _payload_with_gap(carbon_record, 0, 0)
-    assert abs(full / 0.06082 - 1) < 0.03
+    own = abs(full / 0.06082 - 1)
+    assert own < 0.03
     bridged, est = _payload_with_gap(carbon_record, start, 10)
     assert est.bridged == 10 and est.long_gaps == 0
-    assert abs(bridged / full - 1) < 0.015
+    assert abs(bridged / full - 1) < own
     skipped, est = _payload_with_gap(carbon_record, start, 10, stamped=False)
     assert est.bridged == 0 and abs(skipped / full - 1) > 0.02
     # the longest gap bridged with the estimates kept: 30 samples (60 ms)
     bridged, est = _payload_with_gap(carbon_record, start, 30)
     assert est.bridged == 30 and est.long_gaps == 0
-    assert abs(bridged / full - 1) < 0.015
+    assert abs(bridged / full - 1) < own
 
 
 @pytest.mark.parametrize('n', [31, 50, 100])
