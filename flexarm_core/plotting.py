@@ -115,3 +115,75 @@ def plot_trajectory(traj: PolynomialTrajectory, lim: ArmLimits, path: str, title
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
+
+
+def animate_beams(panels: list[dict[str, Any]], length: float, path: str | Path,
+                  fps: float = 20.0, t_end: float | None = None) -> Path:
+    """Write a GIF of deflected beams side by side, one panel per run.
+
+    Parameters
+    ----------
+    panels : list of dict
+        One per run: ``title`` (str), ``t`` (s, shape (N,)), ``theta_m`` and ``theta_t``
+        (rad, shape (N,)), optionally ``reference`` (the tip reference, rad, shape (N,):
+        drawn as a grey ghost) and ``payload`` (kg, printed).
+    length : float
+        Link length (m).
+    path : str or Path
+        The GIF to write.
+    fps : float
+        Frames per second of the animation, which plays in real time.
+    t_end : float, optional
+        Last time shown (s); default the shortest run's end.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    from flexarm_core.beam import beam_points
+    plt = pyplot()
+    end = min(float(p['t'][-1]) for p in panels) if t_end is None else float(t_end)
+    times = np.arange(0.0, end + 1e-9, 1.0 / fps)
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.2 * len(panels), 3.0), dpi=80,
+                             squeeze=False)
+    artists = []
+    for ax, p in zip(axes[0], panels):
+        ax.set_xlim(-0.45 * length, 1.15 * length)
+        ax.set_ylim(-0.2 * length, 1.15 * length)
+        ax.set_aspect('equal')
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_title(p['title'], fontsize=9)
+        ghost, = ax.plot([], [], color='0.75', lw=1.0, ls='--')
+        beam, = ax.plot([], [], color='tab:blue', lw=2.5)
+        tip, = ax.plot([], [], 'o', color='tab:red', ms=7)
+        ax.plot([0.0], [0.0], 's', color='0.2', ms=9)          # the motor hub
+        mass = p.get('payload')
+        label = f'payload {mass * 1e3:.0f} g, ' if mass is not None else ''
+        text = ax.text(0.02, 0.02, '', transform=ax.transAxes, fontsize=8)
+        artists.append((p, ghost, beam, tip, text, label))
+    fig.tight_layout()
+
+    def draw(k: int) -> list[Any]:
+        out = []
+        for p, ghost, beam, tip, text, label in artists:
+            t = times[k]
+            th_m = float(np.interp(t, p['t'], p['theta_m']))
+            th_t = float(np.interp(t, p['t'], p['theta_t']))
+            xy = beam_points(th_m, th_t, length)
+            beam.set_data(xy[:, 0], xy[:, 1])
+            tip.set_data([xy[-1, 0]], [xy[-1, 1]])
+            if 'reference' in p:
+                r = float(np.interp(t, p['t'], p['reference']))
+                ghost.set_data([0.0, length * np.cos(r)], [0.0, length * np.sin(r)])
+            text.set_text(f'{label}t = {t:4.2f} s, tip {th_t:+.3f} rad')
+            out += [ghost, beam, tip, text]
+        return out
+
+    anim = FuncAnimation(fig, draw, frames=len(times), blit=False)
+    anim.save(str(path), writer=PillowWriter(fps=fps))
+    plt.close(fig)
+    return Path(path)

@@ -95,7 +95,7 @@ def test_the_graph_drives_the_emulated_rig_through_the_bridge(env, probe, tmp_pa
             assert probe.spin_until(lambda: goal.get_subscription_count() >= 1, 30)
             goal.publish(Float64(data=0.5))   # ... then a goal: 0 -> 0.5 rad in 1 s
             n0 = len(applied)
-            # 5 s of rig time, then (stalls of this VM can delay the move) until the tip
+            # 5 s of rig time, then (the machine's stalls can delay the move) until the tip
             # estimate (2.68) has been within the band for the last 0.5 s
             assert probe.spin_until(lambda: len(applied) >= n0 + 2500, 60, [emu, bridge])
             settled = probe.spin_until(lambda: tripped() or len(tip) > 250 and

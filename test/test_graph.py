@@ -542,9 +542,8 @@ def test_two_controllers_at_once_are_refused_naming_both(graph, probe, tmp_path)
     graph.start('robust_controller', f'scenario:={SCENARIO}')
     # the plant starts once the joint_states readers of both controllers and of the payload
     # estimator are matched, and both controllers' command publishers (a controller offers
-    # its publisher once its inputs are matched: with the settle time alone the second one
-    # was there by timing, and one CI run of session 17 failed here): from sample 0 the
-    # plant knows both publishers
+    # its publisher once its inputs are matched; the settle time alone would leave the
+    # second one to timing): from sample 0 the plant knows both publishers
     rec = _lockstep_run(graph, out, controller='pid_controller', probe=probe, subscribers=3,
                         extra=('duration:=0.2', 'watchdog_timeout:=0.2',
                                'wait_for_publishers:=2'))

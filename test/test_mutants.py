@@ -217,7 +217,7 @@ def test_the_last_sample_of_the_energy_holds_for_the_interval_before_it():
 
 
 # --- the divergence monitor's saturation, deflection and tracking windows (cosmic-ray
-# survivors of safety.py, session 13) -----------------------------------------------------
+# survivors of safety.py) -------------------------------------------------------------------
 
 def _monitor_limits():
     return load_scenario('config/scenarios/adaptive_carbon.yaml').platform.safety_limits()

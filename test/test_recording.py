@@ -201,6 +201,15 @@ def test_flexarm_demo_writes_its_files_and_shows_vibration_suppressed(env, tmp_p
         assert part['why']['text'] in res.stdout
     assert len(list(out.glob('*.png'))) >= 3
     assert (out / 'part1_open_loop_bag' / 'metadata.yaml').exists()
+    # the animation: the two panels side by side, every frame of the run at 20 frames/s
+    # (the shorter run's end: the plant's record of part 2), under 2 MB
+    from PIL import Image
+    gif = out / 'beam.gif'
+    assert gif.stat().st_size < 2 * 2 ** 20
+    end = float(np.load(out / 'part2_wave.npz')['t'][-1])
+    with Image.open(gif) as im:
+        assert im.n_frames == int(np.floor(end * 20 + 1e-9)) + 1
+        assert im.size[0] > 1.8 * im.size[1]             # two square panels in a row
     # numbers as a reader wants them: no float reprs like 0.8720000000000001 (16 significant
     # digits), at most the 6 the report keeps
 

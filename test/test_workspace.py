@@ -159,7 +159,7 @@ def test_colcon_build_with_symlink_install_reads_the_source_data(tmp_path):
 
 
 # the node-graph modules (realtime loops over DDS) run in the outer suite already; run twice
-# they only double CI's time and its exposure to this VM's stalls
+# they only double CI's time and its exposure to the machine's stalls
 
 
 @pytest.mark.timeout(2400)            # the default suite inside: 10-20 min on 2 cores

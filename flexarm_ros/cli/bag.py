@@ -266,9 +266,13 @@ def register(sub: Any) -> None:
     i.set_defaults(func=_info)
     r = bs.add_parser('record', help='record the flexarm topics (the recorder node)')
     r.add_argument('-o', '--output', required=True)
-    r.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    r.add_argument('-s', '--storage', choices=('mcap', 'sqlite3'), default='mcap')
     r.add_argument('--namespace', default='/flexarm')
-    r.add_argument('topics', nargs='*')
+    r.add_argument('-a', '--all', action='store_true',
+                   help='every flexarm topic of the namespace and /clock (the default '
+                   'when no topic is named)')
+    r.add_argument('topics', nargs='*', help='topics relative to the namespace, or absolute '
+                   'names inside it')
     r.set_defaults(func=_record)
     x = bs.add_parser('reindex', help='rebuild the metadata and index of a bag whose '
                       'recorder died (like ros2 bag reindex)')

@@ -128,6 +128,42 @@ def _part(out: Path, name: str, scenario: Path, controller: str, realtime: bool,
     return bag
 
 
+def beam_animation(out: Path, name: str) -> Path:
+    """``beam.gif``: the graph's run of part ``name`` beside the motor PD alone.
+
+    The controlled panel is the plant's record of the graph's run (``name.npz``); the
+    uncontrolled one is ``flexarm simulate`` of the same scenario with the vibration
+    controller replaced by the motor's inner PD loop alone (``motor_pd``, the same ``a``):
+    the beam as the motor drives it when nothing damps the vibration.
+    """
+    from flexarm_core.plotting import animate_beams
+    from flexarm_core.scenario import load_scenario
+    scenario = out / f'{name}.yaml'
+    data = yaml.safe_load(scenario.read_text())
+    ctrl = data['controller']
+    data['controller'] = {'type': 'motor_pd', 'a': ctrl.get('a', 0.02),
+                          'km': ctrl.get('km', 'thesis'),
+                          'compensate_coupling': ctrl.get('compensate_coupling', True)}
+    data['name'] = f'{name}_motor_pd'
+    plain = out / f'{name}_motor_pd.yaml'
+    plain.write_text(yaml.safe_dump(data, sort_keys=False))
+    sc = load_scenario(plain)
+    res, _ = sc.run()
+    rec = np.load(out / f'{name}.npz')
+    payload = float(data['payload'])
+    ref = sc.build_reference()
+    panels = [
+        {'title': 'motor PD alone (no vibration control)', 't': res.t,
+         'theta_m': res.theta_m[0], 'theta_t': res.theta_t[0],
+         'reference': np.array([ref.derivatives(t)[0] for t in res.t]), 'payload': payload},
+        {'title': f'{ctrl["type"]} {ctrl.get("mode", "")} (the graph\'s run)'.replace('  ', ' '),
+         't': rec['t'], 'theta_m': rec['theta_m'], 'theta_t': rec['theta_t'],
+         'reference': np.array([ref.derivatives(t)[0] for t in rec['t']]),
+         'payload': payload},
+    ]
+    return animate_beams(panels, sc.platform.link.length, out / 'beam.gif')
+
+
 def run_demo(args: argparse.Namespace) -> int:
     """Run the two parts and write the report.
 
@@ -175,7 +211,8 @@ def _run_demo(args: argparse.Namespace, env: dict[str, str]) -> int:
               f'V, payload estimate {metrics.get("payload_estimate", float("nan")) * 1e3:.2f} '
               'g', flush=True)
     (out / 'metrics.json').write_text(json.dumps(report, indent=2))
-    print(f'wrote {out / "metrics.json"} and plots in {out}')
+    gif = beam_animation(out, parts[-1][0])
+    print(f'wrote {out / "metrics.json"}, plots and {gif.name} in {out}')
     return 0
 
 
