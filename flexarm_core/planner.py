@@ -14,6 +14,13 @@ requests and read for replies through pipes::
 
 one pickle each (the child is ours: nothing else writes to those pipes).  The child exits
 when its input closes (its parent ended, however it ended).
+
+The node's executor never waits on the child: one request is in the child at a time (the
+child, idle, reads it at once), and a request submitted meanwhile waits in the parent; a
+newer one replaces it (the newest goal or gain set wins), the replaced one answered at once
+``Reply(id, 'superseded', ...)``.  The reader thread hands the waiting request to the child
+when the reply of the one in flight arrives.  A flood of requests costs the executor a
+pickle each, never a blocked write into a full pipe.
 """
 
 from __future__ import annotations
@@ -45,16 +52,19 @@ class Reply(NamedTuple):
 
 
 class PlannerProcess:
-    """A warm child process designing moves one request at a time, in order.
+    """A warm child process designing moves one request at a time, the newest first.
 
     ``submit`` returns at once; ``poll`` returns the replies that have arrived (never
-    blocks).  If the child dies, ``poll`` reports each request in flight as
+    blocks).  At most one request is in the child and one waits; a request submitted while
+    one waits replaces it (answered ``Reply(id, 'superseded', reason, 0, 0)``).  If the
+    child dies, ``poll`` reports the request in flight and the one waiting as
     ``Reply(id, 'died', reason, 0, 0)`` and the next ``submit`` starts a new child.
     """
 
     def __init__(self, start: bool = True) -> None:
         self._replies: queue.SimpleQueue[Reply] = queue.SimpleQueue()
         self._in_flight: set[int] = set()
+        self._waiting: tuple[int, bytes] | None = None     # (id, its pickle)
         self._lock = threading.Lock()
         self._proc: subprocess.Popen | None = None
         if start:                     # warm before the first request (else at the first)
@@ -77,10 +87,18 @@ class PlannerProcess:
                 break
             with self._lock:
                 self._in_flight.discard(reply.id)
+                nxt, self._waiting = self._waiting, None
+                if nxt is not None:
+                    self._in_flight.add(nxt[0])
             self._replies.put(reply)
+            if nxt is not None:
+                self._write(proc, *nxt)        # the child is idle now: it reads at once
         rc = proc.wait()
         with self._lock:
             lost, self._in_flight = self._in_flight, set()
+            if self._waiting is not None:
+                lost.add(self._waiting[0])
+                self._waiting = None
         for i in sorted(lost):
             self._replies.put(Reply(i, 'died', f'the planner process exited (rc {rc})', 0.0,
                                     0.0))
@@ -102,13 +120,26 @@ class PlannerProcess:
     def _send(self, request_id: int, job: str, args: tuple[Any, ...]) -> None:
         if not self.alive:
             self._start()
-        assert self._proc is not None and self._proc.stdin is not None
+        proc = self._proc
+        assert proc is not None and proc.stdin is not None
+        data = pickle.dumps((request_id, job, *args))
         with self._lock:
+            if self._in_flight:           # the child is busy: this one waits, the newest
+                old, self._waiting = self._waiting, (request_id, data)
+                if old is not None:
+                    self._replies.put(Reply(old[0], 'superseded', 'superseded by request '
+                                            f'{request_id} before it was started', 0.0, 0.0))
+                return
             self._in_flight.add(request_id)
+        self._write(proc, request_id, data)
+
+    def _write(self, proc: subprocess.Popen, request_id: int, data: bytes) -> None:
+        """Hand one request to the idle child (it is waiting on its input: no blocking)."""
         try:
-            pickle.dump((request_id, job, *args), self._proc.stdin)
-            self._proc.stdin.flush()
-        except OSError as exc:            # died between the check and the write
+            assert proc.stdin is not None
+            proc.stdin.write(data)
+            proc.stdin.flush()
+        except (OSError, ValueError) as exc:       # died (or closed) before the write
             with self._lock:
                 self._in_flight.discard(request_id)
             self._replies.put(Reply(request_id, 'died', f'the planner process is gone ({exc})',

@@ -338,8 +338,8 @@ def test_params_files_in_the_ros2_form_are_applied(graph, ros_env):
 def test_the_derivative_filter_is_a_parameter_even_when_the_scenario_is_another_controllers(
         graph, ros_env):
     # ros2 launch sim.launch.yaml controller:=adaptive runs the adaptive controller on the
-    # robust scenario: its tau (the core's default, the sample time 0.002 s) must be there
-    # to tune (found missing with the real ros2 param set)
+    # robust scenario: its tau (the node's default for another kind's scenario, 0.05 s)
+    # must be there to tune
     graph.start('adaptive_controller', f'scenario:={SCENARIO}', ns='/arm4')
 
     def cli(*words):
@@ -348,7 +348,7 @@ def test_the_derivative_filter_is_a_parameter_even_when_the_scenario_is_another_
                               text=True, timeout=90)
     got = cli('get', '/arm4/adaptive_controller', 'tau')
     assert got.returncode == 0, got.stderr
-    assert got.stdout.strip() == 'Double value is: 0.002'
+    assert got.stdout.strip() == 'Double value is: 0.05'
     assert cli('set', '/arm4/adaptive_controller', 'tau', '0.04').returncode == 0
     assert cli('get', '/arm4/adaptive_controller', 'tau').stdout.strip() == \
         'Double value is: 0.04'

@@ -10,6 +10,7 @@ import math
 from pathlib import Path
 import time
 
+import numpy as np
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
@@ -166,6 +167,66 @@ def _tick(g, clock, refs, k):
     return refs[-1]
 
 
+def _announce(g, event, k, position, run='plant'):
+    """Publish a plant's run event (``run_events``, latched) and wait until the node has it."""
+    import json
+    from flexarm_ros.common import LATCHED, RUN_EVENTS
+    if not hasattr(g, 'events_pub'):
+        g.events_pub = g.probe.create_publisher(String, RUN_EVENTS, LATCHED)
+    ev = {'run': run, 'event': event, 'sample': k, 'time': k * 0.002, 'position': position}
+    g.events_pub.publish(String(data=json.dumps(ev)))
+    assert g.spin_until(lambda: g.node.events.latest == ev)
+
+
+def _joint_states(k, motor):
+    js = JointState(name=['motor'], position=[motor])
+    js.header.stamp.sec, js.header.stamp.nanosec = divmod(k * 2_000_000, 1_000_000_000)
+    return js
+
+
+def test_the_hold_is_where_the_plant_says_the_arm_is_never_a_strangers_sample(graph):
+    from rosgraph_msgs.msg import Clock
+    from flexarm_ros.nodes.trajectory_server import TrajectoryServer
+    g = graph(TrajectoryServer)                        # play_scenario false: hold until a goal
+    clock = g.probe.create_publisher(Clock, '/clock', REL)
+    refs = g.collect(JointState, 'reference')
+    stranger = g.probe.create_publisher(JointState, 'joint_states', REL)
+    assert g.spin_until(lambda: stranger.get_subscription_count() >= 1)
+    # a stranger's sample stamped at the run's start, before and after the plant's start
+    # event, then the plant's sample 0: the hold is the event's encoder angle
+    stranger.publish(_joint_states(0, 0.5))
+    assert g.spin_until(lambda: g.node._js_last is not None)
+    assert g.node.reference is None                   # no run announced: nothing held
+    _announce(g, 'start', 0, -0.3)
+    stranger.publish(_joint_states(0, 0.5))
+    g.spin_until(lambda: False, 0.2)
+    assert g.node.reference is None
+    assert _tick(g, clock, refs, 0).position[0] == -0.3
+    assert _tick(g, clock, refs, 1).position[0] == -0.3
+
+
+def test_a_server_joining_a_run_holds_the_plants_sample_of_a_later_tick(graph):
+    from rosgraph_msgs.msg import Clock
+    from flexarm_ros.nodes.trajectory_server import TrajectoryServer
+    g = graph(TrajectoryServer)
+    clock = g.probe.create_publisher(Clock, '/clock', REL)
+    refs = g.collect(JointState, 'reference')
+    js = g.probe.create_publisher(JointState, 'joint_states', REL)
+    _announce(g, 'start', 0, 0.0)                     # the run began long before
+    assert g.spin_until(lambda: js.get_subscription_count() >= 1)
+    c = Clock()
+    c.clock.sec, c.clock.nanosec = divmod(400 * 2_000_000, 1_000_000_000)
+    clock.publish(c)                                  # tick 400 ...
+    assert g.spin_until(lambda: g.node._now is not None)
+    for k, motor in ((0, 0.5), (399, 0.4), (401, 0.6)):   # ... and samples of other ticks
+        js.publish(_joint_states(k, motor))
+        g.spin_until(lambda: False, 0.1)
+    assert g.node.reference is None and not refs
+    js.publish(_joint_states(400, 0.2))               # the plant's sample of tick 400
+    assert g.spin_until(lambda: g.node.reference is not None)
+    assert _tick(g, clock, refs, 401).position[0] == 0.2
+
+
 @pytest.mark.parametrize('inversion', ['beam', 'system'])
 def test_the_reference_carries_the_inverted_motor_reference_3_6_and_3_8(graph, inversion):
     from flexarm_core.platforms import load_platform
@@ -225,14 +286,47 @@ def test_goals_that_cannot_be_met_are_refused_naming_the_constraint(graph):
     assert last.position[0] == 1.0
 
 
-def test_a_gain_change_leaves_the_loop_answering_until_its_margin_and_deadline_take_over(
-        graph):
+def test_a_goal_flood_answers_every_goal_and_every_tick_and_the_newest_goal_wins(graph):
+    from rosgraph_msgs.msg import Clock
+    from flexarm_ros.nodes.trajectory_server import TrajectoryServer
+    g = graph(TrajectoryServer)                        # hold until a goal
+    clock = g.probe.create_publisher(Clock, '/clock', REL)
+    refs = g.collect(JointState, 'reference')
+    status = _Texts(g.collect(String, 'reference/status', REL))
+    goal = g.probe.create_publisher(Float64, 'goal', REL)
+    _announce(g, 'start', 0, 0.0)
+    assert _tick(g, clock, refs, 0).position[0] == 0.0
+    assert g.spin_until(lambda: goal.get_subscription_count() >= 1)
+    # 300 goals, three in ten beyond the material limit (4 rad in 1 s), one per tick: each
+    # tick is answered by its reference while the goals come in faster than any design
+    targets = [4.0 if i % 10 < 3 else 0.1 + 0.001 * i for i in range(300)]
+    k = 0
+    for target in targets:
+        goal.publish(Float64(data=target))
+        k += 1
+        _tick(g, clock, refs, k)
+    end = time.monotonic() + 120
+    while len(status) < len(targets) and time.monotonic() < end:
+        k += 1
+        _tick(g, clock, refs, k)
+    # one answer per goal (the superseded ones refused as such), the newest accepted
+    assert len(status) == len(targets), status
+    superseded = [s for s in status if s.startswith('refused: superseded by a newer goal')]
+    assert len(superseded) >= len(targets) - 10
+    assert status[-1].startswith(f'accepted: 0 -> {targets[-1]:.6g} rad'), status[-1]
+    # no tick went without its reference: one per tick, in order
+    stamps = [round((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9) / 0.002) for m in refs]
+    assert stamps == list(range(k + 1))
+
+
+def _robust_loop(graph):
+    """The robust controller in this process, fed one sample at a time.
+
+    Returns ``(g, sample, status, deadline)``; ``sample(k)`` asserts that sample k is
+    answered.
+    """
     import functools
-    import json
-    from rclpy.parameter import Parameter
     from std_msgs.msg import Int32
-    from flexarm_core.deadline import delay_margin
-    from flexarm_core.scenario import load_scenario
     from flexarm_ros.common import LATCHED
     from flexarm_ros.nodes.controller import ControllerNode
     g = graph(functools.partial(ControllerNode, 'robust'))
@@ -257,6 +351,16 @@ def test_a_gain_change_leaves_the_loop_answering_until_its_margin_and_deadline_t
     assert g.spin_until(lambda: all(p.get_subscription_count() >= 1 for p in pubs) and
                         deadline)
     g.spin_until(lambda: False, 0.5)                     # the command publisher, matched
+    return g, sample, status, deadline
+
+
+def test_a_gain_change_leaves_the_loop_answering_until_its_margin_and_deadline_take_over(
+        graph):
+    import json
+    from rclpy.parameter import Parameter
+    from flexarm_core.deadline import delay_margin
+    from flexarm_core.scenario import load_scenario
+    g, sample, status, deadline = _robust_loop(graph)
     assert deadline[-1].data == 6                        # robust_carbon's gains (mu 0.6)
     sample(0)
     # mu 0.85 tolerates 4 samples of delay (the core's margin of those gains, found by the
@@ -274,6 +378,31 @@ def test_a_gain_change_leaves_the_loop_answering_until_its_margin_and_deadline_t
     want = delay_margin(load_scenario(SCENARIO, ['controller.mu=0.85']), d_max=20).samples
     assert deadline[-1].data == want
     assert json.loads(status[-1].data)['tolerated_delay'] == 4
+
+
+def test_a_gain_storm_answers_every_sample_and_every_set_and_the_newest_gains_win(graph):
+    import json
+    from rclpy.parameter import Parameter
+    g, sample, status, deadline = _robust_loop(graph)
+    sample(0)
+    # 200 sets of mu, one per sample, far faster than a margin is found: each set answered
+    # at once by the node's check, each sample by the gains in force
+    values = [0.55 + 0.3 * ((7 * i) % 200) / 200 for i in range(199)] + [0.85]
+    for k, mu in enumerate(values, start=1):
+        res = g.node.set_parameters([Parameter('mu', value=mu)])[0]
+        assert res.successful, res.reason
+        sample(k)
+    k = len(values) + 1
+    end = time.monotonic() + 120
+    while not (status and json.loads(status[-1].data)['mu'] == 0.85) and \
+            time.monotonic() < end:
+        sample(k)
+        k += 1
+    # the newest set took over (the margins of the superseded ones never computed), with
+    # its own deadline: mu 0.85 tolerates 4 samples (the test above)
+    assert json.loads(status[-1].data)['mu'] == 0.85
+    assert g.spin_until(lambda: deadline[-1].data == 4)
+    assert all(json.loads(s.data)['mu'] in values for s in status)
 
 
 def test_physical_and_start_parameters_are_read_only_and_a_refusal_says_so(graph):
@@ -461,7 +590,8 @@ def test_a_new_plant_run_starts_a_new_payload_estimation(graph):
     r = _RampEstimator(graph, (String, RUN_EVENTS))
     events = r.extra[0]
     for n, run in enumerate(('first', 'second'), start=1):
-        events.publish(String(data=json.dumps({'run': run, 'event': 'start', 'sample': 0})))
+        ev = {'run': run, 'event': 'start', 'sample': 0, 'time': 0.0, 'position': 0.0}
+        events.publish(String(data=json.dumps(ev)))
         assert r.g.spin_until(lambda: r.g.node.events.seen is not None
                               and r.g.node.events.seen['run'] == run)
         r.send()
@@ -510,11 +640,8 @@ def test_identify_runs_the_experiment_from_where_the_arm_holds_and_refuses_other
     clock = g.probe.create_publisher(Clock, '/clock', REL)
     refs = g.collect(JointState, 'reference')
     answers = _Texts(g.collect(String, 'reference/status', 10))
-    js = g.probe.create_publisher(JointState, 'joint_states', REL)
-    assert g.spin_until(lambda: js.get_subscription_count() >= 1)
-    js.publish(JointState(name=['motor'], position=[0.3]))
-    assert g.spin_until(lambda: g.node.reference is not None)
     k = 5000                                          # 10 s into the run: the arm holds 0.3
+    _announce(g, 'start', k, 0.3)
     assert _tick(g, clock, refs, k).position[0] == 0.3
     reply = g.call(Trigger, 'trajectory_server/identify', Trigger.Request())
     assert reply.success and reply.message.startswith('accepted: identification experiment'), \
@@ -574,3 +701,82 @@ def test_a_node_freezes_its_startup_heap_so_a_full_collection_in_the_loop_scans_
         assert freeze_startup_heap() == 0 and gc.get_freeze_count() == 0
     finally:
         gc.unfreeze()
+
+
+def test_a_second_plant_is_refused_at_its_start_naming_the_first(graph):
+    from flexarm_core.errors import FlexarmError
+    from flexarm_ros.nodes.plant_sim import PlantSim
+    g = graph(PlantSim)
+    assert g.node.start_conditions() is not None     # alone on joint_states: no refusal
+    first = g.probe.create_publisher(JointState, 'joint_states', REL)   # the plant running
+    assert g.spin_until(lambda: g.node.count_publishers('/flexarm/joint_states') >= 2)
+    with pytest.raises(FlexarmError, match=r'/flexarm/joint_states already has a publisher '
+                       r'besides this plant \(.*/flexarm/probe.*\): one plant or bridge per '
+                       'namespace, start refused'):
+        g.node.start_conditions()
+    first.destroy()
+
+
+def test_two_command_publishers_are_refused_even_when_their_nodes_share_a_name(graph):
+    from flexarm_ros.nodes.plant_sim import PlantSim
+    g = graph(PlantSim)
+    twins = [rclpy.create_node('robust_controller', namespace='/flexarm', context=g.ctx)
+             for _ in range(2)]
+    try:
+        for node in twins:
+            g.ex.add_node(node)
+        a = twins[0].create_publisher(JointState, 'motor_command/stamped', REL)
+        assert g.spin_until(lambda: g.node.sub_st.get_publisher_count() == 1)
+        assert not g.node._pub_check.refused()
+        twins[1].create_publisher(JointState, 'motor_command/stamped', REL)
+        assert g.spin_until(lambda: g.node.sub_st.get_publisher_count() == 2)
+        assert g.node._pub_check.refused()
+        assert g.node.guard.fault == ('more than one motor_command publisher: '
+                                      '/flexarm/robust_controller, /flexarm/robust_controller')
+        twins[0].destroy_publisher(a)
+        assert g.spin_until(lambda: g.node.sub_st.get_publisher_count() == 1)
+        assert g.spin_until(lambda: not g.node._pub_check.refused(), 5)
+    finally:
+        for node in twins:
+            g.ex.remove_node(node)
+            node.destroy_node()
+
+
+@pytest.mark.parametrize('given, refused', [({'max_command_age': 50}, True),
+                                            ({'max_command_age': 7}, False), ({}, False)])
+def test_a_start_value_of_max_command_age_above_the_controllers_deadline_ends_the_start(
+        graph, given, refused):
+    from std_msgs.msg import Int32
+    from flexarm_core.errors import FlexarmError
+    from flexarm_ros.common import LATCHED
+    from flexarm_ros.nodes.plant_sim import PlantSim
+    g = graph(PlantSim, **given)
+    pub = g.probe.create_publisher(Int32, 'motor_command/deadline', LATCHED)
+    pub.publish(Int32(data=2 if not given else 7))        # the controller's tolerated delay
+    assert g.spin_until(lambda: g.node.deadline.tolerated is not None)
+    if refused:
+        with pytest.raises(FlexarmError, match=r'^max_command_age 50 samples is above the 7 '
+                           "samples of command delay the controller's loop tolerates"):
+            g.node.start_conditions()
+        return
+    g.node.start_conditions()
+    # the default (3) is lowered to what the loop tolerates; a given value within it is kept
+    assert g.node.deadline.limit == (7 if given else 2)
+
+
+def test_the_plant_keeps_no_samples_without_a_record_and_a_bounded_one_with(graph, tmp_path):
+    from flexarm_ros.nodes.plant_sim import PlantSim
+    g = graph(PlantSim, mode='realtime')
+    for _ in range(2000):                              # samples of a run without record_path
+        g.node.publish_sample()
+        g.node.advance(0.0)
+    assert len(g.node.log) <= 1 and len(g.node._arrivals) == 0
+    rec = tmp_path / 'run.npz'
+    h = graph(PlantSim, mode='realtime', record_path=str(rec), record_samples=500)
+    for _ in range(2000):
+        h.node.publish_sample()
+        h.node.advance(0.0)
+    h.node.close()
+    data = np.load(rec)
+    assert len(data['t']) == 500 and int(data['record_dropped']) == 1500
+    np.testing.assert_allclose(data['t'], np.arange(1500, 2000) * 0.002, rtol=0, atol=1e-12)

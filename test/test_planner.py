@@ -56,6 +56,42 @@ def test_a_dead_planner_reports_its_request_and_the_next_request_starts_a_new_on
     assert not planner.alive
 
 
+def test_a_flood_of_requests_never_blocks_the_caller_and_the_newest_wins(carbon):
+    import os
+    import signal
+    import threading
+    planner = PlannerProcess()
+    replies = []
+    try:
+        planner.submit(1, carbon, 0.06082, 0.0, 1.0, 1.0, 'min-snap')
+        os.kill(planner._proc.pid, signal.SIGSTOP)     # the child busy for as long as it takes
+        # 300 requests behind it (each pickle holds a platform: far more than a pipe's 64 KB
+        # if they were written to the child); the caller must come back from every one
+        done = threading.Event()
+
+        def flood():
+            for i in range(2, 302):
+                planner.submit(i, carbon, 0.06082, 0.0, 0.5 + i * 1e-3, 1.0, 'min-snap')
+            done.set()
+        th = threading.Thread(target=flood, daemon=True)
+        th.start()
+        finished = done.wait(60)
+        os.kill(planner._proc.pid, signal.SIGCONT)
+        assert finished, 'submit blocked behind a busy planner'
+        replies = _wait(planner, 301)
+    finally:
+        planner.close()
+    kinds = {r.id: r.kind for r in replies}
+    assert len(replies) == 301 and set(kinds) == set(range(1, 302))   # every request answered
+    # the one in flight and the newest designed; every other one superseded, never designed
+    assert kinds[1] == 'ok' and kinds[301] == 'ok'
+    assert all(kinds[i] == 'superseded' for i in range(2, 301))
+    newest = [r for r in replies if r.id == 301][0]
+    # the newest request's own move (0.801 rad in 1 s), not an older one's
+    ref = [r for r in replies if r.id == 1][0]
+    assert newest.alpha != ref.alpha
+
+
 @pytest.fixture()
 def lim226(carbon):
     return ArmLimits.for_platform(carbon, 0.06082, vt=1.2, km=0.226)

@@ -8,6 +8,7 @@ from typing import Any, Callable, Sequence
 
 from rclpy.node import Node
 
+from flexarm_core.safety import HoldLast
 from flexarm_ros.common.messages import LATCHED, RUN_EVENTS
 from flexarm_ros.common.node import steady_timer
 from flexarm_ros.common.safety import Diagnostics
@@ -26,7 +27,6 @@ class InputMonitor:
     """
 
     def __init__(self, node: Node) -> None:
-        from flexarm_core.safety import HoldLast
         self.node = node
         self.hold = HoldLast()
         self.counts: dict[str, int] = {}
@@ -125,10 +125,18 @@ class StampJoin:
 
 
 class RunEvents:
-    """The :data:`RUN_EVENTS` topic: published by the plant and the bridge, read by the rest."""
+    """The :data:`RUN_EVENTS` topic: published by the plant and the bridge, read by the rest.
 
-    def __init__(self, node: Node, on_event: Callable[[dict[str, Any]], None] | None = None
-                 ) -> None:
+    An event is ``{'run', 'event', 'sample', 'time', 'position'}``: the run's id, ``start``
+    or ``reset``, the sample it happened at and its stamp (s), and the encoder angle the
+    plant measured there (rad; where the arm is, for the nodes that hold it).  ``on_event``
+    is called for every event but the first start a node sees (the run it starts with:
+    nothing to start over), ``on_seen`` for every new event, that first start included;
+    :attr:`latest` is the newest event read.
+    """
+
+    def __init__(self, node: Node, on_event: Callable[[dict[str, Any]], None] | None = None,
+                 on_seen: Callable[[dict[str, Any]], None] | None = None) -> None:
         import json
         import uuid
         from std_msgs.msg import String
@@ -140,30 +148,43 @@ class RunEvents:
         #: stamped command), so the plant applies after a reset only what was computed
         #: after it, whatever the delivery order
         self.key = ''
+        #: the newest event read (None before any), the first start included
+        self.latest: dict[str, Any] | None = None
         if on_event is None:
             self.pub = node.create_publisher(String, RUN_EVENTS, LATCHED)
         else:
             self._cb = on_event
+            self._seen_cb = on_seen
             node.create_subscription(String, RUN_EVENTS, self._on, LATCHED)
 
-    def announce(self, event: str, sample: int) -> str:
-        """Publish ``event`` ('start' | 'reset') at ``sample``; returns its key."""
+    def announce(self, event: str, sample: int, time_s: float, position: float) -> str:
+        """Publish ``event`` ('start' | 'reset') at ``sample`` (stamp ``time_s``, s).
+
+        ``position`` is the encoder's angle there (rad).  Returns the event's key.
+        """
         self.pub.publish(self._string(data=self._json.dumps(
-            {'run': self.run, 'event': event, 'sample': int(sample)})))
+            {'run': self.run, 'event': event, 'sample': int(sample), 'time': float(time_s),
+             'position': float(position)})))
         return f'{self.run}:{event}:{int(sample)}'
 
     def _on(self, msg: Any) -> None:
         try:
             ev = self._json.loads(msg.data)
-            ev = {'run': str(ev['run']), 'event': str(ev['event']), 'sample': int(ev['sample'])}
+            ev = {'run': str(ev['run']), 'event': str(ev['event']), 'sample': int(ev['sample']),
+                  'time': float(ev['time']), 'position': float(ev['position'])}
+            if not (ev['event'] in ('start', 'reset') and ev['sample'] >= 0 and
+                    math.isfinite(ev['time']) and ev['time'] >= 0 and
+                    HoldLast().good(ev['position'])):
+                raise ValueError(ev)
         except (ValueError, KeyError, TypeError):
             self.node.get_logger().warn(f'unreadable {RUN_EVENTS} message: {msg.data!r}')
             return
         prev = self.seen
         if ev == prev:
             return
-        self.seen = ev
-        if prev is None and ev['event'] == 'start':
-            return                 # the run this node starts with: nothing to start over
-        self.key = f"{ev['run']}:{ev['event']}:{ev['sample']}"
-        self._cb(ev)
+        self.seen = self.latest = ev
+        if prev is not None or ev['event'] != 'start':   # the run a node starts with: nothing
+            self.key = f"{ev['run']}:{ev['event']}:{ev['sample']}"     # to start over
+            self._cb(ev)
+        if self._seen_cb is not None:
+            self._seen_cb(ev)

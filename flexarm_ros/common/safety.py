@@ -15,8 +15,9 @@ class CommandPublisherCheck:
     """Refusal of several motor_command publishers.
 
     The plant's and the bridge's rule: a sample is refused (0 V, counted in ``guard``,
-    the publishers named in the log) while more than one node publishes commands on the
-    topics of ``subs`` together (``motor_command`` and ``motor_command/stamped``).
+    the publishers named in the log) while more than one publisher (DDS endpoint, told apart
+    by its GID, whatever its node is called) sends commands on the topics of ``subs``
+    together (``motor_command`` and ``motor_command/stamped``).
 
     Every sample looks at the publishers matched to ``subs`` (a cheap counter); every
     ``every``-th sample, and every sample while several are known, it also asks the graph
@@ -40,12 +41,12 @@ class CommandPublisherCheck:
             self._known_many = sum(self.node.count_publishers(t) for t in self.topics) > 1
         if not self._known_many and sum(s.get_publisher_count() for s in self.subs) <= 1:
             return False
-        names = sorted({f'{p.node_namespace.rstrip("/")}/{p.node_name}' for t in self.topics
-                        for p in self.node.get_publishers_info_by_topic(t)})
-        if len(names) <= 1:
+        infos = [p for t in self.topics for p in self.node.get_publishers_info_by_topic(t)]
+        if len({bytes(p.endpoint_gid) for p in infos}) <= 1:
             return False
+        names = sorted(f'{p.node_namespace.rstrip("/")}/{p.node_name}' for p in infos)
         self.guard.refuse_multiple(names)
-        self.node.get_logger().error(f'{len(names)} nodes publish {" / ".join(self.topics)} '
+        self.node.get_logger().error(f'{len(names)} publishers on {" / ".join(self.topics)} '
                                      f'({", ".join(names)}): applying 0 V',
                                      throttle_duration_sec=1.0)
         return True
@@ -162,8 +163,10 @@ class CommandDeadline:
 
     Declares ``max_command_age`` (samples) and reads :data:`DEADLINE` (latched, from the
     controller): the delay the controller's loop tolerates.  A value above it is refused
-    with the reason; a deadline that arrives below the value in force lowers the limit in
-    force (logged).  Owns the core :class:`flexarm_core.safety.CommandAge` rule.
+    with the reason, a start value (``-p``, a params file) as a set one: the plant's start
+    ends naming the bound (:meth:`start_refusal`); a deadline that arrives below the default
+    or after the start (new gains) lowers the limit in force (logged).  Owns the core
+    :class:`flexarm_core.safety.CommandAge` rule.
     """
 
     def __init__(self, node: Node, default: int = 3) -> None:
@@ -174,6 +177,8 @@ class CommandDeadline:
             node, 'max_command_age', int(default), 'oldest stamped command applied (samples '
             'since the sample it answers); older ones are never applied (0 V, counted); at '
             "most the delay the controller's loop tolerates", 0, 1000)
+        #: whether the value was given at the start (else the default, lowered to fit)
+        self.given = 'max_command_age' in getattr(node, '_parameter_overrides', {})
         self.tolerated: int | None = None
         self.rule = CommandAge(self.asked)
         node.create_subscription(Int32, DEADLINE, self._on_deadline, LATCHED)
@@ -187,6 +192,14 @@ class CommandDeadline:
     def tolerated_text(self) -> str:
         """The controller's deadline as known here (samples), 'unknown' before it arrives."""
         return 'unknown' if self.tolerated is None else str(self.tolerated)
+
+    def start_refusal(self) -> str | None:
+        """The reason to refuse the start value of ``max_command_age``, or None."""
+        if self.given and self.tolerated is not None and self.asked > max(self.tolerated, 0):
+            return (f'max_command_age {self.asked} samples is above the {self.tolerated} '
+                    "samples of command delay the controller's loop tolerates (its "
+                    f'{DEADLINE}): start refused')
+        return None
 
     def check(self, params: list[Any]) -> str | None:
         """The reason to refuse a new ``max_command_age``, or None."""

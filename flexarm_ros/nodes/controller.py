@@ -53,11 +53,12 @@ MAX_PAYLOAD = 100.0
 DEFAULTS = {
     'open_loop': {'type': 'open_loop', 'a': 0.00888, 'inversion': 'system',
                   'compensate_coupling': True, 'km': 'thesis'},
-    'pid': {'type': 'pid', 'a': 0.02, 'kp': -0.7963, 'kv': 0.07447, 'ki': 0.0,
+    'pid': {'type': 'pid', 'a': 0.02, 'kp': -0.7963, 'kv': 0.07447, 'ki': 0.0, 'tau': 0.05,
             'compensate_coupling': True, 'km': 'thesis'},
     'robust': {'type': 'robust', 'a': 0.02, 'beta': 0.026, 'mu': 0.6,
                'compensate_coupling': True, 'km': 'thesis'},
-    'adaptive': {'type': 'adaptive', 'a': 0.02, 'compensate_coupling': True, 'km': 'thesis'},
+    'adaptive': {'type': 'adaptive', 'a': 0.02, 'tau': 0.05, 'compensate_coupling': True,
+                 'km': 'thesis'},
     'wave': {'type': 'wave', 'mode': 'force', 'a': 0.02, 'compensate_coupling': True,
              'km': 'thesis'},
     'lqr': {'type': 'lqr', 'q_tip': 1e3, 'q_deflection': 1e3, 'q_velocity': 1.0, 'r': 1.0,
@@ -67,6 +68,11 @@ DEFAULTS = {
                'vtol': 0.05, 'insensitivity': 0.4, 'modes': 1, 'design_payload': 0.0,
                'a': 0.02, 'compensate_coupling': True, 'km': 'thesis'},
 }
+"""Each kind's gains where the scenario's controller is of another kind.  The derivative
+filter of pid and adaptive (``tau``, s) is 0.05 s, as adaptive_carbon.yaml's: at the sample
+time (the core's default) the thesis' gauge noise (variance 1e-5 N^2 m^2) drives the PD of
+Table 5.6 to the 2 V limit at rest (10.7 mrad of tip motion in 10 s offline); at 0.05 s
+0.23 V and 0.84 mrad (test_controllers_at_rest)."""
 
 
 TUNABLE = {
@@ -97,7 +103,8 @@ class ControllerNode(FlexarmNode):
                 cfg.setdefault(key, DEFAULTS[kind][key])
         if kind in ('pid', 'adaptive'):
             # the derivative filter's time constant is a gain like the others: declared
-            # whether or not the scenario gives it (the core's default: the sample time)
+            # whether or not the scenario gives it (a scenario of this kind without it: the
+            # core's default, the sample time, as flexarm simulate runs it)
             cfg.setdefault('tau', float(self.scenario.sample_time))
         self.estimator_source = 'topic'
         self.payload: float | None = None          # last payload estimate received

@@ -124,6 +124,7 @@ class HardwareBridge(FlexarmNode):
         # RLock: the trip check and the frame it decides go out together (_send locks too)
         self.lock = threading.RLock()
         self.seq = 0
+        self._position = 0.0                    # the newest sample's encoder angle (rad)
         self.samples = 0
         self.backlog_skipped = 0         # samples read in a backlog: checked, not published
         self.trip_sample = -1        # the rig's sample counter at the last divergence trip
@@ -185,9 +186,10 @@ class HardwareBridge(FlexarmNode):
         t = s.seq * self.dt
         with self.lock:
             self.seq = s.seq
+            self._position = s.encoder * self.resolution
         if not self._started:
             self._started = True
-            self.events.announce('start', s.seq)
+            self.events.announce('start', s.seq, t, s.encoder * self.resolution)
         was = self.estop.monitor.tripped
         deflection = (s.gauge_uv * MICROVOLT - self._offset) / self._gain / self._stiffness
         ref = self._ref[1] if self._ref is not None and abs(self._ref[0] - s.seq) <= 50 \
@@ -249,7 +251,8 @@ class HardwareBridge(FlexarmNode):
 
     def _on_reset(self) -> None:
         # from now on only commands computed after the reset (tagged with its key) are sent
-        self._reset_key = self.events.announce('reset', self.seq)
+        self._reset_key = self.events.announce('reset', self.seq, self.seq * self.dt,
+                                               self._position)
         self._sent_j = None
 
     def _on_ref(self, msg: JointState) -> None:

@@ -39,6 +39,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+from flexarm_core.errors import FlexarmError
+from flexarm_core.record import RingRecord
 from flexarm_core.safety import CommandGuard
 from flexarm_core.scenario import load_scenario
 from flexarm_core.simulation import BatchPlant
@@ -82,7 +84,12 @@ class PlantSim(FlexarmNode):
         self.seed = declare_value(self, 'seed', int(sc.seed or 0), 'noise seed', 0, 2 ** 31,
                                   read_only=True)
         self.record = declare_value(self, 'record_path', '', 'write the run (npz) here at '
-                                    'the end; empty = no file', read_only=True)
+                                    'the end; empty = no file (and nothing kept)',
+                                    read_only=True)
+        self.record_samples = declare_value(
+            self, 'record_samples', RECORD_SAMPLES, 'samples the record keeps, the newest '
+            '(the memory it takes: 64 bytes a sample, allocated at the start)', 1, 10 ** 8,
+            read_only=True)
         self.wait_for = declare_value(self, 'wait_for_subscribers', 1,
                                       'subscribers of joint_states to wait for', 0, 100,
                                       read_only=True)
@@ -130,11 +137,13 @@ class PlantSim(FlexarmNode):
         self._overrun_at: deque[int] = deque()      # samples of the last second's overruns
         self._last_cmd_wall = time.monotonic()
         self.k = 0
-        self.log: dict[str, list[float]] = {'t': [], 'theta_m': [], 'theta_t': [],
-                                            'g_coup': [], 'command': [], 'wall': [],
-                                            'gauge': [], 'age': []}
+        # the record (only with record_path): the newest record_samples samples, and the
+        # arrival time (monotonic s) of as many commands
+        size = self.record_samples if self.record else 1
+        self.log = RingRecord(('t', 'theta_m', 'theta_t', 'g_coup', 'command', 'wall',
+                               'gauge', 'age'), size)
         self._gauge = 0.0
-        self._arrivals: list[float] = []        # monotonic time of every command received
+        self._arrivals = RingRecord(('wall',), size)
         self._pub_wall = 0.0
         self._sent: list[tuple[Any, Any]] = []
         self.retries = 0
@@ -182,7 +191,8 @@ class PlantSim(FlexarmNode):
 
     def _on_reset(self) -> None:
         # from now on only commands computed after the reset (tagged with its key) drive
-        self._reset_key = self.events.announce('reset', self.k)
+        self._reset_key = self.events.announce(
+            'reset', self.k, self.k * int(round(self.dt * 1e9)) * 1e-9, self.encoder_angle())
         self._cmd, self._cmd_sample = None, None
 
     def _on_cmd(self, msg: Float64) -> None:
@@ -190,7 +200,8 @@ class PlantSim(FlexarmNode):
         self._cmd = float(msg.data)
         self._cmd_sample = None
         self._last_cmd_wall = time.monotonic()
-        self._arrivals.append(self._last_cmd_wall)
+        if self.record:
+            self._arrivals.append(self._last_cmd_wall)
 
     def _on_stamped(self, msg: JointState) -> None:
         """A controller's command, stamped with the sample it answers."""
@@ -210,7 +221,8 @@ class PlantSim(FlexarmNode):
         self._stamped = True
         self._cmd, self._cmd_sample = v, j       # non-finite: the guard refuses it (0 V)
         self._last_cmd_wall = time.monotonic()
-        self._arrivals.append(self._last_cmd_wall)
+        if self.record:
+            self._arrivals.append(self._last_cmd_wall)
 
     def _on_ref(self, msg: JointState) -> None:
         r, cause = read_joint(msg, 'tip')
@@ -222,6 +234,11 @@ class PlantSim(FlexarmNode):
         if self._ref is None or abs(self.k - self._ref[0]) > 50:
             return None
         return self._ref[1]
+
+    def encoder_angle(self) -> float:
+        """The encoder's angle of the arm's present state (rad): no noise is drawn for it."""
+        y = self.batch_plant.output(self.x, np.zeros((1, 2)))
+        return float(self.sensors.encoder.measure(y[:, 0])[0])
 
     # --- one sample -------------------------------------------------------------------
     def publish_sample(self) -> None:
@@ -291,10 +308,9 @@ class PlantSim(FlexarmNode):
         if self._cause:
             self.deadline.rule.record(self._cause, self._age)
             self._cause = ''
-        for key, val in (('t', t), ('theta_m', self._y[0, 0]), ('theta_t', self._y[0, 1]),
-                         ('g_coup', self._y[0, 2]), ('command', v), ('wall', self._pub_wall),
-                         ('gauge', self._gauge), ('age', self._age)):
-            self.log[key].append(float(val))
+        if self.record:
+            self.log.append(t, self._y[0, 0], self._y[0, 1], self._y[0, 2], v, self._pub_wall,
+                            self._gauge, self._age)
         if self.pub_applied.get_subscription_count():
             applied = Float64()
             applied.data = v
@@ -357,8 +373,31 @@ class PlantSim(FlexarmNode):
                     'oldest command applied': self.deadline.rule.oldest_applied}
         self.diag.update(level, message, values, force)
 
+    def refuse_a_second_plant(self) -> None:
+        """One plant per namespace: another publisher of ``joint_states`` ends this start.
+
+        Raises :class:`flexarm_core.errors.FlexarmError` (the node exits 2) naming the
+        other publishers, before this plant has announced a run or published a sample.
+        """
+        topic = self.pub_js.topic_name
+        if self.count_publishers(topic) <= 1:
+            return
+        others = sorted(f'{p.node_namespace.rstrip("/")}/{p.node_name}'
+                        for p in self.get_publishers_info_by_topic(topic))
+        raise FlexarmError(f'{topic} already has a publisher besides this plant '
+                           f'({", ".join(others)}): one plant or bridge per namespace, '
+                           'start refused')
+
     def start_conditions(self) -> list[str]:
-        """What the start still waits for (empty: go)."""
+        """What the start still waits for (empty: go).
+
+        Raises :class:`flexarm_core.errors.FlexarmError` where the start is refused: a
+        second plant, a ``max_command_age`` above the controller's tolerated delay.
+        """
+        self.refuse_a_second_plant()
+        why = self.deadline.start_refusal()
+        if why:
+            raise FlexarmError(why)
         out = []
         cmd_topic = self.sub_cmd.topic_name
         if self.sub_cmd.get_publisher_count() + self.sub_st.get_publisher_count() < \
@@ -382,15 +421,17 @@ class PlantSim(FlexarmNode):
     def close(self) -> None:
         """Write the record file, if asked."""
         if self.record:
-            np.savez(self.record, **{k: np.asarray(v) for k, v in self.log.items()},
+            np.savez(self.record, **self.log.arrays(), record_dropped=self.log.dropped,
                      **{f'guard_{k}': v for k, v in self.guard.counters().items()},
                      start_retries=self.retries, overruns=self.overruns,
                      max_command_age=self.deadline.limit,
                      **{f'commands_{c}': n for c, n in self.deadline.rule.counts.items()},
                      divergence_trips=self.estop.monitor.trips,
-                     command_wall=np.asarray(self._arrivals))
+                     command_wall=self._arrivals.arrays()['wall'])
 
 
+RECORD_SAMPLES = 1_800_000
+"""Samples a record keeps by default: an hour at 500 Hz (115 MB for the 8 channels)."""
 START_RETRY = 0.5
 """Lockstep: seconds without an answer to sample 0 before it is published again."""
 START_RETRIES = 20
@@ -419,7 +460,11 @@ def _run(node: PlantSim, executor: Any) -> None:
     end = time.monotonic() + (node.settle if node.wait_cmd_subs <= 1 else max(node.settle, 3.0))
     while rclpy.ok() and time.monotonic() < end:
         executor.spin_once(timeout_sec=0.05)
-    node.events.announce('start', 0)
+    node.refuse_a_second_plant()
+    why = node.deadline.start_refusal()
+    if why:
+        raise FlexarmError(why)
+    node.events.announce('start', 0, 0.0, node.encoder_angle())
     if node.mode == 'lockstep':
         while rclpy.ok() and (n_steps is None or node.k < n_steps):
             node._cmd = None

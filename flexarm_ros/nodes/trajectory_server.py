@@ -5,22 +5,27 @@ tick): joint ``tip`` with position, velocity and effort = theta, theta', theta''
 rad/s^2) and joint ``tip_d34`` with position = theta''' (rad/s^3), velocity = theta''''
 (rad/s^4), the analytic derivatives the inversion and the split robust loop need.
 
-No motion without a goal: a server that starts (or restarts) holds the motor angle of the
-first ``joint_states`` it receives (until then it publishes nothing and the plant's
-watchdog holds 0 V); ``play_scenario: true`` plays the scenario's reference instead
-(lockstep runs, the demo).  A goal (std_msgs/Float64 target angle on ``goal``) is designed
-off the sample path, in a planner process the server starts with itself
-(:mod:`flexarm_core.planner`), with the parameters ``t_f``, ``alpha``, ``delta`` (rad/s^2,
-rad/s^4; both > 0: used as given, nothing to design) and ``rule``; meanwhile the reference in
-force (or the hold) goes on, one message per tick.  The plan starts at the first tick after
-its design arrived: from rest, or, during a motion, joined to it
-(:func:`flexarm_core.trajectory.join_move`: the motion plus the move of the remaining
-displacement, as smooth as the motion at the joint) when the sum stays within the command
-budget and the material limit, else at the end of the motion.  A newer goal supersedes one
-being designed or waiting.  The answer, ``accepted: ...`` (saying when it starts) or
-``refused: <the violated constraint>``, goes on ``reference/status`` (std_msgs/String) once
-planned.  With ``inversion`` = beam | system the message also carries joint ``motor``: the
-inverted motor reference (3.6)/(3.8) for the scenario's payload and ``a``.
+No motion without a goal: a server that starts (or restarts) holds the arm where the plant
+says it is, and only the plant: at the sample of the plant's run event (``run_events``: a
+start or a reset, which carries the encoder's angle there), or, joining a run already
+going, at the first ``joint_states`` stamped with a later tick of the plant's ``/clock`` (a
+stranger's message stamped at the run's start or out of step with the clock is never
+taken).  Until then it publishes nothing and the plant's age rule holds 0 V;
+``play_scenario: true`` plays the scenario's reference instead (lockstep runs, the demo).
+A goal (std_msgs/Float64 target angle on ``goal``) is designed off the sample path, in a
+planner process the server starts with itself (:mod:`flexarm_core.planner`, which never
+blocks the executor: a flood of goals costs a message each), with the
+parameters ``t_f``, ``alpha``, ``delta`` (rad/s^2, rad/s^4; both > 0: used as given,
+nothing to design) and ``rule``; meanwhile the reference in force (or the hold) goes on,
+one message per tick.  The plan starts at the first tick after its design arrived: from
+rest, or, during a motion, joined to it (:func:`flexarm_core.trajectory.join_move`: the
+motion plus the move of the remaining displacement, as smooth as the motion at the joint)
+when the sum stays within the command budget and the material limit, else at the end of the
+motion.  A newer goal supersedes one being designed or waiting.  The answer, ``accepted:
+...`` (saying when it starts) or ``refused: <the violated constraint>``, goes on
+``reference/status`` (std_msgs/String) once planned.  With ``inversion`` = beam | system
+the message also carries joint ``motor``: the inverted motor reference (3.6)/(3.8) for the
+scenario's payload and ``a``.
 
 ``~/identify`` (std_srvs/Trigger) runs the scenario's identification experiment
 (``reference: {type: identification}``, :mod:`flexarm_core.identification`) from where the
@@ -167,7 +172,8 @@ class TrajectoryServer(FlexarmNode):
         self.create_service(Trigger, '~/identify', self._on_identify)
         self._now: float | None = None
         self._jump: float | None = None       # a refused forward jump of /clock
-        self.events = RunEvents(self, self._on_event)
+        self._js_last: tuple[int, float] | None = None     # (stamp ns, motor) not yet held
+        self.events = RunEvents(self, self._on_event, lambda _ev: self._seed())
         steady_timer(self, 1.0, self._diagnose)
 
     def apply(self, params: list[Any]) -> None:
@@ -186,6 +192,7 @@ class TrajectoryServer(FlexarmNode):
         self.counts['resets'] += 1
         self._next = self._ready = self._wanted = None
         self.reference = None
+        self._js_last = None
         self._now = None                    # a new run's clock starts again
         if self._js is None:
             self._js = self.create_subscription(JointState, 'joint_states', self._on_js,
@@ -205,10 +212,32 @@ class TrajectoryServer(FlexarmNode):
         m, cause = read_joint(msg, 'motor')
         if cause or not HoldLast().good(m) or self.reference is not None:
             return
+        self._js_last = (stamp_ns(msg.header.stamp), m)
+        self._seed()
+
+    def _seed(self) -> None:
+        """Hold the arm where the plant says it is, once the plant has said so.
+
+        At the tick of the plant's newest run event, the event's encoder angle; at a later
+        tick, a ``joint_states`` stamped with that tick (the plant's sample of it).
+        """
+        ev = self.events.latest
+        if self.reference is not None or self._now is None or ev is None:
+            return
+        now = round(self._now / NS)
+        at = round(ev['time'] / NS)
+        if now == at:
+            m = ev['position']
+        elif self._js_last is not None and self._js_last[0] == now and now > at:
+            m = self._js_last[1]
+        else:
+            return
         self.reference = Step(m, m, 0.0)             # hold here
         self.get_logger().info(f'holding the arm at {m:.6g} rad until a goal')
-        self.destroy_subscription(self._js)          # one message was all it needed
-        self._js = None
+        if self._js is not None:
+            self.destroy_subscription(self._js)      # the hold was all it was read for
+            self._js = None
+        self._js_last = None
 
     def _on_clock(self, msg: Clock) -> None:
         t = stamp_ns(msg.clock) * NS
@@ -231,6 +260,8 @@ class TrajectoryServer(FlexarmNode):
                 self._diagnose()
                 return
         self._now = t
+        if self.reference is None:
+            self._seed()
         if self.reference is None:
             return
         for reply in self.planner.poll():            # designs that arrived since the last tick
@@ -323,6 +354,9 @@ class TrajectoryServer(FlexarmNode):
         if self._next is not None:                   # a move waiting for rest: replaced
             self.get_logger().info(f'superseded: {self._next[1]}')
             self._next = None
+        if self._wanted is not None:                 # one being designed or about to start
+            self._answer(f'refused: superseded by a newer goal ({target:.6g} rad) before it '
+                         'started')
         self._requests += 1
         goal = _Goal(self._requests, float(self.reference.target), target, float(t_f),
                      float(vt), float(deadline))
