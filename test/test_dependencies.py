@@ -22,7 +22,7 @@ KEYS = {
 }
 ROS_PACKAGES = {'rclpy', 'ament_index_python', 'rcl_interfaces', 'builtin_interfaces',
                 'sensor_msgs', 'geometry_msgs', 'std_msgs', 'std_srvs', 'rosgraph_msgs',
-                'diagnostic_msgs', 'domain_coordinator'}
+                'diagnostic_msgs', 'domain_coordinator', 'visualization_msgs'}
 #: optional, without a rosdep key: imported only inside the functions that need them
 OPTIONAL = {'distributed'}
 

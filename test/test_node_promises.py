@@ -780,3 +780,39 @@ def test_the_plant_keeps_no_samples_without_a_record_and_a_bounded_one_with(grap
     data = np.load(rec)
     assert len(data['t']) == 500 and int(data['record_dropped']) == 1500
     np.testing.assert_allclose(data['t'], np.arange(1500, 2000) * 0.002, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize('theta_m, g', [(0.0, 0.0), (0.4, 0.05), (-1.2, -0.3), (2.5, 0.6)])
+def test_the_beam_markers_end_at_the_tip_the_gauge_implies(graph, theta_m, g):
+    from visualization_msgs.msg import MarkerArray
+    from flexarm_core.beam import joint_positions
+    from flexarm_core.platforms import load_platform
+    from flexarm_ros.nodes.beam_visualizer import BeamVisualizer
+    v = graph(BeamVisualizer)
+    markers = v.collect(MarkerArray, 'beam/markers')
+    joints = v.collect(JointState, 'beam/joint_states')
+    js = v.probe.create_publisher(JointState, 'joint_states', REL)
+    torque = v.probe.create_publisher(WrenchStamped, 'coupling_torque', REL)
+    assert v.spin_until(lambda: js.get_subscription_count() and torque.get_subscription_count())
+    js.publish(_joint_states(7, theta_m))
+    w = _raw(7, g)                                    # the torque at the root, N m
+    torque.publish(w)
+    assert v.spin_until(lambda: markers and joints)
+    arm = load_platform('carbon_fibre')
+    # the tip angle the gauge implies (2.68): the deflection is G / c, the tip lagging the
+    # hub for a positive coupling torque
+    theta_t = theta_m - g / arm.link.stiffness
+    beam = next(m for m in markers[-1].markers if m.ns == 'beam')
+    tip = beam.points[-1]
+    assert beam.header.frame_id == 'flexarm_base' and beam.header.stamp == w.header.stamp
+    assert (beam.points[0].x, beam.points[0].y) == (0.0, 0.0)
+    r = math.hypot(tip.x, tip.y)
+    e = theta_t - theta_m
+    np.testing.assert_allclose([tip.x, tip.y], [r * math.cos(theta_t), r * math.sin(theta_t)],
+                               rtol=0, atol=1e-6)
+    assert arm.link.length * math.cos(e) - 1e-9 <= r <= arm.link.length + 1e-9
+    payload = next(m for m in markers[-1].markers if m.ns == 'payload')
+    np.testing.assert_allclose([payload.pose.position.x, payload.pose.position.y],
+                               [tip.x, tip.y], atol=1e-12)
+    np.testing.assert_allclose(joints[-1].position, joint_positions(theta_m, theta_t),
+                               atol=1e-12)

@@ -18,15 +18,8 @@ PARAMS = ROOT / 'config' / 'params'
 
 
 def _node_class(name):
-    from flexarm_ros.nodes import (controller, hardware_bridge, payload_estimator, plant_sim,
-                                   recorder, strain_torque_estimator, trajectory_server)
-    if name.endswith('_controller'):
-        return lambda **kw: controller.ControllerNode(name[:-len('_controller')], **kw)
-    return {'plant_sim': plant_sim.PlantSim, 'hardware_bridge': hardware_bridge.HardwareBridge,
-            'strain_torque_estimator': strain_torque_estimator.StrainTorqueEstimator,
-            'payload_estimator': payload_estimator.PayloadEstimatorNode,
-            'trajectory_server': trajectory_server.TrajectoryServer,
-            'recorder': recorder.Recorder}[name]
+    from flexarm_ros.nodes import node_factory
+    return node_factory(name)
 
 
 @pytest.fixture()

@@ -201,6 +201,14 @@ def test_flexarm_demo_writes_its_files_and_shows_vibration_suppressed(env, tmp_p
         assert part['why']['text'] in res.stdout
     assert len(list(out.glob('*.png'))) >= 3
     assert (out / 'part1_open_loop_bag' / 'metadata.yaml').exists()
+    # the bags show the beam: beam_visualizer's markers recorded at its 30 Hz of the run's
+    # time (Foxglove draws them; ros2 bag play feeds RViz)
+    with Reader(out / 'part2_wave_bag') as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        types = {c.topic: c.msgtype for c in reader.connections}
+    assert types['/flexarm/beam/markers'] == 'visualization_msgs/msg/MarkerArray'
+    end = float(np.load(out / 'part2_wave.npz')['t'][-1])
+    assert counts['/flexarm/beam/markers'] >= 0.9 * end * 30
     # the animation: the two panels side by side, every frame of the run at 20 frames/s
     # (the shorter run's end: the plant's record of part 2), under 2 MB
     from PIL import Image

@@ -8,11 +8,11 @@ and the source tree out of the import path.
 import json
 import os
 from pathlib import Path
+import re
 import shutil
 import subprocess
 import sys
 
-from conftest import GRAPH_MODULES      # the modules a default run leaves out
 import numpy as np
 import pytest
 
@@ -140,6 +140,40 @@ def test_the_installed_launcher_starts_the_installed_executables(workspace, tmp_
     assert found == str(lib / 'plant_sim')
 
 
+def test_a_value_edited_in_the_installed_params_file_takes_effect_under_the_launch(
+        workspace, tmp_path, ros_domain):
+    from flexarm_ros.graph.domains import localhost_env
+    env = localhost_env(ros_domain, _sourced_env(workspace))
+    share = workspace / 'install' / 'flexarm_ros' / 'share' / 'flexarm_ros'
+    params = share / 'config' / 'params' / 'trajectory_server.yaml'
+    text = params.read_text()
+    assert '    t_f: 1.0 ' in text
+    params.write_text(text.replace('    t_f: 1.0 ', '    t_f: 2.5 '))
+    plant = share / 'config' / 'params' / 'plant_sim.yaml'
+    plant_text = plant.read_text()
+    plant.write_text(plant_text.replace('    watchdog_timeout:', '    mode: lockstep\n'
+                                        '    watchdog_timeout:'))
+    lib = workspace / 'install' / 'flexarm_ros' / 'lib' / 'flexarm_ros'
+    launch = subprocess.Popen([str(lib / 'flexarm'), 'launch', 'flexarm_ros', 'sim.launch.yaml',
+                               'realtime_priority:=0'], env=env, cwd=tmp_path,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        def get(node, name):
+            return subprocess.run([str(lib / 'flexarm'), 'param', 'get', node, name,
+                                   '--timeout', '60'], env=env, capture_output=True,
+                                  text=True, timeout=120)
+        got = get('/flexarm/trajectory_server', 't_f')
+        assert got.stdout.strip() == 'Double value is: 2.5', got.stderr
+        # ... and the launch's own arguments come after the file: they win (mode:=realtime
+        # is the launch's default, lockstep the edited file's)
+        got = get('/flexarm/plant_sim', 'mode')
+        assert got.stdout.strip() == 'String value is: realtime', got.stderr
+    finally:
+        stop_all([launch])
+        params.write_text(text)
+        plant.write_text(plant_text)
+
+
 def test_colcon_build_with_symlink_install_reads_the_source_data(tmp_path):
     ws = tmp_path / 'ws'
     _source_copy(ws / 'src' / 'flexarm_ros')
@@ -158,22 +192,24 @@ def test_colcon_build_with_symlink_install_reads_the_source_data(tmp_path):
     assert json.loads(out.stdout)['scenario'] == 'default'
 
 
-# the node-graph modules (realtime loops over DDS) run in the outer suite already; run twice
-# they only double CI's time and its exposure to the machine's stalls
+# colcon test runs the package's pytest suite as ament_python does; the outer suite has run
+# every module already, so this leg runs the lint tests (the ament template's) and one core
+# module: what it proves is colcon's part (the build tree's tests found and run, the JUnit
+# report written, colcon test-result reading it), not the modules a second time
+COLCON_MODULES = ('test/test_flake8.py', 'test/test_pep257.py', 'test/test_platforms.py')
 
 
-@pytest.mark.timeout(2400)            # the default suite inside: 10-20 min on 2 cores
 def test_colcon_test_runs_the_suite_and_colcon_test_result_reports_it(workspace):
-    # the suite but this file (it would build a workspace inside the workspace) and the
-    # node-graph modules above: the lint tests, the core, the nodes built in-process
-    # (colcon takes arguments that look like its own options with a leading space)
-    ignore = [f' --ignore=test/{m}' for m in GRAPH_MODULES]
+    collected = subprocess.run([sys.executable, '-m', 'pytest', '--collect-only', '-q',
+                                '-p', 'no:cacheprovider', *COLCON_MODULES], cwd=ROOT,
+                               capture_output=True, text=True, check=True).stdout
+    want = int(re.search(r'^(\d+) tests? collected', collected, re.M).group(1))
+    # colcon takes arguments that look like its own options with a leading space
     res = _colcon(workspace, 'test', '--event-handlers', 'console_direct-',
-                  '--pytest-args', '-m', 'not workspace', '-p', 'no:cacheprovider', *ignore,
-                  timeout=3600)
+                  '--pytest-args', *COLCON_MODULES, '-p', 'no:cacheprovider', timeout=1200)
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     summary = _colcon(workspace, 'test-result', '--all', '--verbose')
     assert summary.returncode == 0, summary.stdout[-3000:]
     line = [ln for ln in summary.stdout.splitlines() if ln.startswith('Summary:')][-1]
     tests, errors, failures = (int(line.split()[i]) for i in (1, 3, 5))
-    assert tests > 80 and errors == 0 and failures == 0, line
+    assert tests == want and errors == 0 and failures == 0, (line, want)

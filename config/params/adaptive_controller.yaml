@@ -1,6 +1,11 @@
+# adaptive_controller: the parameters sim.launch.yaml and rig.launch.yaml load for it before their
+# arguments (which win over these).  Also: ros2 run flexarm_ros adaptive_controller --ros-args
+# --params-file THIS.  What the scenario gives (platform, payload, gains) is its default;
+# a value set here overrides the scenario's.
 /**:
   ros__parameters:
-    scenario: ""
-    a: 0.02
-    compensate_coupling: true
-    km: thesis
+    cpu_affinity: ''           # e.g. '1': pin the node's threads to CPU 1
+    # the gains, to override the scenario's (uncomment):
+    # a: 0.02                 # s, motor loop
+    # tau: 0.05               # s, derivative filter
+    # gains: table             # table (Table 5.6) | design

@@ -1,9 +1,12 @@
+# pid_controller: the parameters sim.launch.yaml and rig.launch.yaml load for it before their
+# arguments (which win over these).  Also: ros2 run flexarm_ros pid_controller --ros-args
+# --params-file THIS.  What the scenario gives (platform, payload, gains) is its default;
+# a value set here overrides the scenario's.
 /**:
   ros__parameters:
-    scenario: ""
-    a: 0.02
-    kp: -0.7963               # Table 5.6 at 60.82 g
-    kv: 0.07447
-    ki: 0.0
-    compensate_coupling: true
-    km: thesis
+    cpu_affinity: ''           # e.g. '1': pin the node's threads to CPU 1
+    # the gains, to override the scenario's (uncomment):
+    # kp: -0.7963             # Table 5.6 at 60.82 g
+    # kv: 0.07447
+    # ki: 0.0
+    # tau: 0.05               # s, derivative filter

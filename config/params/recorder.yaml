@@ -4,5 +4,4 @@
     bag_path: flexarm_bag      # bag directory (must not exist yet)
     storage: mcap              # mcap | sqlite3
     compression: zstd          # MCAP chunk compression: zstd | none
-    scenario: ""               # scenario YAML, noted in the bag for `flexarm analyze`
     # topics: the flexarm topics of the namespace and /clock by default

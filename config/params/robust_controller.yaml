@@ -1,8 +1,10 @@
+# robust_controller: the parameters sim.launch.yaml and rig.launch.yaml load for it before their
+# arguments (which win over these).  Also: ros2 run flexarm_ros robust_controller --ros-args
+# --params-file THIS.  What the scenario gives (platform, payload, gains) is its default;
+# a value set here overrides the scenario's.
 /**:
   ros__parameters:
-    scenario: ""
-    a: 0.02                   # s, motor loop M(s) = 1/(a s + 1)^2
-    beta: 0.026               # s, >= a (4.19)
-    mu: 0.6                   # (0, 1) (4.19)
-    compensate_coupling: true
-    km: thesis
+    cpu_affinity: ''           # e.g. '1': pin the node's threads to CPU 1
+    # the gains, to override the scenario's (uncomment):
+    # beta: 0.026             # s, >= a (4.19)
+    # mu: 0.6                 # (0, 1) (4.19)

@@ -1,11 +1,11 @@
+# shaped_controller: the parameters sim.launch.yaml and rig.launch.yaml load for it before their
+# arguments (which win over these).  Also: ros2 run flexarm_ros shaped_controller --ros-args
+# --params-file THIS.  What the scenario gives (platform, payload, gains) is its default;
+# a value set here overrides the scenario's.
 /**:
   ros__parameters:
-    scenario: ""
-    shaper: zvd               # zv | zvd | zvdd | ei
-    frequency: 0.0            # Hz; 0: the closed-loop mode at design_payload
-    damping: 0.0              # damping ratio of the mode (with frequency > 0)
-    vtol: 0.05                # EI: tolerated residual vibration
-    design_payload: 0.0       # kg; 0: the scenario's payload
-    a: 0.02
-    compensate_coupling: true
-    km: thesis
+    cpu_affinity: ''           # e.g. '1': pin the node's threads to CPU 1
+    # the gains, to override the scenario's (uncomment):
+    # shaper: zvd             # zv | zvd | zvdd | ei | si
+    # frequency: 0.0          # Hz; 0: the closed-loop mode at design_payload
+    # vtol: 0.05

@@ -1,7 +1,9 @@
+# wave_controller: the parameters sim.launch.yaml and rig.launch.yaml load for it before their
+# arguments (which win over these).  Also: ros2 run flexarm_ros wave_controller --ros-args
+# --params-file THIS.  What the scenario gives (platform, payload, gains) is its default;
+# a value set here overrides the scenario's.
 /**:
   ros__parameters:
-    scenario: ""
-    mode: force               # absorb | force
-    a: 0.02
-    compensate_coupling: true
-    km: thesis
+    cpu_affinity: ''           # e.g. '1': pin the node's threads to CPU 1
+    # the gains, to override the scenario's (uncomment):
+    # mode: force             # absorb | force

@@ -10,7 +10,9 @@ alike): ``/clock``; ``joint_states`` (joint ``motor``: the encoder angle);
 ``tip/joint_states`` (the tip estimate (2.68)); ``motor_command/stamped`` (the controller's
 request, JointState effort, stamped with the sample it answers), ``motor_command/applied``
 (after saturation, std_msgs/Float64 at t_k), and
-``motor_command/applied_stamped`` (joint ``motor``, effort = the applied volts, stamped t_k).
+``motor_command/applied_stamped`` (joint ``motor``, effort = the applied volts, stamped t_k);
+``beam/markers`` (the beam as ``beam_visualizer`` draws it from the same sensors, at 30 Hz
+of simulated time).
 Topics live under ``namespace`` (default ``/flexarm``, the graph's).  Only the first run of
 a batch is written.
 """
@@ -23,6 +25,9 @@ from typing import Any
 import numpy as np
 
 from flexarm_core.errors import ConfigError
+
+DISPLAY_RATE = 30.0
+"""Hz of simulated time: the markers' rate, beam_visualizer's default."""
 
 
 def write_bag(result: Any, scenario: Any, path: str | Path, namespace: str = '/flexarm',
@@ -80,6 +85,24 @@ def write_bag(result: Any, scenario: Any, path: str | Path, namespace: str = '/f
             writer.write(conns[name], stamp, ts.serialize_cdr(msg, topics[name]))
             counts[name] += 1
 
+        markers = f'{ns}/beam/markers'
+        every = max(int(round(1.0 / (DISPLAY_RATE * scenario.sample_time))), 1)
+        length = scenario.platform.link.length
+
+        def put_markers(k: int, ns_t: int) -> None:
+            # the node's own message (rclpy), serialised as the recorder writes it
+            from builtin_interfaces.msg import Time as RosTime
+            from rclpy.serialization import serialize_message
+            from flexarm_core.beam import beam_points
+            from flexarm_ros.common.messages import beam_markers
+            if abs(tip_est[k] - enc[k]) > 1.0:
+                return                          # beyond what the beam is drawn for
+            msg = beam_markers(RosTime(sec=ns_t // 1_000_000_000, nanosec=ns_t % 1_000_000_000),
+                               'flexarm_base', beam_points(enc[k], tip_est[k], length),
+                               float(ref[k, 0]), length, scenario.payload)
+            writer.write(conns[markers], ns_t, serialize_message(msg))
+            counts[markers] += 1
+
         def joints(hdr: Any, names: list[str], pos: list[float], vel: list[float] | None = None,
                    eff: list[float] | None = None) -> Any:
             return JointState(header=hdr, name=names, position=np.asarray(pos, float),
@@ -111,6 +134,8 @@ def write_bag(result: Any, scenario: Any, path: str | Path, namespace: str = '/f
             put(f'{ns}/motor_command/applied', Float64(data=float(result.command[0, k])), ns_t)
             put(f'{ns}/motor_command/applied_stamped',
                 joints(hdr(), ['motor'], [], None, [result.command[0, k]]), ns_t)
+            if k % every == 0:
+                put_markers(k, ns_t)
     finally:
         writer.close()
     return counts

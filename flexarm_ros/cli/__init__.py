@@ -82,6 +82,7 @@ VERBS = {
     'compare': ('cli.compare', 'the thesis controllers against input shaping and LQR'),
     'sweep': ('cli.sweep', 'run a scenario over a grid of keys, write a CSV table'),
     'identify': ('cli.identify', 'identify the arm of a recorded experiment'),
+    'urdf': ('cli.urdf', 'the URDF of an arm (for robot_state_publisher and RViz)'),
     'deadline': ('cli.deadline', "the command delay each controller's loop tolerates (the "
                  'bound of max_command_age)'),
 }

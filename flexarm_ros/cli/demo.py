@@ -13,7 +13,9 @@ processes on a private ROS domain (lockstep by default, ``--realtime`` for the 5
 recorded by the recorder node; ``demo-output/`` receives the bags, ``metrics.json``
 (flexarm analyze of each bag beside flexarm simulate of the same scenario, the residual 1 s
 after the reference and the command noise measured on the run, and why the controller was
-chosen: the study's figures at that payload) and PNG plots.
+chosen: the study's figures at that payload), PNG plots and ``beam.gif``: the beam of part
+2's run beside the motor PD alone.  The bags hold ``beam_visualizer``'s markers of the beam
+(Foxglove draws them; ``ros2 bag play`` feeds RViz).
 """
 
 from __future__ import annotations
@@ -109,7 +111,8 @@ def _part(out: Path, name: str, scenario: Path, controller: str, realtime: bool,
     procs = [start('recorder', f'bag_path:={bag}', sc)]
     time.sleep(1.0)
     procs += [start('strain_torque_estimator', sc), start('payload_estimator', sc),
-              start('trajectory_server', sc, 'play_scenario:=true'), start(controller, sc)]
+              start('trajectory_server', sc, 'play_scenario:=true'), start(controller, sc),
+              start('beam_visualizer', sc)]       # the beam's markers, into the bag
     plant = start('plant_sim', sc, f'mode:={"realtime" if realtime else "lockstep"}',
                   'wait_for_subscribers:=4', 'wait_for_command_subscribers:=2',
                   f'record_path:={out / (name + ".npz")}')

@@ -15,22 +15,7 @@ from typing import Any, Sequence
 import yaml
 
 from flexarm_core.errors import ConfigError
-
-NODES = {
-    'plant_sim': 'flexarm_ros.nodes.plant_sim:main',
-    'hardware_bridge': 'flexarm_ros.nodes.hardware_bridge:main',
-    'strain_torque_estimator': 'flexarm_ros.nodes.strain_torque_estimator:main',
-    'payload_estimator': 'flexarm_ros.nodes.payload_estimator:main',
-    'trajectory_server': 'flexarm_ros.nodes.trajectory_server:main',
-    'open_loop_controller': 'flexarm_ros.nodes.controller:open_loop_main',
-    'pid_controller': 'flexarm_ros.nodes.controller:pid_main',
-    'robust_controller': 'flexarm_ros.nodes.controller:robust_main',
-    'adaptive_controller': 'flexarm_ros.nodes.controller:adaptive_main',
-    'wave_controller': 'flexarm_ros.nodes.controller:wave_main',
-    'shaped_controller': 'flexarm_ros.nodes.controller:shaped_main',
-    'lqr_controller': 'flexarm_ros.nodes.controller:lqr_main',
-    'recorder': 'flexarm_ros.nodes.recorder:main',
-}
+from flexarm_ros.nodes import EXECUTABLES as NODES      # executable -> entry point
 
 
 def _entry(name: str) -> Any:

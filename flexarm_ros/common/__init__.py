@@ -12,9 +12,9 @@ Every name is importable from here too (``from flexarm_ros.common import StampJo
 """
 
 from flexarm_ros.common.inputs import (InputMonitor, RunEvents, StampJoin)
-from flexarm_ros.common.messages import (applied_stamped, DEADLINE, LATCHED, NS_PER_S,
-                                         read_command, read_joint, RUN_EVENTS, sample_of,
-                                         SAMPLES_IN, SAMPLES_OUT, set_stamp, stamp_ns,
+from flexarm_ros.common.messages import (applied_stamped, beam_markers, DEADLINE, LATCHED,
+                                         NS_PER_S, read_command, read_joint, RUN_EVENTS,
+                                         sample_of, SAMPLES_IN, SAMPLES_OUT, set_stamp, stamp_ns,
                                          STAMPED_COMMAND, stamped_command, to_stamp)
 from flexarm_ros.common.node import (accept, declare_value, descriptor, finite, FlexarmNode,
                                      flush_publishers, freeze_startup_heap, make_executor,
@@ -22,8 +22,8 @@ from flexarm_ros.common.node import (accept, declare_value, descriptor, finite, 
 from flexarm_ros.common.safety import (CommandDeadline, CommandPublisherCheck, Diagnostics, EStop)
 
 __all__ = [
-    'accept', 'applied_stamped', 'CommandDeadline', 'CommandPublisherCheck', 'DEADLINE',
-    'declare_value', 'descriptor', 'Diagnostics', 'EStop', 'finite', 'FlexarmNode',
+    'accept', 'applied_stamped', 'beam_markers', 'CommandDeadline', 'CommandPublisherCheck',
+    'DEADLINE', 'declare_value', 'descriptor', 'Diagnostics', 'EStop', 'finite', 'FlexarmNode',
     'flush_publishers', 'freeze_startup_heap', 'InputMonitor', 'LATCHED', 'make_executor',
     'NS_PER_S', 'read_command', 'read_joint', 'realtime_setup', 'refuse', 'RUN_EVENTS',
     'RunEvents', 'sample_of', 'SAMPLES_IN', 'SAMPLES_OUT', 'set_stamp', 'spin_node', 'stamp_ns',

@@ -107,3 +107,47 @@ def read_joint(msg: Any, joint: str, field: str = 'position') -> tuple[float, st
     if names.count(joint) > 1:
         return math.nan, f'joint {joint!r} named twice'
     return float(values[names.index(joint)]), ''
+
+
+def beam_markers(stamp: Any, frame_id: str, points: Any, reference: float, length: float,
+                 payload: float) -> Any:
+    """The ``beam/markers`` MarkerArray of one sample (the node and ``simulate --bag``).
+
+    ``points``: the beam's chain, hub first, shape (n + 1, 2) in m
+    (:func:`flexarm_core.beam.beam_points`); ``reference``: the tip reference (rad; NaN:
+    none yet); ``length`` (m); ``payload`` (kg, the sphere's label).  Markers, all in
+    ``frame_id`` with ``stamp``: ``beam`` (LINE_STRIP, id 0), ``payload`` (SPHERE at the
+    last point, id 1), ``reference`` (LINE_STRIP hub -> L (cos r, sin r), id 2; DELETE when
+    there is none), ``hub`` (CYLINDER, id 3).
+    """
+    from geometry_msgs.msg import Point
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    def marker(ns: str, kind: int, rgba: tuple[float, float, float, float]) -> Any:
+        m = Marker()
+        m.header.stamp = stamp
+        m.header.frame_id = frame_id
+        m.ns, m.id, m.type, m.action = ns, len(out.markers), kind, Marker.ADD
+        m.pose.orientation.w = 1.0
+        m.color.r, m.color.g, m.color.b, m.color.a = rgba
+        out.markers.append(m)
+        return m
+    out = MarkerArray()
+    beam = marker('beam', Marker.LINE_STRIP, (0.12, 0.47, 0.71, 1.0))
+    beam.scale.x = 0.01
+    beam.points = [Point(x=float(x), y=float(y), z=0.0) for x, y in points]
+    tip = marker('payload', Marker.SPHERE, (0.84, 0.15, 0.16, 1.0))
+    tip.pose.position.x, tip.pose.position.y = float(points[-1][0]), float(points[-1][1])
+    tip.scale.x = tip.scale.y = tip.scale.z = 0.04
+    tip.text = f'{payload * 1e3:.4g} g'
+    ghost = marker('reference', Marker.LINE_STRIP, (0.6, 0.6, 0.6, 0.6))
+    ghost.scale.x = 0.004
+    if math.isfinite(reference):
+        ghost.points = [Point(), Point(x=length * math.cos(reference),
+                                       y=length * math.sin(reference), z=0.0)]
+    else:
+        ghost.action = Marker.DELETE
+    hub = marker('hub', Marker.CYLINDER, (0.2, 0.2, 0.2, 1.0))
+    hub.scale.x = hub.scale.y = 0.06
+    hub.scale.z = 0.04
+    return out

@@ -237,14 +237,15 @@ class FlexarmNode(Node):
             self.apply(params)
 
 
-def realtime_setup(node: Node) -> None:
+def realtime_setup(node: Node, owner: bool = False) -> None:
     """Declare ``realtime_priority`` and ``cpu_affinity`` and apply them to the process.
 
     ``realtime_priority`` > 0 puts every thread of the process (the executor's and the DDS
     threads) under SCHED_FIFO at that priority (``os.sched_setscheduler``, as ros2_control's
     controller manager does); ``cpu_affinity`` (e.g. ``'1'`` or ``'0,1'``) pins them.  Where
-    the system refuses (no privilege, no RT budget), a warning says so and the node runs on
-    at the normal priority.
+    the system refuses (no privilege, no RT budget), the node runs on at the normal priority
+    and says so: a warning from the loop's ``owner`` (the plant or the bridge: one per
+    launch, every node of which is refused alike), an info line from the others.
     """
     import os
     prio = declare_value(node, 'realtime_priority', 0, "SCHED_FIFO priority of the node's "
@@ -271,5 +272,6 @@ def realtime_setup(node: Node) -> None:
                 os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(int(prio)))
             node.get_logger().info(f'{len(tids)} threads at SCHED_FIFO priority {prio}')
         except (OSError, AttributeError) as exc:
-            node.get_logger().warn(f'realtime_priority {prio} refused by the system ({exc}): '
-                                   'running at the normal priority')
+            say = node.get_logger().warn if owner else node.get_logger().info
+            say(f'realtime_priority {prio} refused by the system ({exc}): running at the '
+                'normal priority' + (' (the other nodes of the launch too)' if owner else ''))

@@ -10,6 +10,7 @@ same files.  Supported::
         exec: $(var controller)_controller
         name: ...                 # optional
         namespace: $(var namespace)
+        if: $(var rviz)           # optional (or unless:): true/false, 1/0 after substitution
         on_exit: shutdown         # optional: the launch ends when this node ends
         param:
         - from: $(find-pkg-share flexarm_ros)/config/params/plant_sim.yaml
@@ -19,9 +20,10 @@ same files.  Supported::
         ros_args: ...             # optional, extra --ros-args text
 
 Substitutions: ``$(var NAME)``, ``$(find-pkg-share PKG)``, ``$(env NAME [DEFAULT])``,
-``$(dirname)``.  A parameter value given as text is read as YAML after substitution (what
-launch_ros does), so ``'0.5'`` is a double and ``'true'`` a bool.  Anything outside the
-subset is refused with the key that is not understood, never skipped.
+``$(dirname)``, ``$(command 'CMD ARGS')`` (the command's output; only for a node that is
+started), innermost first.  A parameter value given as text is read as YAML after
+substitution (what launch_ros does), so ``'0.5'`` is a double and ``'true'`` a bool.
+Anything outside the subset is refused with the key that is not understood, never skipped.
 """
 
 from __future__ import annotations
@@ -37,9 +39,9 @@ import yaml
 
 from flexarm_core.errors import ConfigError
 
-_SUBST = re.compile(r'\$\(([a-z-]+)((?:\s+[^)\s]+)*)\s*\)')
+_SUBST = re.compile(r'\$\(([a-z-]+)((?:\s+[^)\s$]+)*)\s*\)')
 NODE_KEYS = {'pkg', 'exec', 'name', 'namespace', 'param', 'remap', 'on_exit', 'output',
-             'ros_args', 'args'}
+             'ros_args', 'args', 'if', 'unless'}
 ARG_KEYS = {'name', 'default', 'description'}
 
 
@@ -125,9 +127,41 @@ def substitute(text: str, args: dict[str, str], where: str, path: Path) -> str:
             return value
         if kind == 'dirname' and not rest:
             return str(path.parent)
+        if kind == 'command' and rest:
+            import subprocess
+            # $(command 'CMD ARGS'): the quoted text is the command line
+            words = shlex.split(' '.join(shlex.split(' '.join(rest))))
+            try:
+                done = subprocess.run(words, capture_output=True, text=True, timeout=60)
+            except (OSError, subprocess.TimeoutExpired) as exc:
+                raise ConfigError(f'{path}: {where}: $(command {" ".join(words)}): {exc}') \
+                    from exc
+            if done.returncode != 0:
+                raise ConfigError(f'{path}: {where}: $(command {" ".join(words)}) exited '
+                                  f'{done.returncode}: {done.stderr.strip()[-200:]}')
+            return done.stdout
         raise ConfigError(f'{path}: {where}: substitution $({m.group(1)}{m.group(2)}) is not '
-                          'supported (var, find-pkg-share, env, dirname)')
-    return _SUBST.sub(one, str(text))
+                          'supported (var, find-pkg-share, env, dirname, command)')
+    out = str(text)
+    for _ in range(8):                   # innermost first: an argument holds no $(
+        nxt = _SUBST.sub(one, out)
+        if nxt == out:
+            break
+        out = nxt
+    return out
+
+
+def _condition(body: dict[str, Any], args: dict[str, str], where: str, path: Path) -> bool:
+    """Whether a node's ``if`` / ``unless`` lets it start (launch's true/false, 1/0)."""
+    start = True
+    for key, want in (('if', True), ('unless', False)):
+        if key not in body:
+            continue
+        text = substitute(str(body[key]), args, f'{where}.{key}', path).strip().lower()
+        if text not in ('true', 'false', '1', '0'):
+            raise ConfigError(f'{path}: {where}.{key}: expected true or false, got {text!r}')
+        start = start and ((text in ('true', '1')) == want)
+    return start
 
 
 def _value(raw: Any, args: dict[str, str], where: str, path: Path) -> Any:
@@ -186,8 +220,9 @@ def load_launch(path: str | Path, overrides: dict[str, str] | None = None) -> La
                 raise ConfigError(f'{path}: launch argument {name!r} has no default: give '
                                   f'{name}:=VALUE')
         elif kind == 'node':
-            nodes.append(_node(_check_keys(body, NODE_KEYS, f'{where}.node', path), args,
-                               f'{where}.node', path))
+            body = _check_keys(body, NODE_KEYS, f'{where}.node', path)
+            if _condition(body, args, f'{where}.node', path):
+                nodes.append(_node(body, args, f'{where}.node', path))
         else:
             raise ConfigError(f'{path}: {where}: unsupported action {kind!r} (arg, node)')
     if overrides:

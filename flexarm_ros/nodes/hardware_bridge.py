@@ -89,7 +89,7 @@ class HardwareBridge(FlexarmNode):
         self.estop = EStop(self, plat.safety_limits(), self.dt, plat.omega0(sc.payload),
                            on_reset=self._on_reset)
         self.deadline = CommandDeadline(self)
-        realtime_setup(self)
+        realtime_setup(self, owner=True)
         cal = sc.sensors().calibration
         self._gain, self._offset = float(cal.gain), float(cal.offset)
         self._stiffness = float(plat.link.stiffness)

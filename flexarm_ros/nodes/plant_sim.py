@@ -110,7 +110,7 @@ class PlantSim(FlexarmNode):
         self.estop = EStop(self, plat.safety_limits(), self.dt, plat.omega0(self.payload),
                            on_reset=self._on_reset)
         self.deadline = CommandDeadline(self)
-        realtime_setup(self)
+        realtime_setup(self, owner=True)
         self.declared()
         rel = SAMPLES_IN
         self.pub_js = intra.publisher(self, JointState, 'joint_states', SAMPLES_OUT)

@@ -37,6 +37,7 @@ PY_TYPES = {
     'rosgraph_msgs/msg/Clock': ('rosgraph_msgs.msg', 'Clock'),
     'std_msgs/msg/String': ('std_msgs.msg', 'String'),
     'diagnostic_msgs/msg/DiagnosticArray': ('diagnostic_msgs.msg', 'DiagnosticArray'),
+    'visualization_msgs/msg/MarkerArray': ('visualization_msgs.msg', 'MarkerArray'),
 }
 
 

@@ -138,7 +138,7 @@ class TrajectoryServer(FlexarmNode):
         self.delta = declare_value(self, 'delta', 0.0, 'deltaM (rad/s^4); 0 = use rule', 0.0,
                                    1e8)
         self.rule = declare_value(self, 'rule', 'max-accel', f'design rule: {", ".join(RULES)}')
-        self.vt = declare_value(self, 'vt', 0.0, 'command budget (V); 0 = 60 %% of range', 0.0,
+        self.vt = declare_value(self, 'vt', 0.0, 'command budget (V); 0 = 60 % of range', 0.0,
                                 1e3)
         self.inversion = declare_value(self, 'inversion', 'none', 'none | beam | system: also '
                                        'publish the inverted motor reference (joint motor)')
