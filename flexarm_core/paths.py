@@ -63,8 +63,3 @@ def share_dir() -> Path:
 def config_dir() -> Path:
     """``share_dir() / 'config'``: ``platforms/``, ``scenarios/``, ``params/``."""
     return share_dir() / 'config'
-
-
-def launch_dir() -> Path:
-    """``share_dir() / 'launch'``: the ``*.launch.yaml`` files."""
-    return share_dir() / 'launch'

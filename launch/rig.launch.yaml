@@ -9,7 +9,7 @@
 # beam_visualizer draws the beam the sensors imply; rviz:=true adds robot_state_publisher
 # and RViz (a ROS 2 install).
 launch:
-- arg: {name: controller, default: adaptive, description: 'open_loop | pid | robust | adaptive | wave | shaped | lqr'}
+- arg: {name: controller, default: adaptive, description: 'a controller kind: open_loop | pid | robust | adaptive | wave | shaped | lqr | motor_pd, or a plugin''s (docs/controllers.md)'}
 - arg: {name: port, default: 'tcp://127.0.0.1:5600', description: 'serial device, pty or tcp://host:port'}
 - arg: {name: scenario, default: $(find-pkg-share flexarm_ros)/config/scenarios/adaptive_carbon.yaml}
 - arg: {name: namespace, default: /flexarm}
@@ -48,10 +48,12 @@ launch:
     - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: flexarm_ros
-    exec: $(var controller)_controller
+    exec: controller
+    name: $(var controller)_controller
     namespace: $(var namespace)
     param:
-    - from: $(find-pkg-share flexarm_ros)/config/params/$(var controller)_controller.yaml
+    - from: $(find-pkg-share flexarm_ros)/config/params/controller.yaml
+    - {name: kind, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
     - {name: realtime_priority, value: $(var realtime_priority)}
     - {name: use_sim_time, value: $(var use_sim_time)}

@@ -11,7 +11,7 @@
 # draws the beam (beam/markers, beam/joint_states); rviz:=true adds robot_state_publisher
 # and RViz (not on PyPI: a ROS 2 install).
 launch:
-- arg: {name: controller, default: robust, description: 'open_loop | pid | robust | adaptive | wave | shaped | lqr'}
+- arg: {name: controller, default: robust, description: 'a controller kind: open_loop | pid | robust | adaptive | wave | shaped | lqr | motor_pd, or a plugin''s (docs/controllers.md)'}
 - arg: {name: scenario, default: $(find-pkg-share flexarm_ros)/config/scenarios/robust_carbon.yaml,
         description: 'scenario YAML: platform, payload, model, gains'}
 - arg: {name: namespace, default: /flexarm}
@@ -53,10 +53,12 @@ launch:
     - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: flexarm_ros
-    exec: $(var controller)_controller
+    exec: controller
+    name: $(var controller)_controller
     namespace: $(var namespace)
     param:
-    - from: $(find-pkg-share flexarm_ros)/config/params/$(var controller)_controller.yaml
+    - from: $(find-pkg-share flexarm_ros)/config/params/controller.yaml
+    - {name: kind, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
     - {name: realtime_priority, value: $(var realtime_priority)}
     - {name: use_sim_time, value: $(var use_sim_time)}

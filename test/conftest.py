@@ -15,6 +15,7 @@ import pytest
 from flexarm_core.platforms import load_platform
 
 GRAPH_MODULES = ('test_bridge.py', 'test_graph.py', 'test_recording.py', 'test_launch.py',
+                 'test_plugin.py',
                  'test_fail_safe_graph.py', 'test_readme.py', 'test_two_hosts.py',
                  'test_realtime.py', 'test_workspace.py')
 

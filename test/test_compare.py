@@ -25,8 +25,11 @@ def test_flexarm_compare_regenerates_the_committed_page_at_its_printed_precision
 
 def test_the_study_covers_every_controller_family_at_eight_payloads():
     assert len(PAYLOADS) >= 8 and min(PAYLOADS) <= 0.0214 and max(PAYLOADS) >= 0.1999
+    from flexarm_core.control.base import load_plugins
     kinds = {cfg['type'] for _family, cfg in CONTROLLERS.values()}
-    assert kinds == {'open_loop', 'pid', 'robust', 'adaptive', 'wave', 'shaped', 'lqr'}
+    # every built-in kind but the motor PD alone (the inner loop the others run over)
+    assert kinds == {k for k, cls in load_plugins().items()
+                     if cls.__module__.startswith('flexarm_core.')} - {'motor_pd'}
     shapers = {cfg.get('shaper') for _f, cfg in CONTROLLERS.values() if cfg['type'] == 'shaped'}
     assert shapers == {'zv', 'zvd', 'ei', 'si'}
 

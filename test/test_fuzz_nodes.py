@@ -17,13 +17,14 @@ from std_msgs.msg import Float64
 
 rclpy = pytest.importorskip('rclpy')
 
+from flexarm_core.control.base import load_plugins  # noqa: E402
 from flexarm_core.safety import HoldLast, INPUT_BOUND  # noqa: E402
 from flexarm_ros.nodes.controller import ControllerNode  # noqa: E402
 from flexarm_ros.nodes.payload_estimator import PayloadEstimatorNode  # noqa: E402
 from flexarm_ros.nodes.strain_torque_estimator import StrainTorqueEstimator  # noqa: E402
 from flexarm_ros.nodes.trajectory_server import TrajectoryServer  # noqa: E402
 
-KINDS = ('open_loop', 'pid', 'robust', 'adaptive', 'wave', 'shaped', 'lqr')
+KINDS = tuple(sorted(load_plugins()))        # every registered kind (the built-in ones here)
 values = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
                    st.sampled_from([0.0, 1e-3, -0.5, 0.06, 1e300, math.nan, math.inf]),
                    st.floats(-2.0, 2.0))

@@ -10,6 +10,7 @@ import time
 import numpy as np
 import pytest
 
+from flexarm_core.control.base import load_plugins
 from flexarm_core.errors import ConfigError
 from flexarm_core.scenario import load_scenario
 from flexarm_ros.graph.launch_file import load_launch
@@ -17,7 +18,7 @@ from flexarm_ros.graph.processes import popen
 
 ROOT = Path(__file__).resolve().parent.parent
 LAUNCH = sorted((ROOT / 'launch').glob('*.launch.yaml'))
-CONTROLLERS = ('open_loop', 'pid', 'robust', 'adaptive', 'wave', 'shaped', 'lqr')
+CONTROLLERS = tuple(sorted(load_plugins()))    # every registered kind
 SCENARIO = ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml'
 
 
@@ -32,7 +33,9 @@ def test_each_launch_file_resolves_to_installed_executables_for_each_controller(
     from flexarm_ros.cli.ros import NODES
     plan = load_launch(path, {'controller': controller})
     exes = [n.executable for n in plan.nodes]
-    assert f'{controller}_controller' in exes
+    # the generic controller executable, named and parametrised for the kind
+    node = next(n for n in plan.nodes if n.executable == 'controller')
+    assert node.name == f'{controller}_controller' and ('kind', controller) in node.params
     assert all(e in NODES and n.pkg == 'flexarm_ros' for e, n in zip(exes, plan.nodes))
     # the node that owns time ends the launch; every other node runs on its /clock
     owner = 'plant_sim' if path.name == 'sim.launch.yaml' else 'hardware_bridge'

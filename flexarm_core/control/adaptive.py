@@ -155,6 +155,12 @@ GAIN_RULES = ('table', 'design')
 class AdaptiveController(Controller):
     """PD outer loop whose gains follow the accepted payload estimate (per run of a batch)."""
 
+    node_defaults = {'a': 0.02, 'tau': 0.05, 'gains': 'table', 'ts': 1.0,
+                     'compensate_coupling': True, 'km': 'thesis'}
+    tunable = ('tau', 'gains', 'ts')
+    sample_time_keys = ('tau',)
+    uses_payload_estimate = True
+
     def __init__(self, inner: MotorPD, c_e: float, nominal_payload: float, tau: float,
                  estimator: PayloadEstimator | None, adapt: bool = True,
                  table: tuple[tuple[float, float, float], ...] = TABLE_5_6,

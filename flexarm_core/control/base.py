@@ -50,11 +50,30 @@ class Measurement:
 class Controller(ABC):
     """Outer loop plus motor inner loop.
 
-    Subclasses set :attr:`name`, implement :meth:`motor_reference`, and may override
-    :meth:`reset` and :meth:`status`.
+    Subclasses set :attr:`name` (or are registered under one), implement
+    :meth:`motor_reference` and a classmethod ``from_config(cfg, context)`` (``cfg`` the
+    scenario's ``controller`` mapping, ``context`` the scenario's build context: platform,
+    sample time, payload), and may override :meth:`reset`, :meth:`status`,
+    :meth:`set_payload` and ``configure(config)`` (new gains without a state reset).  What
+    the ROS node and the study need of a kind is class data: :attr:`node_defaults`,
+    :attr:`tunable`, :attr:`uses_payload_estimate`, :attr:`study`.
     """
 
     name: ClassVar[str] = ''
+    #: the controller mapping a node runs when its scenario's controller is another kind
+    #: (every key but ``type`` becomes a ROS parameter)
+    node_defaults: ClassVar[dict[str, Any]] = {}
+    #: keys declared as parameters even where the scenario's mapping leaves them out (their
+    #: defaults from :attr:`node_defaults`)
+    tunable: ClassVar[tuple[str, ...]] = ()
+    #: tunable keys whose core default is the sample time (s): so taken where the
+    #: scenario's mapping of this kind leaves them out, as flexarm simulate runs it
+    sample_time_keys: ClassVar[tuple[str, ...]] = ()
+    #: whether the node feeds it the payload estimator's ``payload`` (:meth:`set_payload`)
+    uses_payload_estimate: ClassVar[bool] = False
+    #: the mapping ``flexarm compare`` runs it with (designed at the nominal payload), None
+    #: to leave it out of the study
+    study: ClassVar[dict[str, Any] | None] = None
 
     def __init__(self, inner: 'Any') -> None:
         self.inner = inner
@@ -80,6 +99,25 @@ class Controller(ABC):
         """Values worth publishing (gains in use, estimates); JSON-serialisable."""
         return {}
 
+    def set_payload(self, payload: float) -> None:
+        """A payload estimate (kg) arrived; the default ignores it."""
+
+    @classmethod
+    def node_config(cls, scenario_cfg: dict[str, Any] | None,
+                    sample_time: float) -> dict[str, Any]:
+        """The controller mapping a node of this kind runs on a scenario.
+
+        The scenario's own mapping when it is of this kind, with the :attr:`tunable` keys
+        it leaves out at their :attr:`node_defaults`; else :attr:`node_defaults`.
+        """
+        if scenario_cfg is None or scenario_cfg.get('type') != cls.name:
+            return {**cls.node_defaults, 'type': cls.name}
+        out = dict(scenario_cfg)
+        for key in cls.tunable:
+            out.setdefault(key, float(sample_time) if key in cls.sample_time_keys
+                           else cls.node_defaults[key])
+        return out
+
     def reference_delay(self) -> float:
         """How long after the reference's end the controller's own move ends (s).
 
@@ -92,7 +130,42 @@ class Controller(ABC):
 
 C = TypeVar('C', bound=type)
 CONTROLLERS: dict[str, type[Controller]] = {}
-"""Controller name -> class; filled by :func:`register`."""
+"""Controller name -> class; filled by :func:`register` and :func:`load_plugins`."""
+ENTRY_POINTS = 'flexarm.controllers'
+"""The entry-point group of controller kinds: ``NAME = package.module:Class``."""
+_plugins_loaded = False
+
+
+def load_plugins(force: bool = False) -> dict[str, type[Controller]]:
+    """Register every controller of the :data:`ENTRY_POINTS` group; returns the registry.
+
+    The built-in kinds are in the group too (this package's own entry points); a package
+    installed beside flexarm adds its kinds by naming them there.  A plugin that cannot be
+    imported or is no :class:`Controller` raises ConfigError naming its entry point.
+    """
+    global _plugins_loaded
+    if _plugins_loaded and not force:
+        return CONTROLLERS
+    from importlib.metadata import entry_points
+    for ep in entry_points(group=ENTRY_POINTS):
+        try:
+            cls = ep.load()
+        except Exception as exc:                  # the plugin's own import failing
+            raise ConfigError(f'controller plugin {ep.name} = {ep.value} cannot be loaded: '
+                              f'{exc}', key=ENTRY_POINTS) from exc
+        if not (isinstance(cls, type) and issubclass(cls, Controller)):
+            raise ConfigError(f'controller plugin {ep.name} = {ep.value} is no '
+                              'flexarm_core.control.Controller subclass', key=ENTRY_POINTS)
+        if not hasattr(cls, 'from_config'):
+            raise ConfigError(f'controller plugin {ep.name} = {ep.value} has no '
+                              'from_config(cfg, context)', key=ENTRY_POINTS)
+        if CONTROLLERS.get(ep.name, cls) is not cls:
+            raise ConfigError(f'controller plugin {ep.name} = {ep.value}: the name is taken '
+                              f'by {CONTROLLERS[ep.name].__module__}', key=ENTRY_POINTS)
+        cls.name = ep.name
+        CONTROLLERS[ep.name] = cls
+    _plugins_loaded = True
+    return CONTROLLERS
 
 
 def register(name: str) -> Callable[[C], C]:
@@ -107,6 +180,7 @@ def register(name: str) -> Callable[[C], C]:
 def build_controller(cfg: dict[str, Any], context: 'Any', source: str | None = None
                      ) -> Controller:
     """Build the controller named by ``cfg['type']`` with its ``from_config``."""
+    load_plugins()
     kind = cfg.get('type')
     if kind not in CONTROLLERS:
         raise ConfigError(f'unknown controller {kind!r} (known: {", ".join(sorted(CONTROLLERS))})',

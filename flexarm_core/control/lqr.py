@@ -131,6 +131,12 @@ def _with_km(model: Any, act: Any, km: float) -> Any:
 class LqrController(Controller):
     """LQR on the Kalman estimate of the single-mass state, with rigid-body feedforward."""
 
+    node_defaults = {'q_tip': 1e3, 'q_deflection': 1e3, 'q_velocity': 1.0, 'r': 1.0,
+                     'process_noise': 1e-2, 'tip_noise': 1e-4, 'gauge_std': 0.0,
+                     'design_payload': 0.0, 'q_integral': 0.0, 'km': 'thesis'}
+    tunable = ('q_tip', 'q_deflection', 'q_velocity', 'r', 'process_noise', 'tip_noise',
+               'gauge_std', 'design_payload', 'q_integral')
+
     def __init__(self, inner: MotorPD, gains: dict[str, Array], settings: dict[str, float]
                  ) -> None:
         super().__init__(inner)

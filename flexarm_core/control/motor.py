@@ -213,6 +213,8 @@ MOTOR_KEYS = {'a', 'kpm', 'kvm', 'vp', 'dtheta', 'km', 'compensate_coupling', 'c
 class MotorPDController(LinearController):
     """The motor inner loop alone: theta_rm = tip reference (no outer loop)."""
 
+    node_defaults = {'a': 0.02, 'compensate_coupling': True, 'km': 'thesis'}
+
     feedforward_only = True
 
     def __init__(self, inner: MotorPD) -> None:

@@ -51,6 +51,9 @@ class OpenLoopConfig:
 class OpenLoopController(LinearController):
     """theta_rm = inversion of the reference derivatives; V from the motor PD."""
 
+    node_defaults = {'a': 0.00888, 'inversion': 'system', 'compensate_coupling': True,
+                     'km': 'thesis'}
+
     feedforward_only = True
 
     def __init__(self, inner: MotorPD, config: OpenLoopConfig) -> None:

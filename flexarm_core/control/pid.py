@@ -105,6 +105,13 @@ class PidConfig:
 class PidController(LinearController):
     """PD (ki = 0) or PID on the estimated tip angle (4.36)-(4.37), reconstructed."""
 
+    node_defaults = {'a': 0.02, 'kp': -0.7963, 'kv': 0.07447, 'ki': 0.0, 'tau': 0.05,
+                     'form': 'tip', 'compensate_coupling': True, 'km': 'thesis'}
+    # tau at 0.05 s: at the sample time the thesis' gauge noise drives the PD of Table 5.6 to
+    # the 2 V limit at rest (test_controllers_at_rest)
+    tunable = ('tau', 'form')
+    sample_time_keys = ('tau',)
+
     def __init__(self, inner: MotorPD, config: PidConfig) -> None:
         self.config = config
         super().__init__(inner, config.outer(), inner.config.dt)

@@ -124,6 +124,9 @@ ROBUST_KEYS = MOTOR_KEYS | {'type', 'beta', 'mu', 'delta', 'c_e', 'c_error', 'sp
 class RobustController(LinearController):
     """Robust outer loop (4.10)-(4.11), (4.32) over the motor PD."""
 
+    node_defaults = {'a': 0.02, 'beta': 0.026, 'mu': 0.6, 'compensate_coupling': True,
+                     'km': 'thesis'}
+
     def __init__(self, inner: MotorPD, config: RobustConfig) -> None:
         self.config = config
         super().__init__(inner, config.outer(), inner.config.dt)

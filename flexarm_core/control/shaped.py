@@ -39,6 +39,12 @@ SHAPED_KEYS = MOTOR_KEYS | {'type', 'shaper', 'frequency', 'damping', 'vtol',
 class ShapedController(Controller):
     """The motor PD on an input-shaped tip reference."""
 
+    node_defaults = {'shaper': 'zvd', 'frequency': 0.0, 'damping': 0.0, 'vtol': 0.05,
+                     'insensitivity': 0.4, 'modes': 1, 'design_payload': 0.0, 'a': 0.02,
+                     'compensate_coupling': True, 'km': 'thesis'}
+    tunable = ('shaper', 'frequency', 'damping', 'vtol', 'insensitivity', 'modes',
+               'design_payload')
+
     def __init__(self, inner: MotorPD, shaper: Shaper, dt: float) -> None:
         super().__init__(inner)
         self.shaper = shaper

@@ -124,6 +124,8 @@ WAVE_KEYS = MOTOR_KEYS | {'type', 'mode', 'm', 'k', 'c', 'z', 'c_factor', 'z_fac
 class WaveController(LinearController):
     """Wave-absorb or force-wave control; the launch wave is half the reference."""
 
+    node_defaults = {'mode': 'force', 'a': 0.02, 'compensate_coupling': True, 'km': 'thesis'}
+
     def __init__(self, inner: MotorPD, config: WaveConfig) -> None:
         self.config = config
         super().__init__(inner, config.outer(), inner.config.dt)

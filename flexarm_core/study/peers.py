@@ -224,6 +224,22 @@ def run_controller(name: str, cfg: dict[str, Any], payloads: tuple[float, ...] =
     return table, t, res.theta_t[first], res.reference[:, 0], lag
 
 
+def study_controllers() -> dict[str, tuple[str, dict[str, Any]]]:
+    """:data:`CONTROLLERS` and every plugin kind with a ``study`` mapping (family 'plugin').
+
+    A controller of the ``flexarm.controllers`` entry-point group whose class sets ``study``
+    (the mapping it runs with, designed at the nominal payload) is run by the study beside
+    the thesis' and the peers', under its registry name.
+    """
+    from flexarm_core.control.base import load_plugins
+    out = dict(CONTROLLERS)
+    for name, cls in sorted(load_plugins().items()):
+        cfg = getattr(cls, 'study', None)
+        if cfg is not None and cls.__module__.split('.')[0] != 'flexarm_core':
+            out[name] = ('plugin', {**cfg, 'type': name})
+    return out
+
+
 def run_study(controllers: dict[str, tuple[str, dict[str, Any]]] | None = None,
               payloads: tuple[float, ...] = PAYLOADS, seeds: int = 3,
               scheduler: str | None = None, platform: str = 'carbon_fibre',
@@ -236,7 +252,7 @@ def run_study(controllers: dict[str, tuple[str, dict[str, Any]]] | None = None,
     payload), ``duration``, ``command_delay`` (samples, :func:`simulation.simulate`) and
     ``model`` (the plant's model mapping) set up the runs as :func:`scenario_for`.
     """
-    chosen = controllers or CONTROLLERS
+    chosen = controllers or study_controllers()
     setup = {'platform': platform, 'nominal': nominal, 'duration': duration,
              'command_delay': command_delay, 'model': model}
     out = StudyResult(tuple(payloads), seeds, nominal, platform, command_delay)
@@ -270,4 +286,5 @@ def run_study(controllers: dict[str, tuple[str, dict[str, Any]]] | None = None,
 __all__ = ['CONTROLLERS', 'DEFINITIONS', 'DESIGN_KEYS', 'designed_at', 'DISTRIBUTED',
            'DISTRIBUTED_CONTROLLERS', 'GLASS_CONTROLLERS', 'GLASS_NOMINAL', 'GLASS_PAYLOADS',
            'METRICS', 'NOMINAL', 'PAYLOADS', 'Q_INTEGRAL', 'SI_BAND', 'STRAIN_VARIANCE',
-           'StudyResult', 'command_noise', 'run_controller', 'run_study', 'scenario_for']
+           'StudyResult', 'command_noise', 'run_controller', 'run_study', 'scenario_for',
+           'study_controllers']

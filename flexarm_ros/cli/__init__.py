@@ -11,11 +11,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from typing import Any, Callable
+from typing import Any
 
 from flexarm_core.errors import FlexarmError
-
-COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {}
 
 
 def _simulate(args: argparse.Namespace) -> int:

@@ -94,10 +94,6 @@ class _Session:
 ANNOUNCEMENT_PERIOD = 3.0
 
 
-def _visible(name: str) -> bool:
-    return not any(part.startswith('_') for part in name.split('/') if part)
-
-
 def _node_list(args: argparse.Namespace) -> int:
     s = _Session('flexarm_node_list')
     try:

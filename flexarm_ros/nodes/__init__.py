@@ -8,6 +8,7 @@ EXECUTABLES = {
     'strain_torque_estimator': 'flexarm_ros.nodes.strain_torque_estimator:main',
     'payload_estimator': 'flexarm_ros.nodes.payload_estimator:main',
     'trajectory_server': 'flexarm_ros.nodes.trajectory_server:main',
+    'controller': 'flexarm_ros.nodes.controller:main',
     'open_loop_controller': 'flexarm_ros.nodes.controller:open_loop_main',
     'pid_controller': 'flexarm_ros.nodes.controller:pid_main',
     'robust_controller': 'flexarm_ros.nodes.controller:robust_main',
@@ -32,6 +33,8 @@ def node_factory(name: str) -> Callable[..., Any]:
     if name not in EXECUTABLES:
         raise KeyError(f'no executable {name!r} (known: {", ".join(EXECUTABLES)})')
     module = importlib.import_module(EXECUTABLES[name].split(':')[0])
+    if name == 'controller':
+        return lambda kind='robust', **kw: module.ControllerNode(kind, **kw)
     if name.endswith('_controller'):
         kind = name[:-len('_controller')]
         return lambda **kw: module.ControllerNode(kind, **kw)

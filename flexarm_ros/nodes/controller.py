@@ -34,7 +34,7 @@ from std_msgs.msg import Float64, Int32, String
 
 from flexarm_core.control.base import Measurement
 from flexarm_core.control.gaps import GapBridge
-from flexarm_core.errors import FlexarmError
+from flexarm_core.errors import ConfigError, FlexarmError
 from flexarm_core.planner import PlannerProcess, Reply
 from flexarm_core.scenario import load_scenario
 from flexarm_ros.common import (DEADLINE, declare_value, Diagnostics, FlexarmNode, InputMonitor,
@@ -50,69 +50,41 @@ MARGIN_D_MAX = 20
 MAX_PAYLOAD = 100.0
 """kg: a payload estimate beyond it is refused (counted); the gains keep the last one."""
 
-DEFAULTS = {
-    'open_loop': {'type': 'open_loop', 'a': 0.00888, 'inversion': 'system',
-                  'compensate_coupling': True, 'km': 'thesis'},
-    'pid': {'type': 'pid', 'a': 0.02, 'kp': -0.7963, 'kv': 0.07447, 'ki': 0.0, 'tau': 0.05,
-            'compensate_coupling': True, 'km': 'thesis'},
-    'robust': {'type': 'robust', 'a': 0.02, 'beta': 0.026, 'mu': 0.6,
-               'compensate_coupling': True, 'km': 'thesis'},
-    'adaptive': {'type': 'adaptive', 'a': 0.02, 'tau': 0.05, 'compensate_coupling': True,
-                 'km': 'thesis'},
-    'wave': {'type': 'wave', 'mode': 'force', 'a': 0.02, 'compensate_coupling': True,
-             'km': 'thesis'},
-    'lqr': {'type': 'lqr', 'q_tip': 1e3, 'q_deflection': 1e3, 'q_velocity': 1.0, 'r': 1.0,
-            'process_noise': 1e-2, 'tip_noise': 1e-4, 'gauge_std': 0.0, 'design_payload': 0.0,
-            'q_integral': 0.0, 'km': 'thesis'},
-    'shaped': {'type': 'shaped', 'shaper': 'zvd', 'frequency': 0.0, 'damping': 0.0,
-               'vtol': 0.05, 'insensitivity': 0.4, 'modes': 1, 'design_payload': 0.0,
-               'a': 0.02, 'compensate_coupling': True, 'km': 'thesis'},
-}
-"""Each kind's gains where the scenario's controller is of another kind.  The derivative
-filter of pid and adaptive (``tau``, s) is 0.05 s, as adaptive_carbon.yaml's: at the sample
-time (the core's default) the thesis' gauge noise (variance 1e-5 N^2 m^2) drives the PD of
-Table 5.6 to the 2 V limit at rest (10.7 mrad of tip motion in 10 s offline); at 0.05 s
-0.23 V and 0.84 mrad (test_controllers_at_rest)."""
 
-
-TUNABLE = {
-    'shaped': ('shaper', 'frequency', 'damping', 'vtol', 'insensitivity', 'modes',
-               'design_payload'),
-    'lqr': ('q_tip', 'q_deflection', 'q_velocity', 'r', 'process_noise', 'tip_noise',
-            'gauge_std', 'design_payload', 'q_integral'),
-}
-"""Keys declared as parameters whether or not the scenario's mapping gives them."""
+def controller_class(kind: str) -> Any:
+    """The registered controller class of ``kind`` (plugins included), or ConfigError."""
+    from flexarm_core.control.base import load_plugins
+    kinds = load_plugins()
+    if kind not in kinds:
+        raise ConfigError(f'must be one of {", ".join(sorted(kinds))}, got {kind!r}',
+                          key='kind')
+    return kinds[kind]
 
 
 class ControllerNode(FlexarmNode):
-    """A flexarm_core controller behind topics and parameters."""
+    """A flexarm_core controller behind topics and parameters.
+
+    The kind is any name of the controller registry (:func:`flexarm_core.control.base.
+    load_plugins`: the built-in kinds and the plugins of the ``flexarm.controllers``
+    entry-point group); what the node declares comes from the class: the scenario's mapping
+    when it is of that kind, else the class's ``node_defaults``, its ``tunable`` keys
+    declared either way.
+    """
 
     def __init__(self, kind: str, **kwargs: Any) -> None:
+        cls = controller_class(kind)
         super().__init__(f'{kind}_controller', **kwargs)
         self.kind = kind
+        declare_value(self, 'kind', kind, 'the controller kind (the registry name this node '
+                      'runs)', read_only=True)
         path = declare_value(self, 'scenario', '', 'scenario YAML; its controller mapping is '
                              'used when its type matches this node', read_only=True)
         self.scenario = load_scenario(path or None)
-        cfg = dict(self.scenario.data['controller'])
-        if cfg.get('type') != kind:
-            cfg = dict(DEFAULTS[kind])
-        else:
-            # the design knobs of the peers are parameters even where the scenario leaves
-            # them at their defaults (``ros2 param set`` must find them)
-            for key in TUNABLE.get(kind, ()):
-                cfg.setdefault(key, DEFAULTS[kind][key])
-        if kind in ('pid', 'adaptive'):
-            # the derivative filter's time constant is a gain like the others: declared
-            # whether or not the scenario gives it (a scenario of this kind without it: the
-            # core's default, the sample time, as flexarm simulate runs it)
-            cfg.setdefault('tau', float(self.scenario.sample_time))
+        cfg = cls.node_config(dict(self.scenario.data['controller']),
+                              self.scenario.sample_time)
         self.estimator_source = 'topic'
         self.payload: float | None = None          # last payload estimate received
-        if kind == 'pid':
-            cfg.setdefault('form', 'tip')           # 'printed': (4.36)/(4.37) as printed
-        if kind == 'adaptive':
-            cfg.setdefault('gains', 'table')
-            cfg.setdefault('ts', 1.0)
+        if cls.uses_payload_estimate:
             self.estimator_source = declare_value(
                 self, 'estimator_source', 'topic', "'topic': the payload comes from "
                 "payload_estimator; 'internal': the scenario's estimator runs in this node "
@@ -151,7 +123,7 @@ class ControllerNode(FlexarmNode):
             intra.subscription(self, WrenchStamped, 'coupling_torque', self._on_g, rel),
             intra.subscription(self, JointState, 'reference', self._on_ref, rel)]
         self._ready_timer = steady_timer(self, 0.02, self._check_inputs)
-        if kind == 'adaptive' and self.estimator_source != 'internal':
+        if cls.uses_payload_estimate and self.estimator_source != 'internal':
             self.create_subscription(Float64, 'payload', self._on_payload, LATCHED)
         self.join = StampJoin(('m', 'g', 'r'))
         self.inputs_bad = InputMonitor(self)
@@ -365,11 +337,31 @@ class ControllerNode(FlexarmNode):
 
 
 def make_main(kind: str) -> Any:
-    """Entry point factory for ``<kind>_controller``."""
+    """Entry point factory for ``<kind>_controller`` (an alias of ``controller kind:=KIND``)."""
     def main(args: list[str] | None = None) -> int:
         return spin_node(lambda: ControllerNode(kind), args)
     main.__doc__ = f'Entry point of ``{kind}_controller``.'
     return main
+
+
+def _given_kind() -> Any:
+    """The node for ``controller``: its kind from the ``kind`` parameter given at start."""
+    from rclpy.node import Node
+    probe = Node('controller')                   # reads the start values (-p, params files)
+    try:
+        given = probe._parameter_overrides.get('kind')
+    finally:
+        probe.destroy_node()
+    if given is None:
+        from flexarm_core.control.base import load_plugins
+        raise ConfigError('required: the controller kind, e.g. --ros-args -p kind:=robust '
+                          f'(one of {", ".join(sorted(load_plugins()))})', key='kind')
+    return ControllerNode(str(given.value))
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``controller``: any registered kind, ``-p kind:=NAME``."""
+    return spin_node(_given_kind, args)
 
 
 open_loop_main = make_main('open_loop')
