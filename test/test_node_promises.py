@@ -816,3 +816,26 @@ def test_the_beam_markers_end_at_the_tip_the_gauge_implies(graph, theta_m, g):
                                [tip.x, tip.y], atol=1e-12)
     np.testing.assert_allclose(joints[-1].position, joint_positions(theta_m, theta_t),
                                atol=1e-12)
+
+
+def test_a_lasting_warning_is_published_once_a_second_not_at_every_sample(graph):
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from flexarm_ros.nodes.plant_sim import PlantSim, SATURATION_STREAK
+    g = graph(PlantSim, mode='realtime')
+    diags = g.collect(DiagnosticArray, '/diagnostics')
+    assert g.spin_until(lambda: g.node.diag.pub.get_subscription_count() >= 1)
+    g.node.diagnose(force=True)
+    assert g.spin_until(lambda: diags)
+    start, n0 = time.monotonic(), len(diags)
+    k = 0
+    while time.monotonic() - start < 0.5:           # 250 samples' worth, the streak growing
+        k += 1
+        g.node._saturated_for = SATURATION_STREAK + k * 0.002
+        g.node.diagnose()
+        g.ex.spin_once(timeout_sec=0.002)
+    g.spin_until(lambda: False, 0.2)
+    warns = [s for m in diags[n0:] for s in m.status if s.level == DiagnosticStatus.WARN]
+    assert k > 50 and 1 <= len(warns) <= 2, (k, len(warns))
+    assert warns[0].message == f'command saturated over {SATURATION_STREAK:g} s'
+    values = {v.key: v.value for v in warns[-1].values}
+    assert float(values['saturated for (s)']) > SATURATION_STREAK

@@ -303,13 +303,20 @@ def _goal(args: argparse.Namespace) -> int:
     """Send a goal with a deadline: it must start before ``--timeout`` runs out.
 
     The goal goes on ``goal/stamped`` stamped with the latest ROS time (the graph's
-    ``/clock``) at which its move may start: the client's time left when it sends it.  A
+    ``/clock``) at which its move may start: ``--timeout`` from the moment it is sent.  A
     goal the client gave up on is never executed: the server refuses it at the start
-    sample once the deadline has passed.
+    sample once the deadline has passed.  Finding the server and the clock has its own
+    time, ``--wait`` (s), which the deadline does not spend.
     """
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from std_msgs.msg import String
+    for name, value, ok in (('--timeout', args.timeout, args.timeout > 0),
+                            ('--wait', args.wait, args.wait >= 0)):
+        if not (ok and math.isfinite(value)):
+            print(f'flexarm goal: {name} must be {"> 0" if name == "--timeout" else ">= 0"} '
+                  f's, got {value:g}', file=sys.stderr)
+            return 2
     s = _Session('flexarm_goal')
     try:
         ns = args.namespace.rstrip('/')
@@ -321,10 +328,10 @@ def _goal(args: argparse.Namespace) -> int:
             Clock, '/clock', lambda m: clock.__setitem__(slice(None), [(
                 m.clock.sec * 1_000_000_000 + m.clock.nanosec, time.monotonic())]), 1)
         pub = s.node.create_publisher(JointState, f'{ns}/goal/stamped', 10)
-        end = time.monotonic() + args.timeout
-        while time.monotonic() < end and (pub.get_subscription_count() < 1 or
-                                          s.node.count_publishers(f'{ns}/reference/status') < 1
-                                          or not clock):
+        found = time.monotonic() + args.wait
+        while time.monotonic() < found and (
+                pub.get_subscription_count() < 1 or not clock
+                or s.node.count_publishers(f'{ns}/reference/status') < 1):
             s.spin(0.05)
         if pub.get_subscription_count() < 1:
             print(f'flexarm goal: no trajectory server listens on {ns}/goal/stamped',
@@ -334,8 +341,9 @@ def _goal(args: argparse.Namespace) -> int:
             print('flexarm goal: no /clock from the graph: cannot give the goal a deadline',
                   file=sys.stderr)
             return 2
-        s.spin(min(0.3, max(0.0, end - time.monotonic())))   # the status reader matched
+        s.spin(0.3)                                   # the status reader matched
         sent = time.monotonic()
+        end = sent + args.timeout
         ros_ns, wall = clock[0]
         deadline = ros_ns + int(max(0.0, end - wall) * 1e9)
         goal = JointState(name=['tip'], position=[float(args.angle)])
@@ -409,6 +417,8 @@ def register(sub: Any) -> None:
     g.add_argument('angle', type=float)
     g.add_argument('--namespace', default='/flexarm')
     g.add_argument('--timeout', type=float, default=10.0,
-                   help='seconds to wait for the answer; the goal carries this deadline and '
-                   'is never executed after it')
+                   help='seconds from sending the goal to its answer; the goal carries this '
+                   'deadline and is never executed after it')
+    g.add_argument('--wait', type=float, default=10.0,
+                   help='seconds to find the trajectory server and the /clock first')
     g.set_defaults(func=_goal)

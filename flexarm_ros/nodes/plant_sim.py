@@ -353,18 +353,24 @@ class PlantSim(FlexarmNode):
             recent.popleft()
         overrun_share = len(recent) * self.dt
         level, message = ('error' if trip else g.level), (trip or g.fault)
+        age = self.deadline.rule
         if level == 'ok':
-            age = self.deadline.rule
+            # the message names the condition, the figures are in the values: a WARN is
+            # published on its change and once a second, not at every sample's new figure
             if age.bad_fraction() > WARN_FRACTION:
-                level, message = 'warn', (f'{100 * age.bad_fraction():.3g} % of the last '
-                                          'samples without a fresh command (0 V)')
+                level, message = 'warn', (f'over {100 * WARN_FRACTION:g} % of the last samples '
+                                          'without a fresh command (0 V)')
             elif overrun_share > WARN_FRACTION:
-                level, message = 'warn', f'{100 * overrun_share:.3g} % of the last second overran'
+                level, message = 'warn', (f'over {100 * WARN_FRACTION:g} % of the last second '
+                                          'overran')
             elif self._saturated_for > SATURATION_STREAK:
-                level, message = 'warn', f'command saturated for {self._saturated_for:.3g} s'
+                level, message = 'warn', f'command saturated over {SATURATION_STREAK:g} s'
 
         def values() -> dict[str, Any]:
             return {**g.counters(), 'overruns': self.overruns, 'sample': self.k,
+                    'share without a fresh command': round(age.bad_fraction(), 6),
+                    'share of the last second overran': round(overrun_share, 6),
+                    'saturated for (s)': round(self._saturated_for, 6),
                     'divergence_trips': self.estop.monitor.trips,
                     'max_command_age': self.deadline.limit,
                     'command delay tolerated': self.deadline.tolerated_text,
