@@ -17,7 +17,9 @@ from flexarm_ros.graph.launch_file import load_launch
 from flexarm_ros.graph.processes import popen
 
 ROOT = Path(__file__).resolve().parent.parent
-LAUNCH = sorted((ROOT / 'launch').glob('*.launch.yaml'))
+LAUNCH = [ROOT / 'launch' / n for n in ('sim.launch.yaml', 'rig.launch.yaml')]
+CONTAINERS = [ROOT / 'launch' / n for n in ('sim_container.launch.yaml',
+                                            'rig_container.launch.yaml')]
 CONTROLLERS = tuple(sorted(load_plugins()))    # every registered kind
 SCENARIO = ROOT / 'config' / 'scenarios' / 'robust_carbon.yaml'
 
@@ -84,9 +86,38 @@ def test_the_sim_launch_file_runs_the_lockstep_graph_on_sim_time_and_reproduces_
     res, _ = load_scenario(SCENARIO).run()
     assert len(rec['t']) == len(res.t)
     np.testing.assert_allclose(rec['theta_t'], res.theta_t[0], rtol=0, atol=1e-9)
-    # every node ended with the plant (on_exit: shutdown)
-    assert run.stderr.count('process started with pid') == 5
-    assert run.stderr.count('process has finished') == 5
+    # every node ended with the plant (on_exit: shutdown): the five of the loop and the
+    # beam's visualizer
+    assert run.stderr.count('process started with pid') == 6
+    assert run.stderr.count('process has finished') == 6
+
+
+def test_the_container_launch_runs_the_same_graph_in_one_process_and_reproduces_simulate(
+        tmp_path, ros_domain):
+    from flexarm_ros.graph.domains import localhost_env
+    out = tmp_path / 'run.npz'
+    run = subprocess.run(_launch_cmd('flexarm_ros', 'sim_container.launch.yaml',
+                                     'mode:=lockstep', 'duration:=3.0', f'record_path:={out}',
+                                     'play_scenario:=true', f'scenario:={SCENARIO}'),
+                         env=localhost_env(ros_domain), capture_output=True, text=True,
+                         timeout=300)
+    assert run.returncode == 0, run.stderr[-3000:]
+    rec = np.load(out)
+    res, _ = load_scenario(SCENARIO).run()
+    np.testing.assert_allclose(rec['theta_t'], res.theta_t[0], rtol=0, atol=1e-9)
+    assert run.stderr.count('process started with pid') == 1          # one process
+    assert '6 nodes of sim.launch.yaml in this process' in run.stderr
+
+
+@pytest.mark.parametrize('path', CONTAINERS, ids=[p.name for p in CONTAINERS])
+def test_each_container_launch_passes_its_arguments_to_the_graph_it_runs(path):
+    plan = load_launch(path, {'controller': 'pid'})
+    (node,) = [n for n in plan.nodes if n.executable == 'container']
+    params = dict(node.params)
+    inner = load_launch(params['launch_file'], dict(a.split(':=', 1)
+                                                    for a in params['launch_arguments']))
+    ctrl = next(n for n in inner.nodes if n.executable == 'controller')
+    assert ('kind', 'pid') in ctrl.params and node.shutdown_on_exit
 
 
 def _pids(log: Path, n: int, timeout: float = 60.0) -> list[int]:

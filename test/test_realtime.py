@@ -118,6 +118,39 @@ def test_at_rest_under_load_for_60_s_the_launched_graph_never_applies_a_stale_co
     assert int(rec['divergence_trips']) == 0
 
 
+def test_the_container_launch_holds_the_realtime_contract_at_rest_under_load(env, tmp_path,
+                                                                             busy):
+    # the loop's nodes in one process (sim_container.launch.yaml), a busy loop per core:
+    # the same promises as across processes, the nodes still each a named node
+    out = tmp_path / 'container.npz'
+    launch = str(ROOT / 'launch' / 'sim_container.launch.yaml')
+    launcher = popen([sys.executable, '-m', 'flexarm_ros.cli', 'launch', launch,
+                      'controller:=adaptive', f'scenario:={SCENARIO}', 'mode:=realtime',
+                      'duration:=20.0', f'record_path:={out}'], env, 'launch')
+    try:
+        names = subprocess.run([sys.executable, '-m', 'flexarm_ros.cli', 'node', 'list'],
+                               env=env, capture_output=True, text=True, timeout=120).stdout
+        launcher.wait(180)
+    finally:
+        if launcher.poll() is None:
+            launcher.send_signal(signal.SIGINT)
+            launcher.wait(30)
+    for node in ('container', 'plant_sim', 'adaptive_controller', 'trajectory_server',
+                 'strain_torque_estimator', 'payload_estimator', 'beam_visualizer'):
+        assert f'/flexarm/{node}\n' in names, names
+    rec = np.load(out)
+    assert len(rec['t']) == 10001
+    counts = _check_the_age_rule(rec)
+    bound = _rest_bound(rec['age'])
+    print(f'container, busy loop per core, 20 s at rest: {counts}, overruns '
+          f'{int(rec["overruns"])}; excursion {np.max(np.abs(rec["theta_m"])):.3g} (motor), '
+          f'{np.max(np.abs(rec["theta_t"])):.3g} (tip), bound {bound:.3g} rad')
+    assert bound < 1e-2
+    assert np.max(np.abs(rec['theta_m'])) < bound
+    assert np.max(np.abs(rec['theta_t'])) < bound
+    assert int(rec['divergence_trips']) == 0
+
+
 def test_a_controller_stopped_for_100_ms_gets_0_v_within_the_age_limit_and_resumes(
         env, probe, procs, tmp_path):
     from std_msgs.msg import Float64

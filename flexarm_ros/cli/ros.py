@@ -159,66 +159,19 @@ def _report_ended(procs: list[subprocess.Popen[bytes]], names: list[str],
 
 
 def _launch_single(specs: Sequence[Any], intra_process: bool = True) -> int:
-    """All nodes in one process and one executor (the plant drives the loop).
+    """All nodes in one process and one executor, as the ``container`` executable runs them.
 
     Per-sample topics between them go through :mod:`flexarm_ros.graph.intra` unless
     ``intra_process`` is False.  Each node gets its own ``--ros-args`` (name, namespace,
     parameters and params files, remaps), as in a component container.
     """
     import rclpy
-    from rclpy.executors import ExternalShutdownException
-    from flexarm_ros.common import flush_publishers, freeze_startup_heap, make_executor
-    from flexarm_ros.nodes import controller, payload_estimator, plant_sim, \
-        strain_torque_estimator, trajectory_server
-    from flexarm_ros.nodes import hardware_bridge, recorder
-    classes = {'recorder': recorder.Recorder,
-               'hardware_bridge': hardware_bridge.HardwareBridge,
-               'plant_sim': plant_sim.PlantSim,
-               'strain_torque_estimator': strain_torque_estimator.StrainTorqueEstimator,
-               'payload_estimator': payload_estimator.PayloadEstimatorNode,
-               'trajectory_server': trajectory_server.TrajectoryServer}
-    for s in specs:
-        if s.pkg != 'flexarm_ros' or s.executable not in NODES:
-            raise ConfigError(f'--single-process runs flexarm_ros nodes only, not '
-                              f'{s.pkg}/{s.executable}')
-    from flexarm_ros.graph import intra
+    from flexarm_ros.nodes.container import run_nodes
     rclpy.init()
-    nodes = []
-    if intra_process:
-        intra.enable()
     try:
-        executor = make_executor()
-        plant = None
-        for s in specs:
-            kw = {'cli_args': s.ros_arguments()}
-            name = s.executable
-            if name.endswith('_controller'):
-                node = controller.ControllerNode(name[:-len('_controller')], **kw)
-            else:
-                node = classes[name](**kw)
-            nodes.append(node)
-            executor.add_node(node)
-            if name == 'plant_sim':
-                plant = node
-        freeze_startup_heap()
-        if plant is None:
-            while rclpy.ok():
-                executor.spin_once(timeout_sec=0.1)
-        else:
-            plant_sim._run(plant, executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        return run_nodes(specs, intra_process)
     finally:
-        if rclpy.ok():
-            flush_publishers(nodes)
-        for n in nodes:
-            close = getattr(n, 'close', None)
-            if close is not None:
-                close()
-            n.destroy_node()
-        intra.disable()
         rclpy.try_shutdown()
-    return 0
 
 
 def parameter_value(text: str) -> Any:

@@ -17,6 +17,7 @@ EXECUTABLES = {
     'shaped_controller': 'flexarm_ros.nodes.controller:shaped_main',
     'lqr_controller': 'flexarm_ros.nodes.controller:lqr_main',
     'recorder': 'flexarm_ros.nodes.recorder:main',
+    'container': 'flexarm_ros.nodes.container:main',
     'beam_visualizer': 'flexarm_ros.nodes.beam_visualizer:main',
 }
 """Executable name -> entry point (``module:function``): what ``ros2 run flexarm_ros`` starts."""
@@ -24,7 +25,8 @@ EXECUTABLES = {
 _CLASSES = {'plant_sim': 'PlantSim', 'hardware_bridge': 'HardwareBridge',
             'strain_torque_estimator': 'StrainTorqueEstimator',
             'payload_estimator': 'PayloadEstimatorNode', 'trajectory_server': 'TrajectoryServer',
-            'recorder': 'Recorder', 'beam_visualizer': 'BeamVisualizer'}
+            'recorder': 'Recorder', 'beam_visualizer': 'BeamVisualizer',
+            'container': 'Container'}
 
 
 def node_factory(name: str) -> Callable[..., Any]:

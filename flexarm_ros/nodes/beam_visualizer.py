@@ -35,6 +35,7 @@ from flexarm_core.estimation import tip_estimate
 from flexarm_core.scenario import load_scenario
 from flexarm_ros.common import (beam_markers, declare_value, FlexarmNode, InputMonitor,
                                 read_joint, SAMPLES_IN, spin_node, stamp_ns, StampJoin)
+from flexarm_ros.graph import intra
 
 SOURCES = ('sensors', 'ground_truth')
 
@@ -67,14 +68,15 @@ class BeamVisualizer(FlexarmNode):
         self.pub_js = self.create_publisher(JointState, 'beam/joint_states', 10)
         self._next: int | None = None          # ns: the next sample time to show
         self._ref = math.nan
-        self.create_subscription(JointState, 'reference', self._on_ref, SAMPLES_IN)
+        # (intra: in a container the per-sample topics are handed over in the process)
+        intra.subscription(self, JointState, 'reference', self._on_ref, SAMPLES_IN)
         if self.source == 'ground_truth':
-            self.create_subscription(JointState, 'ground_truth/joint_states', self._on_gt,
-                                     SAMPLES_IN)
+            intra.subscription(self, JointState, 'ground_truth/joint_states', self._on_gt,
+                               SAMPLES_IN)
         else:
             self.join = StampJoin(('m', 'g'))
-            self.create_subscription(JointState, 'joint_states', self._on_js, SAMPLES_IN)
-            self.create_subscription(WrenchStamped, 'coupling_torque', self._on_g, SAMPLES_IN)
+            intra.subscription(self, JointState, 'joint_states', self._on_js, SAMPLES_IN)
+            intra.subscription(self, WrenchStamped, 'coupling_torque', self._on_g, SAMPLES_IN)
 
     def apply(self, params: list[Any]) -> None:
         for p in params:

@@ -446,7 +446,12 @@ START_DRAIN = 0.3
 """Lockstep: after a repeated sample 0 is answered, seconds to let late answers arrive."""
 
 
-def _run(node: PlantSim, executor: Any) -> None:
+def run_loop(node: PlantSim, executor: Any) -> None:
+    """The plant's run: the start handshake, then lockstep or realtime samples.
+
+    ``executor`` spins the plant and whatever runs beside it in the process (a container's
+    nodes); returns when the run's ``duration`` is over or on shutdown.
+    """
     n_steps = int(round(node.duration / node.dt)) + 1 if node.duration > 0 else None
     # handshake (both modes): a command publisher (a controller offers one only once its
     # inputs are matched), the sensor subscribers asked for, and every subscriber the graph
@@ -529,4 +534,4 @@ def _run(node: PlantSim, executor: Any) -> None:
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``plant_sim``."""
-    return spin_node(PlantSim, args, _run)
+    return spin_node(PlantSim, args, run_loop)
