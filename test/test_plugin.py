@@ -36,9 +36,11 @@ def plugin(tmp_path_factory):
         (src / name).parent.mkdir(parents=True, exist_ok=True)
         (src / name).write_text(text)
     site = base / 'site'
+    # pip builds it as any user's package is built (an isolated build environment with
+    # the setuptools its pyproject.toml asks for)
     res = subprocess.run([sys.executable, '-m', 'pip', 'install', '-q', '--no-deps',
-                          '--no-build-isolation', '--disable-pip-version-check', '--target',
-                          str(site), str(src)], capture_output=True, text=True, timeout=300)
+                          '--disable-pip-version-check', '--target', str(site), str(src)],
+                         capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr[-2000:]
     return site
 
