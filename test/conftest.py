@@ -2,8 +2,9 @@
 
 ``python3 dev.py test`` (and CI) sets ``FLEXARM_FULL_SUITE=1``: every module.  Without it
 (``colcon test``, a bare ``pytest``) the modules that start node graphs as separate
-processes (:data:`GRAPH_MODULES`, tens of minutes on a 2-core machine) are not collected:
-lint, the core and the nodes built in-process remain, a few minutes.
+processes (:data:`GRAPH_MODULES`) are not collected: lint, the core and the nodes built
+in-process remain.  ``-m fast`` (``python3 dev.py test -m fast``) leaves out the slow core
+modules too (:data:`SLOW_MODULES`): the edit-test loop, a few minutes.
 """
 
 import os
@@ -18,6 +19,19 @@ GRAPH_MODULES = ('test_bridge.py', 'test_graph.py', 'test_recording.py', 'test_l
                  'test_plugin.py',
                  'test_fail_safe_graph.py', 'test_readme.py', 'test_two_hosts.py',
                  'test_realtime.py', 'test_workspace.py')
+
+
+SLOW_MODULES = ('test_identification.py', 'test_reproduce.py', 'test_wave.py',
+                'test_trajectory.py', 'test_sweep.py', 'test_compare.py')
+"""Modules of the core and the in-process nodes that take over half a minute each (the
+identification's replays, the thesis report, the study): not in the ``fast`` tier."""
+
+
+def pytest_collection_modifyitems(config, items) -> None:
+    """Mark ``fast`` every test outside the graph and the slow modules (``-m fast``)."""
+    for item in items:
+        if item.path.name not in GRAPH_MODULES + SLOW_MODULES:
+            item.add_marker(pytest.mark.fast)
 
 
 def pytest_ignore_collect(collection_path: Path, config) -> bool | None:

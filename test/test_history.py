@@ -9,6 +9,8 @@ from pathlib import Path
 import re
 import subprocess
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 HISTORY = re.compile('|'.join((
     r'\bsess' + r'ions? [0-9]+',             # a numbered work period
@@ -21,8 +23,10 @@ EXEMPT = {'CHANGELOG.rst'}
 
 
 def test_no_tracked_file_tells_the_history_of_its_own_making():
-    files = subprocess.run(['git', 'ls-files', '-z'], cwd=ROOT, capture_output=True,
-                           check=True).stdout.decode().split('\0')
+    listed = subprocess.run(['git', 'ls-files', '-z'], cwd=ROOT, capture_output=True)
+    if listed.returncode != 0:          # a source tree outside git (a colcon build's copy)
+        pytest.skip('not a git checkout: no tracked files to read')
+    files = listed.stdout.decode().split('\0')
     found = []
     for name in filter(None, files):
         path = ROOT / name

@@ -13,8 +13,9 @@ still gets every message over DDS.  The plant (``plant_sim``) drives the loop wh
 one of the nodes; the bridge runs its own reader thread.
 
     ros2 launch flexarm_ros sim_container.launch.yaml controller:=robust
-    ros2 run flexarm_ros container --ros-args -p launch_file:=.../sim.launch.yaml \\
+    ros2 run flexarm_ros container --ros-args -p launch_file:=.../sim.launch.yaml
         -p "launch_arguments:=['controller:=pid', 'mode:=realtime']"
+        (one command line)
 
 ``flexarm launch FILE --single-process`` runs the same in the launcher's process.
 """
