@@ -77,12 +77,12 @@ def node_of(spec: Any) -> Any:
 
 
 def run_nodes(specs: Sequence[Any], intra_process: bool = True,
-              extra: Sequence[Any] = ()) -> int:
+              executor: Any = None) -> int:
     """Build the nodes of ``specs`` in this process and spin them in one executor.
 
-    rclpy must be initialised.  ``extra``: nodes already built (the container's own) to
-    spin with them.  Returns when the plant's run ends (a plant among them), or on
-    shutdown; every node is destroyed.
+    rclpy must be initialised.  ``executor``: one that already spins other nodes (the
+    container's own), else a new one.  Returns when the plant's run ends (a plant among
+    them), or on shutdown (a signal); every node built here is destroyed.
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
@@ -93,9 +93,8 @@ def run_nodes(specs: Sequence[Any], intra_process: bool = True,
     if intra_process:
         intra.enable()
     try:
-        executor = make_executor()
-        for node in extra:
-            executor.add_node(node)
+        if executor is None:
+            executor = make_executor()
         plant = None
         for spec in specs:
             node = node_of(spec)
@@ -111,6 +110,11 @@ def run_nodes(specs: Sequence[Any], intra_process: bool = True,
             plant_sim.run_loop(plant, executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # a signal shut the context down while a node was mid-sample (rclpy's handler):
+        # the run is over; anything else is a fault
+        if rclpy.ok():
+            raise
     finally:
         if rclpy.ok():
             flush_publishers(nodes)
@@ -123,25 +127,15 @@ def run_nodes(specs: Sequence[Any], intra_process: bool = True,
     return 0
 
 
+def _serve(own: Container, executor: Any) -> None:
+    """The container's loop: its launch file's nodes, beside its own node."""
+    plan = own.plan()
+    own.get_logger().info(f'{len(plan.nodes)} nodes of {plan.path.name} in this process: '
+                          + ', '.join(n.label for n in plan.nodes))
+    run_nodes(plan.nodes, own.intra_process, executor)
+
+
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``container``."""
-    import sys
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-    rclpy.init(args=args)
-    own = None
-    try:
-        own = Container()
-        plan = own.plan()
-        own.get_logger().info(f'{len(plan.nodes)} nodes of {plan.path.name} in this process: '
-                              + ', '.join(n.label for n in plan.nodes))
-        return run_nodes(plan.nodes, own.intra_process, extra=[own])
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
-    except ConfigError as exc:
-        print(f'error: {exc}', file=sys.stderr)
-        return 2
-    finally:
-        if own is not None:
-            own.destroy_node()
-        rclpy.try_shutdown()
+    from flexarm_ros.common import spin_node
+    return spin_node(Container, args, _serve)
