@@ -103,13 +103,17 @@ def test_at_rest_under_load_for_60_s_the_launched_graph_never_applies_a_stale_co
         if launcher.poll() is None:
             launcher.send_signal(signal.SIGINT)
             launcher.wait(30)
-    rec = np.load(out)
-    assert len(rec['t']) == 30001                      # 60 s at 2 ms, every sample
+    _at_rest_by_its_promises(np.load(out), 30001, 'busy loop per core, 60 s at rest')
+
+
+def _at_rest_by_its_promises(rec, samples, what):
+    """A realtime run at rest judged by what realtime promises, whatever the load did."""
+    assert len(rec['t']) == samples                    # every sample of the run at 2 ms
     counts = _check_the_age_rule(rec)
     # no goal: the arm stays at rest, within what the gauge noise moves the loop under the
     # delays and 0 V gaps this run had (the offline loop replayed with them)
     bound = _rest_bound(rec['age'])
-    print(f'busy loop per core, 60 s at rest: {counts}, overruns {int(rec["overruns"])}; '
+    print(f'{what}: {counts}, overruns {int(rec["overruns"])}; '
           f'excursion {np.max(np.abs(rec["theta_m"])):.3g} (motor), '
           f'{np.max(np.abs(rec["theta_t"])):.3g} (tip), bound {bound:.3g} rad')
     assert bound < 1e-2
@@ -138,17 +142,7 @@ def test_the_container_launch_holds_the_realtime_contract_at_rest_under_load(env
     for node in ('container', 'plant_sim', 'adaptive_controller', 'trajectory_server',
                  'strain_torque_estimator', 'payload_estimator', 'beam_visualizer'):
         assert f'/flexarm/{node}\n' in names, names
-    rec = np.load(out)
-    assert len(rec['t']) == 10001
-    counts = _check_the_age_rule(rec)
-    bound = _rest_bound(rec['age'])
-    print(f'container, busy loop per core, 20 s at rest: {counts}, overruns '
-          f'{int(rec["overruns"])}; excursion {np.max(np.abs(rec["theta_m"])):.3g} (motor), '
-          f'{np.max(np.abs(rec["theta_t"])):.3g} (tip), bound {bound:.3g} rad')
-    assert bound < 1e-2
-    assert np.max(np.abs(rec['theta_m'])) < bound
-    assert np.max(np.abs(rec['theta_t'])) < bound
-    assert int(rec['divergence_trips']) == 0
+    _at_rest_by_its_promises(np.load(out), 10001, 'container, busy loop per core, 20 s at rest')
 
 
 def test_a_controller_stopped_for_100_ms_gets_0_v_within_the_age_limit_and_resumes(
