@@ -839,3 +839,39 @@ def test_a_lasting_warning_is_published_once_a_second_not_at_every_sample(graph)
     assert warns[0].message == f'command saturated over {SATURATION_STREAK:g} s'
     values = {v.key: v.value for v in warns[-1].values}
     assert float(values['saturated for (s)']) > SATURATION_STREAK
+
+
+def test_the_beam_visualizer_survives_bad_input_and_draws_only_finite_beams(graph):
+    from visualization_msgs.msg import MarkerArray
+    from flexarm_ros.nodes.beam_visualizer import BeamVisualizer
+    v = graph(BeamVisualizer, rate=500.0)             # a frame per sample
+    markers = v.collect(MarkerArray, 'beam/markers')
+    js = v.probe.create_publisher(JointState, 'joint_states', REL)
+    torque = v.probe.create_publisher(WrenchStamped, 'coupling_torque', REL)
+    ref = v.probe.create_publisher(JointState, 'reference', REL)
+    assert v.spin_until(lambda: js.get_subscription_count() and torque.get_subscription_count()
+                        and ref.get_subscription_count())
+    bad_js = [JointState(name=['motor'], position=[math.nan]), JointState(name=['tip']),
+              JointState(name=['motor', 'motor'], position=[0.1, 0.2]),
+              JointState(name=['motor'], position=[]), JointState(name=['motor'],
+                                                                  position=[1e300])]
+    k = 0
+    for msg in bad_js + [_joint_states(0, 0.2)]:        # bad ones, then a good one
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * 2_000_000, 10 ** 9)
+        js.publish(msg)
+        torque.publish(_raw(k, 0.01))
+        ref.publish(JointState(name=['tip'], position=[math.inf]))
+        v.spin_until(lambda: False, 0.1)               # each read (keep-last readers)
+        k += 1
+    for g in (math.nan, math.inf, 1e9, 50.0):          # torques the beam cannot draw
+        js.publish(_joint_states(k, 0.2))
+        torque.publish(_raw(k, g))
+        v.spin_until(lambda: False, 0.1)
+        k += 1
+    assert markers, 'nothing drawn from the good samples'
+    for m in markers:
+        for marker in m.markers:
+            pts = [(p.x, p.y) for p in marker.points] + [(marker.pose.position.x,
+                                                          marker.pose.position.y)]
+            assert all(math.isfinite(x) and math.isfinite(y) for x, y in pts)
+    assert v.node.inputs_bad.counts                    # every bad one counted
