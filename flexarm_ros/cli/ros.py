@@ -287,5 +287,7 @@ def register(sub: Any) -> None:
     r.add_argument('node', help='fully qualified node name, e.g. /flexarm/robust_controller')
     r.add_argument('name', nargs='?')
     r.add_argument('value', nargs='?')
-    r.add_argument('--timeout', type=float, default=5.0)
+    r.add_argument('--timeout', type=float, default=20.0,
+                   help='seconds to find the node and for each answer (a loaded 2-core '
+                   'machine can take over 5 s to discover the services of seven nodes)')
     r.set_defaults(func=_param)

@@ -344,24 +344,48 @@ def make_main(kind: str) -> Any:
     return main
 
 
-def _given_kind() -> Any:
-    """The node for ``controller``: its kind from the ``kind`` parameter given at start."""
-    from rclpy.node import Node
-    probe = Node('controller')                   # reads the start values (-p, params files)
-    try:
-        given = probe._parameter_overrides.get('kind')
-    finally:
-        probe.destroy_node()
-    if given is None:
-        from flexarm_core.control.base import load_plugins
-        raise ConfigError('required: the controller kind, e.g. --ros-args -p kind:=robust '
-                          f'(one of {", ".join(sorted(load_plugins()))})', key='kind')
-    return ControllerNode(str(given.value))
+def given_kind(argv: list[str]) -> str | None:
+    """The ``kind`` start value of a command line: ``-p kind:=NAME`` or a params file's.
+
+    Read from the ``--ros-args`` part as rcl reads it (the last value wins; a params file
+    gives it under any node's ``ros__parameters``, as ``ros2 launch`` writes its
+    ``{name: kind, value: ...}``), before any node exists: the node's name depends on it.
+    """
+    import yaml
+    kind = None
+    words = list(argv)
+    ros = False
+    for i, word in enumerate(words):
+        if word == '--ros-args':
+            ros = True
+        elif word == '--':
+            ros = False
+        elif ros and word in ('-p', '--param') and i + 1 < len(words):
+            name, _, value = words[i + 1].partition(':=')
+            if name == 'kind' and value:
+                kind = str(yaml.safe_load(value))
+        elif ros and word == '--params-file' and i + 1 < len(words):
+            try:
+                data = yaml.safe_load(open(words[i + 1]).read()) or {}
+            except (OSError, yaml.YAMLError):
+                continue                          # rcl reports an unreadable file itself
+            for section in (data.values() if isinstance(data, dict) else ()):
+                params = section.get('ros__parameters') if isinstance(section, dict) else None
+                if isinstance(params, dict) and 'kind' in params:
+                    kind = str(params['kind'])
+    return kind
 
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``controller``: any registered kind, ``-p kind:=NAME``."""
-    return spin_node(_given_kind, args)
+    import sys
+    kind = given_kind(sys.argv if args is None else list(args))
+    if kind is None:
+        from flexarm_core.control.base import load_plugins
+        print('error: kind: required, the controller kind, e.g. --ros-args -p kind:=robust '
+              f'(one of {", ".join(sorted(load_plugins()))})', file=sys.stderr)
+        return 2
+    return spin_node(lambda: ControllerNode(kind), args)
 
 
 open_loop_main = make_main('open_loop')
