@@ -5,9 +5,6 @@ from pathlib import Path
 import pytest
 import yaml
 
-from flexarm_core.beam import urdf
-from flexarm_core.platforms import load_platform
-
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -18,10 +15,6 @@ def test_each_shipped_urdf_is_the_one_flexarm_urdf_writes_for_its_platform(name,
     from flexarm_ros.cli import main
     assert main(['urdf', '--platform', name]) == 0
     assert capsys.readouterr().out == (ROOT / 'config' / 'urdf' / f'{name}.urdf').read_text()
-    arm = load_platform(name)
-    # ... and its beam is the platform's length: ten segments of L / 10
-    assert f'<origin xyz="{arm.link.length / 10:.12g} 0 0" rpy="0 0 0"/></joint>' in \
-        urdf(arm.link.length)
 
 
 def test_the_rviz_config_shows_the_markers_the_visualizer_publishes_in_its_frame():

@@ -16,14 +16,16 @@ from flexarm_ros.common.messages import (applied_stamped, beam_markers, DEADLINE
                                          NS_PER_S, read_command, read_joint, RUN_EVENTS,
                                          sample_of, SAMPLES_IN, SAMPLES_OUT, set_stamp, stamp_ns,
                                          STAMPED_COMMAND, stamped_command, to_stamp)
-from flexarm_ros.common.node import (accept, declare_value, descriptor, finite, FlexarmNode,
+from flexarm_ros.common.node import (accept, declare_value, descriptor, end_nodes, finite,
+                                     FlexarmNode,
                                      flush_publishers, freeze_startup_heap, make_executor,
                                      realtime_setup, refuse, spin_node, steady_timer)
 from flexarm_ros.common.safety import (CommandDeadline, CommandPublisherCheck, Diagnostics, EStop)
 
 __all__ = [
     'accept', 'applied_stamped', 'beam_markers', 'CommandDeadline', 'CommandPublisherCheck',
-    'DEADLINE', 'declare_value', 'descriptor', 'Diagnostics', 'EStop', 'finite', 'FlexarmNode',
+    'DEADLINE', 'declare_value', 'descriptor', 'Diagnostics', 'end_nodes', 'EStop', 'finite',
+    'FlexarmNode',
     'flush_publishers', 'freeze_startup_heap', 'InputMonitor', 'LATCHED', 'make_executor',
     'NS_PER_S', 'read_command', 'read_joint', 'realtime_setup', 'refuse', 'RUN_EVENTS',
     'RunEvents', 'sample_of', 'SAMPLES_IN', 'SAMPLES_OUT', 'set_stamp', 'spin_node', 'stamp_ns',

@@ -175,14 +175,20 @@ def spin_node(node_factory: Callable[[], Node], args: Sequence[str] | None = Non
         return 2
     finally:
         if node is not None:
-            if rclpy.ok():
-                flush_publishers([node])
-            close = getattr(node, 'close', None)
-            if close is not None:
-                close()
-            node.destroy_node()
+            end_nodes([node])
         rclpy.try_shutdown()
     return 0
+
+
+def end_nodes(nodes: Sequence[Node]) -> None:
+    """Flush their publishers (while the context lives), ``close()`` and destroy each node."""
+    if rclpy.ok():
+        flush_publishers(nodes)
+    for node in nodes:
+        close = getattr(node, 'close', None)
+        if close is not None:
+            close()
+        node.destroy_node()
 
 
 class FlexarmNode(Node):

@@ -86,7 +86,7 @@ def run_nodes(specs: Sequence[Any], intra_process: bool = True,
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
-    from flexarm_ros.common import flush_publishers, freeze_startup_heap, make_executor
+    from flexarm_ros.common import end_nodes, freeze_startup_heap, make_executor
     from flexarm_ros.graph import intra
     from flexarm_ros.nodes import plant_sim
     nodes: list[Any] = []
@@ -116,13 +116,7 @@ def run_nodes(specs: Sequence[Any], intra_process: bool = True,
         if rclpy.ok():
             raise
     finally:
-        if rclpy.ok():
-            flush_publishers(nodes)
-        for n in nodes:
-            close = getattr(n, 'close', None)
-            if close is not None:
-                close()
-            n.destroy_node()
+        end_nodes(nodes)
         intra.disable()
     return 0
 
